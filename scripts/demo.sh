@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Install lbrtrack (into .venv) and run the main job on the built-in emulated robot.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$root/scripts/bootstrap.sh"
+cd "$root"
+exec "${LBRTRACK_VENV:-$root/.venv}/bin/lbrtrack" analyze "$@"

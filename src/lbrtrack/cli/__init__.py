@@ -1,0 +1,1 @@
+"""The ``lbrtrack`` command line: one module per subcommand group, registered in :mod:`.main`."""

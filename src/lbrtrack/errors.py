@@ -1,0 +1,21 @@
+"""Exception types shared by every subpackage.
+
+Every error a user can cause (a bad file, a bad key, an impossible request) is an
+:class:`LbrtrackError`; the command line prints its message to stderr and exits non-zero.
+"""
+
+
+class LbrtrackError(Exception):
+    """Base class of every error that a user's input can cause."""
+
+
+class ParameterError(LbrtrackError, ValueError):
+    """A parameter set, parameter file or configuration value is invalid."""
+
+
+class DesignError(LbrtrackError, ValueError):
+    """A controller design request cannot be met (e.g. unstable or too few poles)."""
+
+
+class LogError(LbrtrackError, ValueError):
+    """A recorded log (CSV) is malformed or unusable for the requested analysis."""
