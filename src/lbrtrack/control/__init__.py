@@ -1,0 +1,1 @@
+"""Tracking controllers of the paper's Sec. V: their gains, design, analysis and per-cycle step."""
