@@ -1,0 +1,298 @@
+"""The project's CSV log format: one header row, one row per control cycle.
+
+Required columns (SI units):
+
+- ``t``: time, s (strictly increasing, uniformly sampled within a tolerance)
+- ``tau_d``: commanded torque applied from this row's ``t`` until the next row, N m
+- ``theta_m``: measured motor position at ``t``, rad (FRI's measured position)
+- ``tau_J``: measured joint torque at ``t``, N m (FRI's measured torque)
+
+Any other column (e.g. ``tau_exc``, the excitation signal before a feedback loop, or
+``theta_l_true``) is allowed, read into :attr:`Log.columns`, and ignored by analyses that do not
+ask for it. Lines starting with ``#`` before the header carry metadata as ``# key = value``.
+
+Example::
+
+    # source = lbrtrack excite chirp
+    # environment = free
+    t,tau_d,theta_m,tau_J,tau_exc
+    0,0,0,0,0
+    0.001,0.0031,0,0.0002,0.0031
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from lbrtrack.errors import LogError
+
+#: Columns every log must have, in the order they are written.
+REQUIRED_COLUMNS: tuple[str, ...] = ("t", "tau_d", "theta_m", "tau_J")
+
+#: Default tolerance on sampling uniformity: every step within this fraction of the median step.
+DEFAULT_SAMPLING_TOLERANCE = 0.05
+
+_UNITS = {"t": "s", "tau_d": "N m", "theta_m": "rad", "tau_J": "N m"}
+
+
+@dataclass(frozen=True)
+class Log:
+    """A validated log: every column as a float array of the same length.
+
+    Attributes:
+        columns: all columns by name (the required ones and any others), float64 arrays.
+        metadata: ``# key = value`` lines of the file header.
+        source: the file the log was read from (for error messages), or ``"<memory>"``.
+    """
+
+    columns: Mapping[str, np.ndarray]
+    metadata: Mapping[str, str] = field(default_factory=dict)
+    source: str = "<memory>"
+
+    @property
+    def t(self) -> np.ndarray:
+        """Time, s."""
+        return self.columns["t"]
+
+    @property
+    def tau_d(self) -> np.ndarray:
+        """Commanded torque, N m."""
+        return self.columns["tau_d"]
+
+    @property
+    def theta_m(self) -> np.ndarray:
+        """Measured motor position, rad."""
+        return self.columns["theta_m"]
+
+    @property
+    def tau_J(self) -> np.ndarray:
+        """Measured joint torque, N m."""
+        return self.columns["tau_J"]
+
+    @property
+    def dt(self) -> float:
+        """Median sample period, s."""
+        return float(np.median(np.diff(self.t)))
+
+    @property
+    def fs(self) -> float:
+        """Sample rate, Hz."""
+        return 1.0 / self.dt
+
+    @property
+    def duration(self) -> float:
+        """Length of the record, ``n * dt`` in s."""
+        return len(self.t) * self.dt
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def column(self, name: str) -> np.ndarray:
+        """Column ``name``; a :class:`LogError` naming the file if the log has none."""
+        if name not in self.columns:
+            raise LogError(
+                f"{self.source}: no column '{name}' (columns: {', '.join(self.columns)})"
+            )
+        return self.columns[name]
+
+
+def _check_columns(
+    columns: Mapping[str, np.ndarray],
+    where: str,
+    sampling_tolerance: float,
+    line_of_row: int,
+) -> None:
+    """Validate finite values, increasing and uniform time; ``line_of_row`` = line of row 0."""
+    missing = [c for c in REQUIRED_COLUMNS if c not in columns]
+    if missing:
+        raise LogError(
+            f"{where}: missing required column(s) {missing}; expected a header with "
+            + ", ".join(f"{c} ({_UNITS[c]})" for c in REQUIRED_COLUMNS)
+        )
+    n = len(columns["t"])
+    for name, values in columns.items():
+        if len(values) != n:
+            raise LogError(f"{where}: column '{name}' has {len(values)} values, 't' has {n}")
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            row = int(bad[0])
+            raise LogError(
+                f"{where}: line {row + line_of_row}, column '{name}': expected a finite number,"
+                f" got {values[row]!r}"
+            )
+    if n < 2:
+        raise LogError(f"{where}: needs at least 2 rows, has {n}")
+    steps = np.diff(columns["t"])
+    bad = np.flatnonzero(steps <= 0.0)
+    if bad.size:
+        row = int(bad[0]) + 1
+        raise LogError(
+            f"{where}: line {row + line_of_row}, column 't': time must increase, got"
+            f" {columns['t'][row]!r} after {columns['t'][row - 1]!r}"
+        )
+    dt = float(np.median(steps))
+    deviation = np.abs(steps - dt) / dt
+    worst = int(np.argmax(deviation))
+    if deviation[worst] > sampling_tolerance:
+        row = worst + 1
+        raise LogError(
+            f"{where}: line {row + line_of_row}, column 't': non-uniform sampling, step"
+            f" {steps[worst]:.6g} s vs. median {dt:.6g} s (tolerance"
+            f" {sampling_tolerance:.0%}); expected uniformly sampled rows"
+        )
+
+
+def read_log(path: str | Path, sampling_tolerance: float = DEFAULT_SAMPLING_TOLERANCE) -> Log:
+    """Read and validate a CSV log (module docstring); errors name file, line and column."""
+    path = Path(path)
+    where = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise LogError(f"{where}: cannot read log ({exc.strerror})") from exc
+    except UnicodeDecodeError as exc:
+        raise LogError(f"{where}: not a UTF-8 text file") from exc
+    lines = text.splitlines()
+    metadata: dict[str, str] = {}
+    header_index = 0
+    while header_index < len(lines) and (
+        lines[header_index].startswith("#") or not lines[header_index].strip()
+    ):
+        entry = lines[header_index].lstrip("#").strip()
+        if "=" in entry:
+            key, value = entry.split("=", 1)
+            metadata[key.strip()] = value.strip()
+        header_index += 1
+    if header_index >= len(lines):
+        raise LogError(f"{where}: empty log; expected a header row with {list(REQUIRED_COLUMNS)}")
+    rows = list(csv.reader(io.StringIO("\n".join(lines[header_index:]))))
+    header = [h.strip() for h in rows[0]]
+    duplicates = sorted({h for h in header if header.count(h) > 1})
+    if duplicates:
+        raise LogError(f"{where}: duplicate column name(s) {duplicates} in the header")
+    if any(not h for h in header):
+        raise LogError(f"{where}: line {header_index + 1}: empty column name in the header")
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    if missing:
+        raise LogError(
+            f"{where}: missing required column(s) {missing}; header has {header}, expected "
+            + ", ".join(f"{c} ({_UNITS[c]})" for c in REQUIRED_COLUMNS)
+        )
+    body = rows[1:]
+    while body and not any(cell.strip() for cell in body[-1]):
+        body.pop()
+    first_line = header_index + 2  # 1-based line number of data row 0
+    for i, row in enumerate(body):
+        if len(row) != len(header):
+            raise LogError(
+                f"{where}: line {i + first_line}: expected {len(header)} values, got {len(row)}"
+            )
+    columns: dict[str, np.ndarray] = {}
+    for j, name in enumerate(header):
+        cells = [row[j] for row in body]
+        try:
+            columns[name] = np.array(cells, dtype=float)
+        except ValueError:
+            for i, cell in enumerate(cells):
+                try:
+                    float(cell)
+                except ValueError:
+                    raise LogError(
+                        f"{where}: line {i + first_line}, column '{name}': expected a number,"
+                        f" got {cell!r}"
+                    ) from None
+            raise
+    _check_columns(columns, where, sampling_tolerance, first_line)
+    return Log(columns=columns, metadata=metadata, source=where)
+
+
+def make_log(
+    columns: Mapping[str, ArrayLike],
+    metadata: Mapping[str, str] | None = None,
+    sampling_tolerance: float = DEFAULT_SAMPLING_TOLERANCE,
+    source: str = "<memory>",
+) -> Log:
+    """Validate in-memory columns into a :class:`Log` (same checks as :func:`read_log`)."""
+    arrays = {name: np.asarray(values, dtype=float).ravel() for name, values in columns.items()}
+    _check_columns(arrays, source, sampling_tolerance, line_of_row=0)
+    return Log(columns=arrays, metadata=dict(metadata or {}), source=source)
+
+
+def write_log(
+    path: str | Path,
+    columns: Mapping[str, ArrayLike] | Log,
+    metadata: Mapping[str, str] | None = None,
+) -> Log:
+    """Validate and write ``columns`` (required ones first, then the others in given order).
+
+    Values are written with 12 significant digits. Returns the validated :class:`Log`.
+    """
+    if isinstance(columns, Log):
+        metadata = {**columns.metadata, **(metadata or {})}
+        columns = columns.columns
+    log = make_log(columns, metadata, sampling_tolerance=math.inf, source=str(path))
+    names = list(REQUIRED_COLUMNS) + [c for c in log.columns if c not in REQUIRED_COLUMNS]
+    for key, value in log.metadata.items():
+        if "\n" in str(key) + str(value) or "=" in str(key):
+            raise LogError(
+                f"{path}: metadata {key!r} must be one line and its key must not contain '='"
+            )
+    data = np.column_stack([log.columns[c] for c in names])
+    header = "".join(f"# {k} = {v}\n" for k, v in log.metadata.items()) + ",".join(names)
+    try:
+        np.savetxt(path, data, fmt="%.12g", delimiter=",", header=header, comments="")
+    except OSError as exc:
+        raise LogError(f"{path}: cannot write log ({exc.strerror})") from exc
+    return Log(columns=log.columns, metadata=log.metadata, source=str(path))
+
+
+class LogBuffer:
+    """Preallocated recorder for a real-time loop: :meth:`record` is allocation-free.
+
+    ``LogBuffer(capacity, extra=("tau_exc",))`` then, once per cycle,
+    ``buf.record(t, tau_d, theta_m, tau_J, tau_exc)``; :meth:`save` writes the rows recorded.
+    Rows beyond ``capacity`` are dropped and counted in :attr:`dropped` (never an exception).
+    """
+
+    def __init__(self, capacity: int, extra: Sequence[str] = ()) -> None:
+        if capacity < 1:
+            raise LogError(f"LogBuffer: capacity must be >= 1 row, got {capacity}")
+        self.names: tuple[str, ...] = REQUIRED_COLUMNS + tuple(extra)
+        clash = set(REQUIRED_COLUMNS) & set(extra)
+        if clash or len(set(self.names)) != len(self.names):
+            raise LogError(f"LogBuffer: extra columns {list(extra)} repeat a column name")
+        self._data = np.zeros((capacity, len(self.names)))
+        self.count = 0
+        self.dropped = 0
+
+    def record(self, t: float, tau_d: float, theta_m: float, tau_J: float, *extra: float) -> None:
+        """Store one row (SI units); extra values in the order of the ``extra`` names."""
+        i = self.count
+        if i >= self._data.shape[0]:
+            self.dropped += 1
+            return
+        row = self._data[i]
+        row[0] = t
+        row[1] = tau_d
+        row[2] = theta_m
+        row[3] = tau_J
+        for j, value in enumerate(extra):
+            row[4 + j] = value
+        self.count = i + 1
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The recorded rows as columns (copies)."""
+        used = self._data[: self.count]
+        return {name: used[:, j].copy() for j, name in enumerate(self.names)}
+
+    def save(self, path: str | Path, metadata: Mapping[str, str] | None = None) -> Log:
+        """Write the recorded rows with :func:`write_log`."""
+        return write_log(path, self.columns(), metadata)
