@@ -1,0 +1,68 @@
+"""The joint simulator (issue 3): the paper's series-elastic iiwa joint with its non-idealities.
+
+Public API (the contract of ``/work/notes/simapi.md``; SI units throughout)::
+
+    from lbrtrack.simulation import JointSimConfig, NonIdealities, JointSimulator, ArmSimulator
+    cfg = JointSimConfig(params=PAPER_A1,                 # lbrtrack.model.JointParams
+                         nonideal=NonIdealities.paper(),  # or .off(); .only("ripple"); .without(..)
+                         environment="free",              # "free" | "fixed" (clamped: Ke, Jl_fixed)
+                         added_inertia=0.0,               # kg m^2 (paper's validation: 3.09)
+                         dt=1e-3,                         # s, sample period of step()
+                         substep_rate=4000.0,             # Hz, internal controller rate (>= 1 kHz)
+                         Kp=4.0)                          # hidden torque-loop gain (eq. 4, 7-8)
+    cfg = load_sim_config("joint.toml")                   # [joint] + [simulation] tables
+    sim = JointSimulator(cfg, seed=0)
+    sim.reset(theta=0.0)         # at rest, spring relaxed, t = 0, noise reseeded
+    sim.step(tau_d, tau_ext=0.0) # one dt with tau_d (N m, held) and link torque tau_ext (N m);
+                                 # NaN/inf raises SimulationInputError (an LbrtrackError) naming
+                                 # the value, state untouched
+    sim.theta_m, sim.tau_J       # SENSED motor position (rad) and joint torque (N m), what FRI
+                                 # reports (quantised / offset+noise / delayed per NonIdealities)
+    sim.t                        # s
+    sim.true_theta_m, sim.true_omega_m, sim.true_theta_l, sim.true_omega_l, sim.true_tau_J
+    sim.tau_d_applied            # the command after the slew-rate (feasibility) filter, N m
+    sim.step_position(theta_cmd) # built-in position mode: interpolator + stiff position loop
+    sim.interpolated_position    # the interpolator's output, rad
+    arm = ArmSimulator(default_arm_configs(), seed=0)   # 7 independent joints A1..A7
+    arm.step(tau_d_seq)          # 7 torques; arm.theta_m / arm.tau_J: preallocated 7-lists
+    arm.step_position(theta_seq); arm.joints[i]         # per-joint simulators
+
+Modules: :mod:`.config` (frozen configuration, TOML), :mod:`.discrete` (the physical linear
+joint and its exact ZOH), :mod:`.joint` (the stepping simulator), :mod:`.arm` (seven joints).
+"""
+
+from lbrtrack.simulation.arm import ARM_PARAMS, ArmSimulator, default_arm_configs
+from lbrtrack.simulation.config import (
+    JointSimConfig,
+    LinkFriction,
+    MotorFriction,
+    NonIdealities,
+    PositionModeConfig,
+    Ripple,
+    Sensors,
+    SlewLimit,
+    StiffnessVariation,
+    load_sim_config,
+    sim_config_from_mapping,
+)
+from lbrtrack.simulation.errors import SimulationInputError
+from lbrtrack.simulation.joint import JointSimulator
+
+__all__ = [
+    "ARM_PARAMS",
+    "ArmSimulator",
+    "JointSimConfig",
+    "JointSimulator",
+    "LinkFriction",
+    "MotorFriction",
+    "NonIdealities",
+    "PositionModeConfig",
+    "Ripple",
+    "Sensors",
+    "SimulationInputError",
+    "SlewLimit",
+    "StiffnessVariation",
+    "default_arm_configs",
+    "load_sim_config",
+    "sim_config_from_mapping",
+]

@@ -1,0 +1,11 @@
+"""The simulator's own error type."""
+
+from lbrtrack.errors import LbrtrackError
+
+
+class SimulationInputError(LbrtrackError, ValueError):
+    """A simulator input (torque command, position command, reset state) is NaN or infinite.
+
+    Raised before any state is changed, so the simulator can keep running after the caller
+    handles it.
+    """

@@ -1,0 +1,377 @@
+"""The simulated series-elastic joint: exact linear part, sub-stepped nonlinear torques, sensors.
+
+Each call of :meth:`JointSimulator.step` advances one sample ``dt``. The linear part (motor,
+internal torque controller of eq. 4, spring, link, environment; see
+:mod:`lbrtrack.simulation.discrete`) advances by its exact zero-order-hold discretisation. When
+a non-ideality acts on the dynamics the sample is split into ``substeps`` sub-steps (the
+internal controller's rate); on each the nonlinear torques are evaluated at the sub-step start
+and held:
+
+1. the slew-rate limited command (feasibility filter) moves toward ``tau_d``;
+2. motor torque ripple ``A sin(2 pi theta_m / period + phase)`` and the friction compensation
+   (``+-compensation`` outside the deadzone), the stiffness variation, the link's nonlinear
+   viscous correction, and ``tau_ext``;
+3. the linear step with those torques held;
+4. motor then link Coulomb/Stribeck friction by a discrete Karnopp rule: the torque that would
+   bring the velocity to zero at the sub-step end is applied when it is within the static
+   friction (sticking), otherwise the kinetic friction (clipped so it never reverses the motion).
+
+With every non-ideality off the sample is one exact step of the ``dt`` discretisation, so the
+sampled response equals the ZOH equivalent of Table I to rounding.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+
+from lbrtrack.model.params import InternalTorqueGains
+from lbrtrack.simulation.config import JointSimConfig
+from lbrtrack.simulation.discrete import LinearJoint
+from lbrtrack.simulation.errors import SimulationInputError
+
+_INF = math.inf
+#: Below this |omega| (rad/s) a Karnopp-stopped body counts as sticking.
+_STICK_VELOCITY = 1e-9
+
+
+class JointSimulator:
+    """One simulated joint of the paper (Sec. III, VI) behind the FRI torque interface.
+
+    Sensed outputs after each step (what FRI reports): ``theta_m`` (rad), ``tau_J`` (N m).
+    Ground truth: ``true_theta_m``, ``true_omega_m``, ``true_theta_l``, ``true_omega_l``,
+    ``true_tau_J``, and ``tau_d_applied`` (the slew-limited command, N m). ``t`` is time in s.
+    """
+
+    def __init__(self, config: JointSimConfig, seed: int = 0) -> None:
+        if not isinstance(config, JointSimConfig):
+            raise SimulationInputError("JointSimulator: config must be a JointSimConfig")
+        self.config = config
+        self.seed = int(seed)
+        p = config.params
+        self.gains = InternalTorqueGains.from_observable(p, config.Kp)
+        self.linear = LinearJoint.build(
+            self.gains, p.K, config.link_inertia, p.bl, config.environment_stiffness
+        )
+        self.dt = config.dt
+        self.substeps = config.substeps
+        self.h = config.dt / self.substeps
+        self._coef_dt = self.linear.discrete_coefficients(self.dt)
+        self._coef_h = self.linear.discrete_coefficients(self.h)
+        ni = config.nonideal
+        self._dynamics_on = ni.dynamics_enabled
+        self._sensors_on = ni.sensors.enabled
+        self._build_nonlinear_constants()
+        self._build_position_constants()
+        self.reset()
+
+    # ------------------------------------------------------------------ set-up
+    def _build_nonlinear_constants(self) -> None:
+        ni = self.config.nonideal
+        lin = self.linear
+        c = self._coef_h
+        b = c[16:]
+        # sensitivity of the sub-step-end velocities to a held motor / link torque
+        g_m = (b[4] - lin.Kd * lin.K * (b[1] - b[7])) / lin.Jm
+        g_l = b[11]
+        r, mf, lf, sl, st = ni.ripple, ni.motor_friction, ni.link_friction, ni.slew, ni.sensors
+        sv = ni.stiffness
+        self._nl = (
+            r.enabled,
+            r.amplitude,
+            2.0 * math.pi / r.period,
+            r.phase,
+            mf.enabled,
+            mf.static,
+            mf.coulomb,
+            1.0 / mf.stribeck_velocity,
+            mf.compensation,
+            mf.deadzone_velocity,
+            g_m,
+            lf.enabled,
+            lf.static,
+            lf.coulomb,
+            1.0 / lf.stribeck_velocity,
+            (lin.bl - lf.viscous) if lf.enabled else 0.0,
+            g_l,
+            sl.enabled,
+            sl.rate * self.h,
+            sv.enabled,
+            lin.K * sv.relative_amplitude,
+            2.0 * math.pi / sv.period,
+            1.0 + lin.Kp,
+        )
+        self._enc_res = st.encoder_resolution if st.enabled else 0.0
+        self._noise = st.torque_noise if st.enabled else 0.0
+        self._offset = st.torque_offset if st.enabled else 0.0
+        self._delay = st.delay_samples if st.enabled else 0
+
+    def _build_position_constants(self) -> None:
+        pm = self.config.position_mode
+        dt = self.dt
+        self._ip_alpha = 1.0 - math.exp(-dt / pm.smoothing)
+        self._ip_rev = pm.reversal / pm.smoothing
+        self._pos_gains = (pm.stiffness, pm.damping, pm.integral_gain)
+
+    def reset(self, theta: float = 0.0) -> None:
+        """At rest at ``theta`` (rad), spring relaxed, ``t = 0``, noise generator reseeded."""
+        theta = float(theta)
+        if not math.isfinite(theta):
+            raise SimulationInputError(f"reset: theta must be finite, got {theta!r}")
+        self._tm = theta
+        self._q = 0.0
+        self._tl = theta
+        self._wl = 0.0
+        self._te = 0.0
+        self._k = 0
+        self.t = 0.0
+        self._rng = random.Random(self.seed)
+        self._gauss = self._rng.gauss
+        n = self._delay + 1
+        self._buf_theta = [theta] * n
+        self._buf_tau = [self._offset] * n
+        self._buf_i = 0
+        # position-mode state: interpolator filters, previous output, integral
+        self._ip1 = theta
+        self._ip2 = theta
+        self._ip_y = theta
+        self._pos_int = 0.0
+        self.tau_d_applied = 0.0
+        self._publish()
+
+    # ------------------------------------------------------------------ ground truth
+    @property
+    def true_theta_m(self) -> float:
+        """Motor position, rad."""
+        return self._tm
+
+    @property
+    def true_theta_l(self) -> float:
+        """Link position, rad."""
+        return self._tl
+
+    @property
+    def true_omega_l(self) -> float:
+        """Link velocity, rad/s."""
+        return self._wl
+
+    @property
+    def true_omega_m(self) -> float:
+        """Motor velocity, rad/s (after the last command change)."""
+        lin = self.linear
+        return (self._q + lin.Kd * (self._te - lin.K * (self._tm - self._tl))) / lin.Jm
+
+    @property
+    def true_tau_J(self) -> float:
+        """Joint torque ``K (theta_m - theta_l)`` (plus any stiffness variation), N m."""
+        return self._spring_torque()
+
+    def _spring_torque(self) -> float:
+        d = self._tm - self._tl
+        tau = self.linear.K * d
+        sv = self.config.nonideal.stiffness
+        if sv.enabled:
+            tau += self._nl[20] * math.cos(self._nl[21] * self._tm) * d
+        return tau
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, tau_d: float, tau_ext: float = 0.0) -> None:
+        """Advance one ``dt`` with the commanded torque ``tau_d`` (N m, held) and link torque
+        ``tau_ext`` (N m). A NaN/inf input raises :class:`SimulationInputError`, state untouched.
+        """
+        if not (-_INF < tau_d < _INF) or not (-_INF < tau_ext < _INF):
+            raise SimulationInputError(
+                f"step: tau_d and tau_ext must be finite N m, got tau_d={tau_d!r}, "
+                f"tau_ext={tau_ext!r}; state unchanged"
+            )
+        if self._dynamics_on:
+            self._advance(tau_d, tau_ext, False, 0.0, 0.0)
+        else:
+            (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33,
+             b00, _, b02, b10, _, b12, b20, _, b22, b30, _, b32) = self._coef_dt  # fmt: skip
+            tm = self._tm
+            q = self._q
+            tl = self._tl
+            wl = self._wl
+            self._tm = a00 * tm + a01 * q + a02 * tl + a03 * wl + b00 * tau_d + b02 * tau_ext
+            self._q = a10 * tm + a11 * q + a12 * tl + a13 * wl + b10 * tau_d + b12 * tau_ext
+            self._tl = a20 * tm + a21 * q + a22 * tl + a23 * wl + b20 * tau_d + b22 * tau_ext
+            self._wl = a30 * tm + a31 * q + a32 * tl + a33 * wl + b30 * tau_d + b32 * tau_ext
+            self._te = tau_d
+            self.tau_d_applied = tau_d
+        self._k += 1
+        self.t = self._k * self.dt
+        self._publish()
+
+    def _publish(self) -> None:
+        """Sense: encoder quantisation, torque offset/noise, transport delay (whole samples)."""
+        K = self.linear.K
+        tm = self._tm
+        if self.config.nonideal.stiffness.enabled:
+            tau = self._spring_torque()
+        else:
+            tau = K * (tm - self._tl)
+        if not self._sensors_on:
+            self.theta_m = tm
+            self.tau_J = tau
+            return
+        res = self._enc_res
+        if res > 0.0:
+            tm = math.floor(tm / res + 0.5) * res
+        tau = tau + self._offset
+        if self._noise > 0.0:
+            tau += self._gauss(0.0, self._noise)
+        bt = self._buf_theta
+        bq = self._buf_tau
+        i = self._buf_i
+        bt[i] = tm
+        bq[i] = tau
+        i += 1
+        if i == len(bt):
+            i = 0
+        self._buf_i = i
+        self.theta_m = bt[i]
+        self.tau_J = bq[i]
+
+    def _advance(self, tau_d: float, tau_ext: float, posmode: bool, y0: float, y1: float) -> None:
+        """Sub-stepped sample (module docstring). In position mode ``tau_d`` is ignored and the
+        internal position loop tracks the interpolator output ramping from ``y0`` to ``y1``.
+        """
+        (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33,
+         b00, b01, b02, b10, b11, b12, b20, b21, b22, b30, b31, b32) = self._coef_h  # fmt: skip
+        (r_on, r_amp, r_k, r_ph, mf_on, mf_s, mf_c, mf_iv, mf_comp, mf_dz, g_m,
+         lf_on, lf_s, lf_c, lf_iv, lf_visc, g_l, sl_on, sl_step, sv_on, sv_k, sv_w,
+         gain) = self._nl  # fmt: skip
+        lin = self.linear
+        K = lin.K
+        Kd = lin.Kd
+        inv_jm = 1.0 / lin.Jm
+        sin = math.sin
+        exp = math.exp
+        tm = self._tm
+        q = self._q
+        tl = self._tl
+        wl = self._wl
+        te = self._te
+        n = self.substeps
+        if posmode:
+            kp_pos, kd_pos, ki_pos = self._pos_gains
+            yd = (y1 - y0) / self.dt
+            dy = (y1 - y0) / n
+            integ = self._pos_int
+            h = self.h
+            yk = y0
+        for _ in range(n):
+            defl = tm - tl
+            if posmode:
+                yk += dy
+                wm = (q + Kd * (te - K * defl)) * inv_jm
+                err = yk - tm
+                integ += err * h
+                te = kp_pos * err + kd_pos * (yd - wm) + ki_pos * integ
+            elif sl_on:
+                d = tau_d - te
+                if d > sl_step:
+                    te += sl_step
+                elif d < -sl_step:
+                    te -= sl_step
+                else:
+                    te = tau_d
+            else:
+                te = tau_d
+            wm = (q + Kd * (te - K * defl)) * inv_jm
+            tnm = 0.0
+            tnl = tau_ext + lf_visc * wl
+            if r_on:
+                tnm += r_amp * sin(r_k * tm + r_ph)
+            if sv_on:
+                dtau = sv_k * math.cos(sv_w * tm) * defl
+                tnm -= gain * dtau
+                tnl += dtau
+            if mf_on:
+                if wm > mf_dz:
+                    tnm += mf_comp
+                elif wm < -mf_dz:
+                    tnm -= mf_comp
+            tm1 = a00 * tm + a01 * q + a02 * tl + a03 * wl + b00 * te + b01 * tnm + b02 * tnl
+            q1 = a10 * tm + a11 * q + a12 * tl + a13 * wl + b10 * te + b11 * tnm + b12 * tnl
+            tl1 = a20 * tm + a21 * q + a22 * tl + a23 * wl + b20 * te + b21 * tnm + b22 * tnl
+            wl1 = a30 * tm + a31 * q + a32 * tl + a33 * wl + b30 * te + b31 * tnm + b32 * tnl
+            if mf_on:
+                wp = (q1 + Kd * (te - K * (tm1 - tl1))) * inv_jm
+                if -_STICK_VELOCITY < wm < _STICK_VELOCITY or wm * wp <= 0.0:
+                    f = -wp / g_m
+                    if f > mf_s:
+                        f = mf_s
+                    elif f < -mf_s:
+                        f = -mf_s
+                else:
+                    x = wm * mf_iv
+                    fk = mf_c + (mf_s - mf_c) * exp(-x * x)
+                    f = -fk if wm > 0.0 else fk
+                    if (wp + g_m * f) * wm < 0.0:
+                        f = -wp / g_m
+                tm1 += b01 * f
+                q1 += b11 * f
+                tl1 += b21 * f
+                wl1 += b31 * f
+            if lf_on:
+                if -_STICK_VELOCITY < wl < _STICK_VELOCITY or wl * wl1 <= 0.0:
+                    f = -wl1 / g_l
+                    if f > lf_s:
+                        f = lf_s
+                    elif f < -lf_s:
+                        f = -lf_s
+                else:
+                    x = wl * lf_iv
+                    fk = lf_c + (lf_s - lf_c) * exp(-x * x)
+                    f = -fk if wl > 0.0 else fk
+                    if (wl1 + g_l * f) * wl < 0.0:
+                        f = -wl1 / g_l
+                tm1 += b02 * f
+                q1 += b12 * f
+                tl1 += b22 * f
+                wl1 += b32 * f
+            tm = tm1
+            q = q1
+            tl = tl1
+            wl = wl1
+        self._tm = tm
+        self._q = q
+        self._tl = tl
+        self._wl = wl
+        self._te = te
+        self.tau_d_applied = te
+        if posmode:
+            self._pos_int = integ
+
+    # ------------------------------------------------------------------ position mode
+    def step_position(self, theta_cmd: float, tau_ext: float = 0.0) -> None:
+        """Advance one ``dt`` in the built-in position mode following ``theta_cmd`` (rad).
+
+        The interpolator (:class:`~lbrtrack.simulation.config.PositionModeConfig`) filters the
+        command once per sample; the stiff motor position loop runs every sub-step and feeds the
+        same internal torque controller and joint physics as :meth:`step`.
+        """
+        if not (-_INF < theta_cmd < _INF) or not (-_INF < tau_ext < _INF):
+            raise SimulationInputError(
+                f"step_position: theta_cmd and tau_ext must be finite, got theta_cmd="
+                f"{theta_cmd!r}, tau_ext={tau_ext!r}; state unchanged"
+            )
+        a = self._ip_alpha
+        x1 = self._ip1 + a * (theta_cmd - self._ip1)
+        x2 = self._ip2 + a * (x1 - self._ip2)
+        self._ip1 = x1
+        self._ip2 = x2
+        y = x2 - self._ip_rev * (x1 - x2)
+        y0 = self._ip_y
+        self._ip_y = y
+        self._advance(0.0, tau_ext, True, y0, y)
+        self._k += 1
+        self.t = self._k * self.dt
+        self._publish()
+
+    @property
+    def interpolated_position(self) -> float:
+        """The position-mode interpolator's latest output (motor position target), rad."""
+        return self._ip_y
