@@ -1,0 +1,278 @@
+"""Identification experiments (paper Sec. IV): exponential chirps and torque steps, run safely.
+
+An experiment is an excitation torque sequence ``tau_exc[k]`` (one value per control cycle) that
+:func:`run_experiment` plays on a :class:`RobotConnection` (the simulator now, the FRI client
+later). In free space an optional :class:`WeakPositionLoop` adds
+``-Kp (theta_m - theta_0) - Kd omega_m`` so the joint (a pole at the origin, Table II) stays
+near its start; the loop is weak (well below the chirp band), and the log keeps ``tau_exc`` so
+that the frequency-response estimate can use it as the reference (see :mod:`.spectra`).
+
+:class:`SafetyBounds` are enforced every cycle: the command is clamped to ``max_torque``, and
+when the position leaves ``max_position`` around the start or the speed exceeds
+``max_velocity`` the excitation stops (the command ramps to the weak loop's holding torque, or
+zero) and the result says why. Never an exception mid-motion.
+
+Log timing: row ``k`` holds the measurement at ``t_k`` and the command applied from ``t_k`` to
+``t_k + dt`` (computed from that measurement).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from lbrtrack.errors import ParameterError
+from lbrtrack.recording import LogBuffer
+
+
+class RobotConnection(Protocol):
+    """One joint in torque mode, exchanged once per period ``dt`` (s)."""
+
+    dt: float
+
+    def measure(self) -> tuple[float, float]:
+        """The latest sensed ``(theta_m rad, tau_J N m)``."""
+        ...
+
+    def command(self, tau_d: float) -> None:
+        """Apply ``tau_d`` (N m) for one period; returns when the next measurement is ready."""
+        ...
+
+
+class SimulatorConnection:
+    """Adapter from a :class:`lbrtrack.simulation.JointSimulator` to :class:`RobotConnection`."""
+
+    def __init__(self, simulator) -> None:
+        self.simulator = simulator
+        self.dt = float(simulator.config.dt) if hasattr(simulator, "config") else simulator.dt
+
+    def measure(self) -> tuple[float, float]:
+        return self.simulator.theta_m, self.simulator.tau_J
+
+    def command(self, tau_d: float) -> None:
+        self.simulator.step(tau_d)
+
+
+def _positive(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0.0:
+        raise ParameterError(f"{name} must be a positive number, got {value!r}")
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} must be finite, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True, slots=True)
+class ChirpSpec:
+    """An exponential (logarithmic) chirp ``amplitude sin(phi(t))`` with cosine fades.
+
+    ``f(t) = f0 (f1/f0)^(t/T)`` over one period ``T = duration``; ``fade`` seconds of
+    raised-cosine fade-in and fade-out; the period is played ``repeats`` times back to back
+    (periodic excitation: leakage-free estimates, see :mod:`.spectra`). Units: Hz, s, N m.
+    The default (5 N m up to 50 Hz) keeps the slew rate ``2 pi f1 amplitude`` below the
+    simulator's 2000 N m/s feasibility filter.
+    """
+
+    f0_hz: float = 0.5
+    f1_hz: float = 50.0
+    duration: float = 8.0
+    amplitude: float = 5.0
+    fade: float = 0.5
+    repeats: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("f0_hz", "f1_hz", "duration", "amplitude"):
+            _positive(f"chirp {name}", getattr(self, name))
+        if self.f1_hz <= self.f0_hz:
+            raise ParameterError(f"chirp f1_hz ({self.f1_hz}) must exceed f0_hz ({self.f0_hz})")
+        if isinstance(self.repeats, bool) or not isinstance(self.repeats, int) or self.repeats < 1:
+            raise ParameterError(f"chirp repeats must be an integer >= 1, got {self.repeats!r}")
+        if not 0.0 <= self.fade <= self.duration / 2:
+            raise ParameterError(
+                f"chirp fade must be within [0, duration/2 = {self.duration / 2}] s,"
+                f" got {self.fade!r}"
+            )
+
+    def signal(self, dt: float) -> np.ndarray:
+        """The chirp sampled every ``dt`` s, ``repeats`` times ``round(duration/dt)`` samples."""
+        _positive("dt", dt)
+        if self.f1_hz >= 0.5 / dt:
+            raise ParameterError(
+                f"chirp f1_hz ({self.f1_hz}) must be below the Nyquist frequency {0.5 / dt} Hz"
+            )
+        n = round(self.duration / dt)
+        t = np.arange(n) * dt
+        ratio = self.f1_hz / self.f0_hz
+        rate = math.log(ratio) / self.duration
+        phase = 2.0 * math.pi * self.f0_hz * (np.exp(rate * t) - 1.0) / rate
+        one = self.amplitude * np.sin(phase) * _fade_window(n, dt, self.fade)
+        return np.tile(one, self.repeats)
+
+
+def _fade_window(n: int, dt: float, fade: float) -> np.ndarray:
+    window = np.ones(n)
+    m = min(round(fade / dt), n // 2)
+    if m > 0:
+        ramp = 0.5 - 0.5 * np.cos(np.pi * np.arange(m) / m)
+        window[:m] = ramp
+        window[n - m :] = ramp[::-1]
+    return window
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueSteps:
+    """Torque steps for friction identification (Fig. 4): for each level ``+level`` for
+    ``hold`` s then ``-level`` for ``hold`` s (so the joint returns near its start), with
+    ``rest`` s of zero torque before each pair. Levels in N m, times in s.
+    """
+
+    levels: tuple[float, ...] = (3.0, 5.0, 8.0, 12.0, 16.0, 20.0)
+    hold: float = 2.0
+    rest: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not self.levels:
+            raise ParameterError("torque steps need at least one level")
+        for level in self.levels:
+            _positive("torque step level", level)
+        _positive("torque step hold", self.hold)
+        if self.rest < 0.0 or not math.isfinite(self.rest):
+            raise ParameterError(f"torque step rest must be >= 0 s, got {self.rest!r}")
+
+    def signal(self, dt: float) -> np.ndarray:
+        """The step sequence sampled every ``dt`` s, N m."""
+        _positive("dt", dt)
+        n_hold, n_rest = round(self.hold / dt), round(self.rest / dt)
+        parts = []
+        for level in self.levels:
+            parts += [np.zeros(n_rest), np.full(n_hold, level), np.full(n_hold, -level)]
+        parts.append(np.zeros(n_rest))
+        return np.concatenate(parts)
+
+    def windows(self, dt: float, settle: float = 0.5) -> list[tuple[int, int, float]]:
+        """``(start, stop, level)`` sample ranges of each hold after ``settle`` of its ``hold``."""
+        n_hold, n_rest = round(self.hold / dt), round(self.rest / dt)
+        skip = round(settle * self.hold / dt)
+        out = []
+        k = 0
+        for level in self.levels:
+            k += n_rest
+            out.append((k + skip, k + n_hold, level))
+            k += n_hold
+            out.append((k + skip, k + n_hold, -level))
+            k += n_hold
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class SafetyBounds:
+    """Limits enforced every cycle: ``|tau_d| <= max_torque`` (N m, clamped);
+    ``|theta_m - theta_0| <= max_position`` (rad) and ``|omega_m| <= max_velocity`` (rad/s)
+    else the excitation stops.
+    """
+
+    max_position: float = 0.6
+    max_velocity: float = 2.0
+    max_torque: float = 40.0
+
+    def __post_init__(self) -> None:
+        for name in ("max_position", "max_velocity", "max_torque"):
+            _positive(f"safety bound {name}", getattr(self, name))
+
+
+@dataclass(frozen=True, slots=True)
+class WeakPositionLoop:
+    """``-Kp (theta_m - theta_0) - Kd omega_m`` (N m/rad, N m s/rad) added in free space.
+
+    Defaults put the loop's closed-loop pole pair near 0.2 Hz for the paper's joint, below a
+    chirp starting at 0.5 Hz. ``omega_m`` is a first-order filtered backward difference with
+    cutoff ``velocity_cutoff_hz``.
+    """
+
+    Kp: float = 10.0
+    Kd: float = 0.0
+    velocity_cutoff_hz: float = 20.0
+
+    def __post_init__(self) -> None:
+        _positive("weak loop Kp", self.Kp)
+        if self.Kd < 0.0 or not math.isfinite(self.Kd):
+            raise ParameterError(f"weak loop Kd must be >= 0, got {self.Kd!r}")
+        _positive("weak loop velocity_cutoff_hz", self.velocity_cutoff_hz)
+
+
+@dataclass
+class ExperimentResult:
+    """What :func:`run_experiment` recorded.
+
+    Attributes:
+        columns: ``t, tau_d, theta_m, tau_J, tau_exc`` arrays (:mod:`lbrtrack.recording`).
+        completed: True if the whole excitation ran; False if a safety bound stopped it.
+        reason: why it stopped early ("" when completed).
+    """
+
+    columns: dict[str, np.ndarray]
+    completed: bool
+    reason: str = ""
+    metadata: dict[str, str] = field(default_factory=dict)
+
+
+def run_experiment(
+    connection: RobotConnection,
+    excitation: np.ndarray,
+    bounds: SafetyBounds | None = None,
+    loop: WeakPositionLoop | None = None,
+    t0: float = 0.0,
+) -> ExperimentResult:
+    """Play ``excitation`` (N m per cycle) on ``connection`` and record the log.
+
+    After a safety stop the command ramps from its last value to the weak loop's holding
+    torque (or zero) over 0.2 s, and recording ends there.
+    """
+    bounds = bounds or SafetyBounds()
+    dt = float(connection.dt)
+    exc = [float(v) for v in np.asarray(excitation, dtype=float).ravel()]
+    n_ramp = max(1, round(0.2 / dt))
+    buf = LogBuffer(len(exc) + n_ramp, extra=("tau_exc",))
+    theta0, _ = connection.measure()
+    theta_prev = theta0
+    omega = 0.0
+    kp, kd = (loop.Kp, loop.Kd) if loop is not None else (0.0, 0.0)
+    cutoff = loop.velocity_cutoff_hz if loop is not None else WeakPositionLoop().velocity_cutoff_hz
+    alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+    limit = bounds.max_torque
+    reason = ""
+    tau = 0.0
+    k = 0
+    for k, ref in enumerate(exc):
+        theta, tau_j = connection.measure()
+        omega += alpha * ((theta - theta_prev) / dt - omega)
+        theta_prev = theta
+        if abs(theta - theta0) > bounds.max_position:
+            reason = (
+                f"position {theta - theta0:+.3f} rad from start exceeds"
+                f" {bounds.max_position} rad at t = {t0 + k * dt:.3f} s"
+            )
+            break
+        if abs(omega) > bounds.max_velocity:
+            reason = (
+                f"velocity {omega:+.3f} rad/s exceeds {bounds.max_velocity} rad/s"
+                f" at t = {t0 + k * dt:.3f} s"
+            )
+            break
+        tau = ref - kp * (theta - theta0) - kd * omega
+        tau = limit if tau > limit else (-limit if tau < -limit else tau)
+        buf.record(t0 + k * dt, tau, theta, tau_j, ref)
+        connection.command(tau)
+    if reason:
+        start = tau
+        for i in range(1, n_ramp + 1):
+            theta, tau_j = connection.measure()
+            hold = -kp * (theta - theta0)
+            hold = limit if hold > limit else (-limit if hold < -limit else hold)
+            w = i / n_ramp
+            cmd = (1.0 - w) * start + w * hold
+            buf.record(t0 + (k + i - 1) * dt, cmd, theta, tau_j, 0.0)
+            connection.command(cmd)
+    return ExperimentResult(columns=buf.columns(), completed=not reason, reason=reason)
