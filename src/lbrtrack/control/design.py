@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lbrtrack.control.analysis import check_cutoff, closed_loop_polynomial
 from lbrtrack.control.gains import FSFGains
 from lbrtrack.control.plants import LoopPlant, PlantModel, as_plant_model, loop_plant
 from lbrtrack.errors import DesignError
@@ -126,13 +127,17 @@ def _check_conjugates(poles: list[complex]) -> None:
         unmatched.pop(partner)
 
 
-def characteristic_polynomial(plant: LoopPlant, gains: FSFGains) -> np.ndarray:
-    """``den + (Cp + Cd s) n_theta + (Ct - Cu s) n_tau`` (ideal derivatives), descending powers."""
-    p = np.polyadd(plant.den, np.polymul([gains.Cd, gains.Cp], plant.n_theta))
-    return np.polyadd(p, np.polymul([-gains.Cu, gains.Ct], plant.n_tau))
+def characteristic_polynomial(
+    plant: LoopPlant, gains: FSFGains, derivative_cutoff_hz: float | None = None
+) -> np.ndarray:
+    """Closed-loop characteristic polynomial (descending powers); ideal derivatives by default.
+
+    Same as :func:`lbrtrack.control.analysis.closed_loop_polynomial`, whose default differs.
+    """
+    return closed_loop_polynomial(plant, gains, derivative_cutoff_hz)
 
 
-def _padded(poly: np.ndarray, n: int = FSF_ORDER + 1) -> np.ndarray:
+def _padded(poly: np.ndarray, n: int) -> np.ndarray:
     poly = np.atleast_1d(np.asarray(poly, dtype=float))
     return np.concatenate([np.zeros(n - len(poly)), poly])
 
@@ -144,17 +149,25 @@ class FSFDesign:
     Attributes:
         gains: the FSF gains (eq. 14, signs of :mod:`lbrtrack.control.gains`).
         model, env: the plant the poles were placed on.
+        derivative_cutoff_hz: None (ideal derivatives, as the paper) or the filter the design
+            accounted for.
         target_poles: requested closed-loop poles, rad/s.
-        achieved_poles: roots of the resulting characteristic polynomial, rad/s.
+        achieved_poles: roots of the resulting characteristic polynomial, rad/s (4, or 5 with
+            the filter: the targets and :attr:`extra_pole`).
+        extra_pole: with a derivative filter, the fifth closed-loop pole, rad/s; else None.
         characteristic: the closed-loop characteristic polynomial (descending powers).
-        feedthrough_ratio: ``a4 / (Jc Jl) = 1 + L(inf)``, dimensionless (1 for ``paper``).
+        feedthrough_ratio: leading coefficient of ``characteristic`` over that of the open-loop
+            ``den`` (times ``s + wf`` when filtered); with ideal derivatives on ``table1`` it is
+            ``1 + L(inf)``, the high-frequency return difference; otherwise 1.
     """
 
     gains: FSFGains
     model: PlantModel
     env: Environment
+    derivative_cutoff_hz: float | None
     target_poles: np.ndarray
     achieved_poles: np.ndarray
+    extra_pole: float | None
     characteristic: np.ndarray
     feedthrough_ratio: float
 
@@ -165,28 +178,19 @@ def design_fsf(
     *,
     model: PlantModel | str = PlantModel.TABLE1,
     env: Environment | str = Environment.FREE,
+    derivative_cutoff_hz: float | None = None,
 ) -> FSFDesign:
-    """Place the four closed-loop poles of the FSF loop (eq. 14) exactly; see the module doc."""
+    """Place the four closed-loop poles of the FSF loop (eq. 14) exactly; see the module doc.
+
+    With ``derivative_cutoff_hz`` (Hz) the design accounts for the first-order derivative
+    filter ``wf s/(s + wf)`` on both rates: the closed loop is then 5th order, the four
+    requested poles are placed exactly and the fifth (:attr:`FSFDesign.extra_pole`) falls where
+    the linear system puts it (refused if it is not in the left half plane).
+    """
     model = as_plant_model(model)
     targets = poles_hz_to_s(poles_hz)
+    wf_hz = check_cutoff(derivative_cutoff_hz)
     plant = loop_plant(params, model, env)
-    monic = np.real(np.poly(targets))
-    # Frequency scaling s = w0 sigma keeps the 5x5 system well conditioned.
-    w0 = float(np.exp(np.mean(np.log(np.abs(targets)))))
-    powers = w0 ** np.arange(FSF_ORDER, -1, -1, dtype=float)
-    shift = np.array([1.0, 0.0])
-    columns = [
-        _padded(plant.n_theta),
-        _padded(np.polymul(shift, plant.n_theta)),
-        _padded(plant.n_tau),
-        _padded(-np.polymul(shift, plant.n_tau)),
-        -_padded(monic),
-    ]
-    matrix = np.column_stack(columns) * powers[:, None]
-    rhs = -_padded(plant.den) * powers
-    col_scale = np.linalg.norm(matrix, axis=0)
-    row_scale = np.linalg.norm(matrix / col_scale, axis=1)
-    scaled = matrix / col_scale / row_scale[:, None]
     if model is PlantModel.TABLE1:
         zero = -params.K / params.bc
         near = [p for p in targets if abs(p - zero) <= 1e-6 * abs(zero)]
@@ -195,38 +199,77 @@ def design_fsf(
                 f"a requested pole ({near[0] / _TWO_PI:.6g} Hz) sits on the torque controller's"
                 f" zero -K/bc = {zero:.4g} rad/s, which feedback cannot move (singular design)"
             )
-    if np.linalg.cond(scaled) > 1e12:
+    monic = np.real(np.poly(targets))
+    shift = np.array([1.0, 0.0])
+    n_th, n_ta = plant.n_theta, plant.n_tau
+    if wf_hz is None:
+        rows = FSF_ORDER + 1
+        gain_polys = [n_th, np.polymul(shift, n_th), n_ta, -np.polymul(shift, n_ta)]
+        base = plant.den
+        factor_polys = [monic]  # P = a4 M
+    else:
+        wf = _TWO_PI * wf_hz
+        lag = np.array([1.0, wf])
+        rows = FSF_ORDER + 2
+        gain_polys = [
+            np.polymul(lag, n_th),
+            wf * np.polymul(shift, n_th),
+            np.polymul(lag, n_ta),
+            -wf * np.polymul(shift, n_ta),
+        ]
+        base = np.polymul(lag, plant.den)
+        factor_polys = [np.polymul(shift, monic), monic]  # P = (alpha s + beta) M
+    # Frequency scaling s = w0 sigma keeps the linear system well conditioned.
+    w0 = float(np.exp(np.mean(np.log(np.abs(targets)))))
+    powers = w0 ** np.arange(rows - 1, -1, -1, dtype=float)
+    columns = [_padded(p, rows) for p in gain_polys] + [-_padded(p, rows) for p in factor_polys]
+    matrix = np.column_stack(columns) * powers[:, None]
+    rhs = -_padded(base, rows) * powers
+    col_scale = np.linalg.norm(matrix, axis=0)
+    row_scale = np.linalg.norm(matrix / col_scale, axis=1)
+    scaled = matrix / col_scale / row_scale[:, None]
+    cond = np.linalg.cond(scaled)
+    if not cond < 1e12:
         raise DesignError(
-            "pole placement is singular for these poles and this plant"
-            f" (condition number {np.linalg.cond(scaled):.3g})"
+            f"pole placement is singular for these poles and this plant (condition {cond:.3g})"
         )
     solution = np.linalg.solve(scaled, rhs / row_scale) / col_scale
-    Cp, Cd, Ct, Cu, a4 = (float(x) for x in solution)
-    ratio = a4 / plant.den[0]
+    Cp, Cd, Ct, Cu = (float(x) for x in solution[:4])
+    factor = solution[4:]
+    ratio = float(factor[0] / base[0])
     if not ratio > MIN_FEEDTHROUGH_RATIO:
         raise DesignError(
             f"these poles need a high-frequency return difference 1 + L(inf) = {ratio:.3g} <= 0:"
             " the leading coefficient of the characteristic polynomial would vanish or change"
             " sign (an infinitely fast or unstable pole once the derivatives are filtered)"
         )
+    extra = None
+    if wf_hz is not None:
+        extra = float(-factor[1] / factor[0])
+        if not extra < 0.0:
+            raise DesignError(
+                f"with the {wf_hz:g} Hz derivative filter these poles leave the fifth closed-loop"
+                f" pole at s = {extra:.4g} rad/s, not in the left half plane"
+            )
     gains = FSFGains(Cp=Cp, Cd=Cd, Ct=Ct, Cu=Cu)
-    char = characteristic_polynomial(plant, gains)
-    char = _padded(char)
-    residual = np.max(np.abs((char - a4 * monic) * powers)) / np.max(np.abs(a4 * monic * powers))
+    char = _padded(characteristic_polynomial(plant, gains, wf_hz), rows)
+    wanted = _padded(np.polymul(factor, monic), rows)
+    residual = np.max(np.abs((char - wanted) * powers)) / np.max(np.abs(wanted * powers))
     if not residual < 1e-8:
         raise DesignError(
             f"pole placement is numerically ill-conditioned (residual {residual:.3g});"
             " requested poles are too far from the plant's own time scales"
         )
-    achieved = np.roots(char)
     return FSFDesign(
         gains=gains,
         model=model,
         env=plant.env,
+        derivative_cutoff_hz=wf_hz,
         target_poles=targets,
-        achieved_poles=achieved,
+        achieved_poles=np.roots(char),
+        extra_pole=extra,
         characteristic=char,
-        feedthrough_ratio=float(ratio),
+        feedthrough_ratio=ratio,
     )
 
 
@@ -235,11 +278,15 @@ def place_fsf_poles(
     poles_hz: Sequence[float | complex],
     *,
     model: PlantModel | str = PlantModel.TABLE1,
+    derivative_cutoff_hz: float | None = None,
 ) -> FSFGains:
     """FSF gains (eq. 14) placing the four closed-loop poles ``poles_hz`` of the free joint.
 
     ``model="table1"`` (default) is exact for the identified plant of Table I; ``"paper"``
-    reproduces the published gains (Sec. V.C; see ``docs/design.md``). Pole input form and
-    refusals: see the module docstring.
+    reproduces the published gains (Sec. V.C; see ``docs/design.md``). With
+    ``derivative_cutoff_hz`` the placement accounts for the derivative filter (see
+    :func:`design_fsf`). Pole input form and refusals: see the module docstring.
     """
-    return design_fsf(params, poles_hz, model=model).gains
+    return design_fsf(
+        params, poles_hz, model=model, derivative_cutoff_hz=derivative_cutoff_hz
+    ).gains
