@@ -1,0 +1,133 @@
+"""Immutable configuration of the robot emulator (:class:`EmulatorConfig`).
+
+Network: the emulator binds ``bind_host:port`` (the FRI port, default 30200; 0 = an ephemeral
+port for tests) and sends every monitoring message *from* that socket to
+``client_host:client_port`` (``client_port`` defaults to ``port``, the vendor's convention: the
+client binds the same port number). Replies are accepted only from that client address unless
+``accept_any_sender``.
+
+Robot program: with ``auto_command`` a motion with an FRI overlay is queued after
+``command_delay_cycles`` cycles in MONITORING_READY, runs ``motion_cycles`` cycles of
+COMMANDING_ACTIVE (None = until the emulator stops) and is queued again afterwards only when
+``rearm`` (also after a safety stop).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from lbrtrack.emulator.faults import FaultConfig
+from lbrtrack.emulator.quality import QualityThresholds
+from lbrtrack.emulator.robot import ArmConfig, default_joint_configs
+from lbrtrack.emulator.session import SessionPolicy
+from lbrtrack.errors import ParameterError
+from lbrtrack.fri.schema import FriVersion
+
+#: Send periods a KUKA controller offers, ms.
+SEND_PERIODS_MS = (1, 2, 5, 10)
+CLOCKS = ("realtime", "lockstep")
+
+
+def _int(key: str, value: object, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ParameterError(f"EmulatorConfig: '{key}' must be an integer >= {low}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class EmulatorConfig:
+    """Everything an emulator run needs (see module docstring); times in s unless ``_ms``."""
+
+    port: int = 30200
+    bind_host: str = "0.0.0.0"
+    client_host: str = "127.0.0.1"
+    client_port: int | None = None
+    accept_any_sender: bool = False
+    fri_version: FriVersion | str = "1.15"
+    send_period_ms: int = 1
+    receive_multiplier: int = 1
+    clock: str = "realtime"
+    lockstep_timeout_s: float = 0.5
+    spin_s: float = 0.0
+    arm: ArmConfig = field(default_factory=ArmConfig)
+    quality: QualityThresholds = field(default_factory=QualityThresholds)
+    session: SessionPolicy = field(default_factory=SessionPolicy)
+    auto_command: bool = True
+    command_delay_cycles: int = 100
+    motion_cycles: int | None = None
+    rearm: bool = False
+    max_cycles: int | None = None
+    duration_s: float | None = None
+    faults: FaultConfig = field(default_factory=FaultConfig)
+    send_idle_on_stop: bool = True
+
+    def __post_init__(self) -> None:
+        _int("port", self.port, 0)
+        if self.port > 65535:
+            raise ParameterError(f"EmulatorConfig: 'port' must be <= 65535, got {self.port}")
+        if self.client_port is not None:
+            _int("client_port", self.client_port, 1)
+            if self.client_port > 65535:
+                raise ParameterError("EmulatorConfig: 'client_port' must be <= 65535")
+        elif self.port == 0:
+            raise ParameterError(
+                "EmulatorConfig: with an ephemeral 'port' (0) the 'client_port' must be given"
+            )
+        object.__setattr__(self, "fri_version", FriVersion.parse(self.fri_version))
+        if self.send_period_ms not in SEND_PERIODS_MS:
+            raise ParameterError(
+                f"EmulatorConfig: 'send_period_ms' must be one of {SEND_PERIODS_MS} ms, "
+                f"got {self.send_period_ms!r}"
+            )
+        _int("receive_multiplier", self.receive_multiplier, 1)
+        if self.clock not in CLOCKS:
+            raise ParameterError(
+                f"EmulatorConfig: 'clock' must be one of {CLOCKS}, got {self.clock!r}"
+            )
+        for key in ("lockstep_timeout_s",):
+            v = getattr(self, key)
+            if not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+                raise ParameterError(f"EmulatorConfig: '{key}' must be a finite number > 0 s")
+        if not isinstance(self.spin_s, int | float) or not 0.0 <= self.spin_s < self.period_s:
+            raise ParameterError("EmulatorConfig: 'spin_s' must be in [0, send period)")
+        _int("command_delay_cycles", self.command_delay_cycles, 0)
+        if self.motion_cycles is not None:
+            _int("motion_cycles", self.motion_cycles, 1)
+        if self.max_cycles is not None:
+            _int("max_cycles", self.max_cycles, 1)
+        if self.duration_s is not None and not (
+            isinstance(self.duration_s, int | float) and self.duration_s > 0
+        ):
+            raise ParameterError("EmulatorConfig: 'duration_s' must be > 0 s")
+        steps = self.period_s / self.arm.dt
+        if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+            raise ParameterError(
+                f"EmulatorConfig: the send period ({self.send_period_ms} ms) must be an integer"
+                f" multiple of the simulator's dt ({self.arm.dt:g} s)"
+            )
+
+    @property
+    def period_s(self) -> float:
+        """Send period, s."""
+        return self.send_period_ms * 1e-3
+
+    @property
+    def steps_per_period(self) -> int:
+        """Physics samples per send period."""
+        return round(self.period_s / self.arm.dt)
+
+    @property
+    def client_address(self) -> tuple[str, int]:
+        """Where monitoring messages go (host, port)."""
+        return self.client_host, self.client_port if self.client_port is not None else self.port
+
+    @property
+    def lockstep(self) -> bool:
+        """True with the lockstep clock."""
+        return self.clock == "lockstep"
+
+
+def arm_config(mode: str = "torque", nonideal_all: bool = False, **kwargs: object) -> ArmConfig:
+    """An :class:`ArmConfig` with the default joints (A1 = the paper's joint) in ``mode``."""
+    return ArmConfig(joints=default_joint_configs(nonideal_all=nonideal_all), mode=mode, **kwargs)  # type: ignore[arg-type]

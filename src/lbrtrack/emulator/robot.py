@@ -1,0 +1,273 @@
+"""The emulated LBR iiwa: seven simulated joints behind FRI, with command checks and a hold.
+
+Joints are :class:`lbrtrack.simulation.JointSimulator` objects (step 2; A1 is the paper's joint
+``PAPER_A1`` with the paper's non-idealities, see :func:`default_joint_configs`). The physics
+runs at the simulator's ``dt`` (1 ms by default) and advances ``steps_per_period`` samples per
+FRI send period, so a 5 ms send period still runs the robot's own control at 1 kHz.
+
+Modes (the client command mode the robot program asks for):
+
+- ``torque``: in COMMANDING_ACTIVE the commanded ``jointTorque`` is the simulator's ``tau_d``.
+- ``position``: in COMMANDING_ACTIVE the commanded ``jointPosition`` goes through the
+  simulator's built-in position mode (interpolator + stiff position loop, ``step_position``).
+
+**Hold** (every state but COMMANDING_ACTIVE, and after a safety stop): the arm stays where it
+is. In position mode the built-in position loop holds the interpolator's last target. In torque
+mode the robot's own hold controller acts through the same torque interface (the simulator's
+interpolator cannot be entered bumplessly after torque steps): ``tau = Kh (theta_hold -
+theta_m) - Dh omega_m`` on the motor, with the paper's PD gains (eq. 11: 2000 N m/rad,
+140 N m s/rad) as defaults, evaluated every physics sample.
+
+**Command checks** (COMMANDING_WAIT and _ACTIVE; reasons in :data:`REJECT_REASONS`): the decoder
+has already guaranteed seven finite values per joint field. Torque mode needs ``jointPosition``
+and ``jointTorque`` in every command, the joint position within ``max_position_offset`` of the
+measured one and each torque within the joint's limit; position mode needs ``jointPosition``
+within the joint limits and within ``max_position_offset`` of the measured position (a larger
+jump in one cycle is not a trajectory). Limits default to the LBR iiwa 7 R800 data sheet.
+
+Real-time path: :meth:`EmulatedArm.check`, :meth:`command`, :meth:`advance` work on floats and
+preallocated seven-lists only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from lbrtrack.errors import ParameterError
+from lbrtrack.model.params import PAPER_A1
+from lbrtrack.simulation import JointSimConfig, JointSimulator, NonIdealities
+
+N_JOINTS = 7
+#: Maximum joint torques of the LBR iiwa 7 R800, N m (data sheet).
+IIWA7_TORQUE_LIMITS = (176.0, 176.0, 110.0, 110.0, 110.0, 40.0, 40.0)
+#: Joint position limits of the LBR iiwa (A1..A7), rad (+-170, 120, 170, 120, 170, 120, 175 deg).
+IIWA_POSITION_LIMITS = tuple(math.radians(d) for d in (170, 120, 170, 120, 170, 120, 175))
+MODES = ("torque", "position")
+
+#: Reasons a well-formed command is rejected in COMMANDING_*.
+REJECT_REASONS = (
+    "missing_joint_position",
+    "missing_joint_torque",
+    "position_offset",
+    "position_limit",
+    "torque_limit",
+    "non_finite",
+)
+
+
+def default_joint_configs(
+    dt: float = 1e-3, nonideal_all: bool = False
+) -> tuple[JointSimConfig, ...]:
+    """Seven joint configurations: A1 the paper's joint with its non-idealities, A2-A7 linear.
+
+    No parameters of A2-A7 are published; they are copies of ``PAPER_A1`` with the
+    non-idealities off (cheap exact linear steps), or on when ``nonideal_all``.
+    """
+    a1 = JointSimConfig(params=PAPER_A1, nonideal=NonIdealities.paper(), dt=dt)
+    rest = JointSimConfig(
+        params=PAPER_A1,
+        nonideal=NonIdealities.paper() if nonideal_all else NonIdealities.off(),
+        dt=dt,
+    )
+    return (a1,) + (rest,) * (N_JOINTS - 1)
+
+
+def _seven(values: Sequence[float], name: str, positive: bool = False) -> tuple[float, ...]:
+    if len(values) != N_JOINTS:
+        raise ParameterError(f"ArmConfig: '{name}' needs {N_JOINTS} values, got {len(values)}")
+    out = []
+    for i, v in enumerate(values):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ParameterError(f"ArmConfig: '{name}'[{i}] must be a finite number, got {v!r}")
+        if positive and v <= 0.0:
+            raise ParameterError(f"ArmConfig: '{name}'[{i}] must be > 0, got {v!r}")
+        out.append(float(v))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class ArmConfig:
+    """The emulated arm (immutable). Angles rad, torques N m, gains N m/rad and N m s/rad."""
+
+    joints: tuple[JointSimConfig, ...] = field(default_factory=default_joint_configs)
+    mode: str = "torque"
+    initial_position: tuple[float, ...] = (0.0,) * N_JOINTS
+    torque_limits: tuple[float, ...] = IIWA7_TORQUE_LIMITS
+    position_limits: tuple[float, ...] = IIWA_POSITION_LIMITS
+    max_position_offset: float = 0.2
+    hold_stiffness: float = 2000.0
+    hold_damping: float = 140.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ParameterError(f"ArmConfig: 'mode' must be one of {MODES}, got {self.mode!r}")
+        joints = tuple(self.joints)
+        if len(joints) != N_JOINTS or not all(isinstance(j, JointSimConfig) for j in joints):
+            raise ParameterError(f"ArmConfig: 'joints' needs {N_JOINTS} JointSimConfig objects")
+        dts = {j.dt for j in joints}
+        if len(dts) != 1:
+            raise ParameterError(f"ArmConfig: every joint needs the same dt, got {sorted(dts)}")
+        object.__setattr__(self, "joints", joints)
+        object.__setattr__(
+            self, "initial_position", _seven(self.initial_position, "initial_position")
+        )
+        object.__setattr__(
+            self, "torque_limits", _seven(self.torque_limits, "torque_limits", positive=True)
+        )
+        object.__setattr__(
+            self, "position_limits", _seven(self.position_limits, "position_limits", positive=True)
+        )
+        for i, (q, lim) in enumerate(zip(self.initial_position, self.position_limits, strict=True)):
+            if abs(q) > lim:
+                raise ParameterError(
+                    f"ArmConfig: 'initial_position'[{i}] = {q:g} rad is beyond the limit {lim:g}"
+                )
+        for key in ("max_position_offset", "hold_stiffness", "hold_damping"):
+            v = getattr(self, key)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not math.isfinite(v)
+                or v <= 0
+            ):
+                raise ParameterError(f"ArmConfig: '{key}' must be a finite number > 0, got {v!r}")
+
+    @property
+    def dt(self) -> float:
+        """Physics sample period, s."""
+        return self.joints[0].dt
+
+
+class EmulatedArm:
+    """Mutable state of the emulated arm: simulators, command buffers, measured values.
+
+    Public seven-lists (updated in place, read them, do not replace them):
+    ``measured_position`` (sensed motor position, rad), ``measured_torque`` (sensed tau_J, N m),
+    ``commanded_position`` (rad), ``commanded_torque`` (N m), ``external_torque`` (N m, zero:
+    no estimator is emulated), ``ipo_position`` (rad, what ``ipoData.jointPosition`` reports).
+    """
+
+    def __init__(self, config: ArmConfig, steps_per_period: int) -> None:
+        if steps_per_period < 1:
+            raise ParameterError(
+                f"EmulatedArm: steps_per_period must be >= 1, got {steps_per_period}"
+            )
+        self.config = config
+        self.torque_mode = config.mode == "torque"
+        self.steps_per_period = steps_per_period
+        self.joints = [
+            JointSimulator(cfg, seed=config.seed * 101 + i) for i, cfg in enumerate(config.joints)
+        ]
+        for sim, q in zip(self.joints, config.initial_position, strict=True):
+            sim.reset(q)
+        self.measured_position = [0.0] * N_JOINTS
+        self.measured_torque = [0.0] * N_JOINTS
+        self.commanded_position = list(config.initial_position)
+        self.commanded_torque = [0.0] * N_JOINTS
+        self.external_torque = [0.0] * N_JOINTS
+        self.ipo_position = list(config.initial_position)
+        self._hold_target = list(config.initial_position)
+        self.holding = True
+        self._limits_tau = config.torque_limits
+        self._limits_q = config.position_limits
+        self._offset = config.max_position_offset
+        self._kh = config.hold_stiffness
+        self._dh = config.hold_damping
+        self._publish()
+
+    @property
+    def t(self) -> float:
+        """Simulated time, s."""
+        return self.joints[0].t
+
+    def _publish(self) -> None:
+        mp = self.measured_position
+        mt = self.measured_torque
+        for i, sim in enumerate(self.joints):
+            mp[i] = sim.theta_m
+            mt[i] = sim.tau_J
+        if self.torque_mode:
+            self.ipo_position[:] = mp
+
+    def check(
+        self, joint_position: list[float] | None, joint_torque: list[float] | None
+    ) -> str | None:
+        """The reason a COMMANDING_* command is inconsistent (see module docstring), or None."""
+        if joint_position is None:
+            return "missing_joint_position"
+        mp = self.measured_position
+        off = self._offset
+        isfinite = math.isfinite
+        if self.torque_mode:
+            if joint_torque is None:
+                return "missing_joint_torque"
+            lim = self._limits_tau
+            for i in range(N_JOINTS):
+                q = joint_position[i]
+                tau = joint_torque[i]
+                if not (isfinite(q) and isfinite(tau)):
+                    return "non_finite"
+                if abs(q - mp[i]) > off:
+                    return "position_offset"
+                if abs(tau) > lim[i]:
+                    return "torque_limit"
+            return None
+        lim = self._limits_q
+        for i in range(N_JOINTS):
+            q = joint_position[i]
+            if not isfinite(q):
+                return "non_finite"
+            if abs(q) > lim[i]:
+                return "position_limit"
+            if abs(q - mp[i]) > off:
+                return "position_offset"
+        return None
+
+    def command(self, joint_position: list[float], joint_torque: list[float] | None) -> None:
+        """Take a checked command; it acts from the next :meth:`advance` until replaced."""
+        self.commanded_position[:] = joint_position
+        if self.torque_mode and joint_torque is not None:
+            self.commanded_torque[:] = joint_torque
+        self.holding = False
+
+    def hold(self) -> None:
+        """Hold the arm where it is (safety stop, end of motion, monitoring)."""
+        if self.holding:
+            return
+        self.holding = True
+        if self.torque_mode:
+            for i, sim in enumerate(self.joints):
+                self._hold_target[i] = sim.true_theta_m
+                self.commanded_torque[i] = 0.0
+        else:
+            for i, sim in enumerate(self.joints):
+                self._hold_target[i] = sim.interpolated_position
+        self.commanded_position[:] = self._hold_target
+
+    def start_motion(self) -> None:
+        """A motion with an FRI overlay begins: its base (ipo) position is the current one."""
+        if not self.torque_mode:
+            self.ipo_position[:] = self._hold_target if self.holding else self.commanded_position
+
+    def advance(self) -> None:
+        """Advance the physics by one send period (``steps_per_period`` samples)."""
+        joints = self.joints
+        torque_mode = self.torque_mode
+        holding = self.holding
+        target = self._hold_target if holding else self.commanded_position
+        tau_cmd = self.commanded_torque
+        kh = self._kh
+        dh = self._dh
+        for _ in range(self.steps_per_period):
+            for i in range(N_JOINTS):
+                sim = joints[i]
+                if not torque_mode:
+                    sim.step_position(target[i])
+                elif holding:
+                    sim.step(kh * (target[i] - sim.true_theta_m) - dh * sim.true_omega_m)
+                else:
+                    sim.step(tau_cmd[i])
+        self._publish()

@@ -1,0 +1,191 @@
+"""Statistics the emulator keeps while it runs: counters and the response-time histogram.
+
+The response time of cycle ``k`` is measured by the emulator, from just after monitoring message
+``k`` left its socket to just after the command reflecting ``k`` was read from the socket
+(``time.perf_counter``). A reply is *late* when that is longer than the send period; a cycle
+whose reply never came is *lost*. Everything here is preallocated; recording is integer arithmetic.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+from lbrtrack.emulator.quality import ConnectionQuality
+from lbrtrack.emulator.session import SessionState, Transition
+
+
+class ResponseHistogram:
+    """Histogram of response times: fixed bins (default 1 us up to 20 ms) and an overflow bin."""
+
+    __slots__ = ("_bins", "_inv_width", "count", "max_s", "sum_s", "width_s")
+
+    def __init__(self, width_s: float = 1e-6, span_s: float = 20e-3) -> None:
+        self.width_s = width_s
+        self._inv_width = 1.0 / width_s
+        self._bins = [0] * (round(span_s / width_s) + 1)  # last bin: overflow
+        self.count = 0
+        self.sum_s = 0.0
+        self.max_s = 0.0
+
+    def record(self, seconds: float) -> None:
+        """Add one response time (s)."""
+        i = int(seconds * self._inv_width)
+        bins = self._bins
+        last = len(bins) - 1
+        if i > last:
+            i = last
+        elif i < 0:
+            i = 0
+        bins[i] += 1
+        self.count += 1
+        self.sum_s += seconds
+        if seconds > self.max_s:
+            self.max_s = seconds
+
+    def clear(self) -> None:
+        """Forget every sample."""
+        bins = self._bins
+        for i in range(len(bins)):
+            bins[i] = 0
+        self.count = 0
+        self.sum_s = 0.0
+        self.max_s = 0.0
+
+    @property
+    def mean_s(self) -> float:
+        """Mean response time, s (0 with no samples)."""
+        return self.sum_s / self.count if self.count else 0.0
+
+    def quantile(self, q: float) -> float:
+        """Upper edge of the bin holding quantile ``q`` (0..1), s; the max for the overflow bin."""
+        if self.count == 0:
+            return 0.0
+        target = q * self.count
+        seen = 0
+        bins = self._bins
+        for i, n in enumerate(bins):
+            seen += n
+            if seen >= target and n:
+                return self.max_s if i == len(bins) - 1 else min((i + 1) * self.width_s, self.max_s)
+        return self.max_s
+
+    def count_above(self, seconds: float) -> int:
+        """Samples longer than ``seconds`` (to bin resolution)."""
+        start = int(seconds * self._inv_width)
+        return sum(self._bins[start:]) if start >= 0 else self.count
+
+    def distribution(self, edges_s: tuple[float, ...]) -> list[tuple[float, float, int]]:
+        """Counts between consecutive ``edges_s`` (s) as ``(low, high, count)``; last high = inf."""
+        out: list[tuple[float, float, int]] = []
+        bounds = [*edges_s, float("inf")]
+        for low, high in itertools.pairwise(bounds):
+            n = self.count_above(low) - (self.count_above(high) if high != float("inf") else 0)
+            out.append((low, high, n))
+        return out
+
+
+class EmulatorStats:
+    """Counters of one emulator run (mutable; read them after :meth:`Emulator.stop`)."""
+
+    __slots__ = (
+        "commands_applied",
+        "cycles",
+        "faults",
+        "foreign_datagrams",
+        "late_replies",
+        "lost_cycles",
+        "malformed",
+        "monitoring_sent",
+        "quality_cycles",
+        "received",
+        "rejected",
+        "rejected_reasons",
+        "replies_on_time",
+        "response",
+        "restarts",
+        "safety_stops",
+        "send_errors",
+        "stale",
+        "state_cycles",
+        "transitions",
+    )
+
+    def __init__(self) -> None:
+        self.cycles = 0
+        self.monitoring_sent = 0
+        self.send_errors = 0
+        self.received = 0
+        self.foreign_datagrams = 0
+        self.malformed = 0
+        self.rejected = 0
+        self.rejected_reasons: dict[str, int] = {}
+        self.stale = 0
+        self.replies_on_time = 0
+        self.late_replies = 0
+        self.lost_cycles = 0
+        self.commands_applied = 0
+        self.safety_stops = 0
+        self.restarts = 0
+        self.faults: dict[str, int] = {}
+        self.quality_cycles = [0] * len(ConnectionQuality)
+        self.state_cycles = [0] * len(SessionState)
+        self.transitions: list[Transition] = []
+        self.response = ResponseHistogram()
+
+    def reject(self, reason: str) -> None:
+        """Count one rejected (well-formed but inconsistent) command under ``reason``."""
+        self.rejected += 1
+        self.rejected_reasons[reason] = self.rejected_reasons.get(reason, 0) + 1
+
+    @property
+    def late_fraction(self) -> float:
+        """Late or lost replies per cycle whose reply was due."""
+        due = self.replies_on_time + self.late_replies + self.lost_cycles
+        return (self.late_replies + self.lost_cycles) / due if due else 0.0
+
+    def as_dict(self, send_period_s: float | None = None) -> dict[str, Any]:
+        """Plain JSON-ready summary (times in s)."""
+        r = self.response
+        out: dict[str, Any] = {
+            "cycles": self.cycles,
+            "monitoring_sent": self.monitoring_sent,
+            "send_errors": self.send_errors,
+            "received": self.received,
+            "foreign_datagrams": self.foreign_datagrams,
+            "malformed": self.malformed,
+            "rejected": self.rejected,
+            "rejected_reasons": dict(self.rejected_reasons),
+            "stale": self.stale,
+            "replies_on_time": self.replies_on_time,
+            "late_replies": self.late_replies,
+            "lost_cycles": self.lost_cycles,
+            "late_fraction": self.late_fraction,
+            "commands_applied": self.commands_applied,
+            "safety_stops": self.safety_stops,
+            "restarts": self.restarts,
+            "faults": dict(self.faults),
+            "quality_cycles": {q.name: self.quality_cycles[q] for q in ConnectionQuality},
+            "state_cycles": {s.name: self.state_cycles[s] for s in SessionState},
+            "transitions": [
+                {
+                    "cycle": t.cycle,
+                    "from": t.old.name,
+                    "to": t.new.name,
+                    "reason": t.reason,
+                    "safety_stop": t.safety_stop,
+                }
+                for t in self.transitions
+            ],
+            "response_time": {
+                "count": r.count,
+                "mean_s": r.mean_s,
+                "p50_s": r.quantile(0.5),
+                "p99_s": r.quantile(0.99),
+                "p999_s": r.quantile(0.999),
+                "max_s": r.max_s,
+            },
+        }
+        if send_period_s is not None:
+            out["response_time"]["over_send_period"] = r.count_above(send_period_s)
+        return out
