@@ -4,7 +4,7 @@ Public API (the contract of ``/work/notes/simapi.md``; SI units throughout)::
 
     from lbrtrack.simulation import JointSimConfig, NonIdealities, JointSimulator, ArmSimulator
     cfg = JointSimConfig(params=PAPER_A1,                 # lbrtrack.model.JointParams
-                         nonideal=NonIdealities.paper(),  # or .off(); .only("ripple"); .without(..)
+                         nonideal=NonIdealities.paper(),  # or .off(); .paper().only("ripple")
                          environment="free",              # "free" | "fixed" (clamped: Ke, Jl_fixed)
                          added_inertia=0.0,               # kg m^2 (paper's validation: 3.09)
                          dt=1e-3,                         # s, sample period of step()

@@ -16,7 +16,7 @@ raises :class:`~lbrtrack.errors.ParameterError` naming the key. A configuration 
     preset = "paper"             # "paper" | "off": starting point for the tables below
 
     [simulation.ripple]          # any field of the dataclasses below; unknown keys are refused
-    amplitude = 1.5
+    amplitude = 4.0
     ...
 
 Sub-tables: ``ripple``, ``motor_friction``, ``link_friction``, ``slew``, ``sensors``,
@@ -96,7 +96,7 @@ class Ripple(_Validated):
     """
 
     enabled: bool = True
-    amplitude: float = 1.5  # N m
+    amplitude: float = 4.0  # N m
     period: float = HARMONIC_DRIVE_PERIOD  # rad of motor position
     phase: float = 0.0  # rad
 
@@ -121,9 +121,9 @@ class MotorFriction(_Validated):
 
     enabled: bool = True
     static: float = 10.0  # N m
-    coulomb: float = 8.0  # N m
-    stribeck_velocity: float = 0.02  # rad/s
-    compensation: float = 8.0  # N m
+    coulomb: float = 6.0  # N m
+    stribeck_velocity: float = 0.005  # rad/s
+    compensation: float = 6.0  # N m
     deadzone_velocity: float = 0.01  # rad/s
 
     _BOUNDS: ClassVar[_Bounds] = {
@@ -153,10 +153,10 @@ class LinkFriction(_Validated):
     """
 
     enabled: bool = True
-    static: float = 6.0  # N m
-    coulomb: float = 4.0  # N m
+    static: float = 3.0  # N m
+    coulomb: float = 2.0  # N m
     stribeck_velocity: float = 0.05  # rad/s
-    viscous: float = 12.0  # N m s/rad
+    viscous: float = 15.0  # N m s/rad
 
     _BOUNDS: ClassVar[_Bounds] = {
         "static": (0.0, False),
@@ -242,15 +242,17 @@ class PositionModeConfig(_Validated):
     Interpolator (per sample): ``y = (1 - reversal s) / (1 + smoothing s)^2`` applied to the
     commanded motor position; it smooths a velocity step, dips backwards first by the non-minimum
     phase zero ``reversal`` (s), and lags a constant-velocity command by ``2 smoothing + reversal``
-    seconds for as long as it moves. Position loop (every sub-step, on the true motor state):
-    ``tau_d = stiffness (y - theta_m) + damping (y' - omega_m) + integral_gain * int(y - theta_m)``.
+    seconds for as long as it moves. Position loop (continuous, exact per sub-step): the motor
+    torque ``stiffness (y - theta_m) + damping (y' - omega_m) + integral_gain int(y - theta_m)``
+    with friction compensated as in torque mode. Defaults: motor loop poles at 32 Hz (zeta 0.65)
+    and 1.7 Hz (integral); the link then rings at 8.7 Hz (zeta 0.04) against the spring.
     """
 
     smoothing: float = 0.0016  # s
     reversal: float = 0.0008  # s
-    stiffness: float = 30000.0  # N m/rad
-    damping: float = 600.0  # N m s/rad
-    integral_gain: float = 100000.0  # N m/(rad s)
+    stiffness: float = 200000.0  # N m/rad
+    damping: float = 1400.0  # N m s/rad
+    integral_gain: float = 2000000.0  # N m/(rad s)
 
     _BOUNDS: ClassVar[_Bounds] = {
         "smoothing": (0.0, True),

@@ -80,3 +80,65 @@ class LinearJoint:
         """``Ad`` row-major (16 floats) then ``Bd`` row-major (12 floats) as Python floats."""
         Ad, Bd = self.discretise(h)
         return tuple(float(v) for v in Ad.ravel()) + tuple(float(v) for v in Bd.ravel())
+
+
+@dataclass(frozen=True)
+class PositionLoopJoint:
+    """The joint under the built-in position mode's stiff motor loop (Sec. II), continuous.
+
+    In position mode the internal loop drives the motor torque directly (friction compensated as
+    in eq. 4) with a PID on motor position: states ``x = [theta_m, omega_m, theta_l, omega_l, z]``
+    (``z = int(theta_ref - theta_m) dt``, rad s), inputs ``u = [theta_ref, omega_ref, tau_nm,
+    tau_nl]``::
+
+        Jm omega_m' = kp (theta_ref - theta_m) + kd (omega_ref - omega_m) + ki z
+                      - K (theta_m - theta_l) + tau_nm
+        Jl omega_l' = K (theta_m - theta_l) - bl omega_l - Ke theta_l + tau_nl
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+
+    @classmethod
+    def build(
+        cls,
+        Jm: float,
+        K: float,
+        Jl: float,
+        bl: float,
+        Ke: float,
+        kp: float,
+        kd: float,
+        ki: float,
+    ) -> PositionLoopJoint:
+        """Assemble ``A`` (5x5) and ``B`` (5x4); gains in N m/rad, N m s/rad, N m/(rad s)."""
+        A = np.array(
+            [
+                [0.0, 1.0, 0.0, 0.0, 0.0],
+                [-(kp + K) / Jm, -kd / Jm, K / Jm, 0.0, ki / Jm],
+                [0.0, 0.0, 0.0, 1.0, 0.0],
+                [K / Jl, 0.0, -(K + Ke) / Jl, -bl / Jl, 0.0],
+                [-1.0, 0.0, 0.0, 0.0, 0.0],
+            ]
+        )
+        B = np.array(
+            [
+                [0.0, 0.0, 0.0, 0.0],
+                [kp / Jm, kd / Jm, 1.0 / Jm, 0.0],
+                [0.0, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0 / Jl],
+                [1.0, 0.0, 0.0, 0.0],
+            ]
+        )
+        return cls(A=A, B=B)
+
+    def discrete_coefficients(self, h: float) -> tuple[float, ...]:
+        """``Ad`` row-major (25 floats) then ``Bd`` row-major (20 floats), exact ZOH over ``h``."""
+        n, m = self.B.shape
+        M = np.zeros((n + m, n + m))
+        M[:n, :n] = self.A * h
+        M[:n, n:] = self.B * h
+        E = expm(M)
+        return tuple(float(v) for v in E[:n, :n].ravel()) + tuple(
+            float(v) for v in E[:n, n:].ravel()
+        )

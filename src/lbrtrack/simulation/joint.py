@@ -27,8 +27,9 @@ import random
 
 from lbrtrack.model.params import InternalTorqueGains
 from lbrtrack.simulation.config import JointSimConfig
-from lbrtrack.simulation.discrete import LinearJoint
+from lbrtrack.simulation.discrete import LinearJoint, PositionLoopJoint
 from lbrtrack.simulation.errors import SimulationInputError
+from lbrtrack.simulation.position_mode import Interpolator
 
 _INF = math.inf
 #: Below this |omega| (rad/s) a Karnopp-stopped body counts as sticking.
@@ -108,9 +109,16 @@ class JointSimulator:
 
     def _build_position_constants(self) -> None:
         pm = self.config.position_mode
-        dt = self.dt
-        self._ip_alpha = 1.0 - math.exp(-dt / pm.smoothing)
-        self._ip_rev = pm.reversal / pm.smoothing
+        lin = self.linear
+        self.interpolator = Interpolator(pm, self.dt)
+        self.position_loop = PositionLoopJoint.build(
+            lin.Jm, lin.K, lin.Jl, lin.bl, lin.Ke, pm.stiffness, pm.damping, pm.integral_gain
+        )
+        c = self.position_loop.discrete_coefficients(self.h)
+        self._coef_pos = c
+        b = c[25:]
+        # sensitivities of the sub-step-end velocities to held motor / link torques
+        self._pos_g = (b[6], b[15])
         self._pos_gains = (pm.stiffness, pm.damping, pm.integral_gain)
 
     def reset(self, theta: float = 0.0) -> None:
@@ -131,10 +139,7 @@ class JointSimulator:
         self._buf_theta = [theta] * n
         self._buf_tau = [self._offset] * n
         self._buf_i = 0
-        # position-mode state: interpolator filters, previous output, integral
-        self._ip1 = theta
-        self._ip2 = theta
-        self._ip_y = theta
+        self.interpolator.reset(theta)
         self._pos_int = 0.0
         self.tau_d_applied = 0.0
         self._publish()
@@ -185,7 +190,7 @@ class JointSimulator:
                 f"tau_ext={tau_ext!r}; state unchanged"
             )
         if self._dynamics_on:
-            self._advance(tau_d, tau_ext, False, 0.0, 0.0)
+            self._advance(tau_d, tau_ext)
         else:
             (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33,
              b00, _, b02, b10, _, b12, b20, _, b22, b30, _, b32) = self._coef_dt  # fmt: skip
@@ -233,10 +238,8 @@ class JointSimulator:
         self.theta_m = bt[i]
         self.tau_J = bq[i]
 
-    def _advance(self, tau_d: float, tau_ext: float, posmode: bool, y0: float, y1: float) -> None:
-        """Sub-stepped sample (module docstring). In position mode ``tau_d`` is ignored and the
-        internal position loop tracks the interpolator output ramping from ``y0`` to ``y1``.
-        """
+    def _advance(self, tau_d: float, tau_ext: float) -> None:
+        """One sub-stepped sample in torque mode (module docstring)."""
         (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33,
          b00, b01, b02, b10, b11, b12, b20, b21, b22, b30, b31, b32) = self._coef_h  # fmt: skip
         (r_on, r_amp, r_k, r_ph, mf_on, mf_s, mf_c, mf_iv, mf_comp, mf_dz, g_m,
@@ -253,23 +256,9 @@ class JointSimulator:
         tl = self._tl
         wl = self._wl
         te = self._te
-        n = self.substeps
-        if posmode:
-            kp_pos, kd_pos, ki_pos = self._pos_gains
-            yd = (y1 - y0) / self.dt
-            dy = (y1 - y0) / n
-            integ = self._pos_int
-            h = self.h
-            yk = y0
-        for _ in range(n):
+        for _ in range(self.substeps):
             defl = tm - tl
-            if posmode:
-                yk += dy
-                wm = (q + Kd * (te - K * defl)) * inv_jm
-                err = yk - tm
-                integ += err * h
-                te = kp_pos * err + kd_pos * (yd - wm) + ki_pos * integ
-            elif sl_on:
+            if sl_on:
                 d = tau_d - te
                 if d > sl_step:
                     te += sl_step
@@ -342,36 +331,94 @@ class JointSimulator:
         self._wl = wl
         self._te = te
         self.tau_d_applied = te
-        if posmode:
-            self._pos_int = integ
 
     # ------------------------------------------------------------------ position mode
     def step_position(self, theta_cmd: float, tau_ext: float = 0.0) -> None:
         """Advance one ``dt`` in the built-in position mode following ``theta_cmd`` (rad).
 
-        The interpolator (:class:`~lbrtrack.simulation.config.PositionModeConfig`) filters the
-        command once per sample; the stiff motor position loop runs every sub-step and feeds the
-        same internal torque controller and joint physics as :meth:`step`.
+        The interpolator (:mod:`lbrtrack.simulation.position_mode`) filters the command once per
+        sample; the stiff motor PID (:class:`~lbrtrack.simulation.discrete.PositionLoopJoint`,
+        exact ZOH per sub-step) tracks its output, ramped linearly over the sub-steps, with the
+        same ripple, friction and sensors as :meth:`step`. ``tau_d_applied`` then holds the
+        position loop's motor torque (N m).
         """
         if not (-_INF < theta_cmd < _INF) or not (-_INF < tau_ext < _INF):
             raise SimulationInputError(
                 f"step_position: theta_cmd and tau_ext must be finite, got theta_cmd="
                 f"{theta_cmd!r}, tau_ext={tau_ext!r}; state unchanged"
             )
-        a = self._ip_alpha
-        x1 = self._ip1 + a * (theta_cmd - self._ip1)
-        x2 = self._ip2 + a * (x1 - self._ip2)
-        self._ip1 = x1
-        self._ip2 = x2
-        y = x2 - self._ip_rev * (x1 - x2)
-        y0 = self._ip_y
-        self._ip_y = y
-        self._advance(0.0, tau_ext, True, y0, y)
+        y0 = self.interpolator.output
+        y1 = self.interpolator.update(theta_cmd)
+        self._advance_position(y0, y1, tau_ext)
         self._k += 1
         self.t = self._k * self.dt
         self._publish()
 
+    def _advance_position(self, y0: float, y1: float, tau_ext: float) -> None:
+        c = self._coef_pos
+        a, b = c[:25], c[25:]
+        (r_on, r_amp, r_k, r_ph, mf_on, mf_s, mf_c, mf_iv, mf_comp, mf_dz, _,
+         lf_on, lf_s, lf_c, lf_iv, lf_visc, _, _, _, _, _, _, _) = self._nl  # fmt: skip
+        g_m, g_l = self._pos_g
+        kp, kd, ki = self._pos_gains
+        lin = self.linear
+        n = self.substeps
+        x = [self._tm, self.true_omega_m, self._tl, self._wl, self._pos_int]
+        yd = (y1 - y0) / self.dt
+        dy = (y1 - y0) / n
+        yk = y0
+        for _ in range(n):
+            yk += dy
+            wm, wl = x[1], x[3]
+            tnm = 0.0
+            tnl = tau_ext + lf_visc * wl
+            if r_on:
+                tnm += r_amp * math.sin(r_k * x[0] + r_ph)
+            if mf_on:
+                if wm > mf_dz:
+                    tnm += mf_comp
+                elif wm < -mf_dz:
+                    tnm -= mf_comp
+            u = (yk, yd, tnm, tnl)
+            x = [
+                sum(a[5 * i + j] * x[j] for j in range(5))
+                + sum(b[4 * i + j] * u[j] for j in range(4))
+                for i in range(5)
+            ]
+            if mf_on:
+                f = _karnopp(wm, x[1], g_m, mf_s, mf_c, mf_iv)
+                for i in range(5):
+                    x[i] += b[4 * i + 2] * f
+            if lf_on:
+                f = _karnopp(wl, x[3], g_l, lf_s, lf_c, lf_iv)
+                for i in range(5):
+                    x[i] += b[4 * i + 3] * f
+        tm, wm, tl, wl, z = x
+        self.tau_d_applied = kp * (yk - tm) + kd * (yd - wm) + ki * z
+        self._tm, self._tl, self._wl, self._pos_int = tm, tl, wl, z
+        # hand back to the torque-mode state with no command held: q = Jm omega_m + Kd tau_J
+        self._te = 0.0
+        self._q = lin.Jm * wm + lin.Kd * lin.K * (tm - tl)
+
     @property
     def interpolated_position(self) -> float:
         """The position-mode interpolator's latest output (motor position target), rad."""
-        return self._ip_y
+        return self.interpolator.output
+
+
+def _karnopp(w0: float, wp: float, g: float, fs: float, fc: float, iv: float) -> float:
+    """Friction torque for one sub-step (module docstring, step 4).
+
+    ``w0`` start velocity, ``wp`` predicted end velocity without friction, ``g`` the end
+    velocity per N m of held torque, ``fs``/``fc`` static/Coulomb friction, ``iv`` the inverse
+    Stribeck velocity.
+    """
+    if -_STICK_VELOCITY < w0 < _STICK_VELOCITY or w0 * wp <= 0.0:
+        f = -wp / g
+        return fs if f > fs else (-fs if f < -fs else f)
+    x = w0 * iv
+    fk = fc + (fs - fc) * math.exp(-x * x)
+    f = -fk if w0 > 0.0 else fk
+    if (wp + g * f) * w0 < 0.0:
+        f = -wp / g
+    return f
