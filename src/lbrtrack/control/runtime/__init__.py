@@ -1,0 +1,1 @@
+"""Run-time (1 kHz) controllers of Sec. V: description/state split, safety, limits."""

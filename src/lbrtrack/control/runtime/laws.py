@@ -1,0 +1,262 @@
+"""The tracking controllers of Sec. V (eq. 11-14) and a model-based extension.
+
+Each class only says how the desired motor/torque states and the feedforward follow from the
+desired link motion ``q = theta_l,des`` (derivatives ``q', q'', q''', q''''``); the feedback,
+filters, safety and limits are those of :class:`~.controller.TrackingController`.
+
+========================  ==================================================================
+controller                desired states and feedforward
+========================  ==================================================================
+``PDInertial`` (eq. 11)   theta_m,des = q, omega_m,des = q', tau_ff = Jl q''
+``PDStiffness`` (12-13)   tau_J,des = Jl q'' + bl q', theta_m,des = q + tau_J,des/K,
+                          omega_m,des = q' + tau_J_dot,des/K, tau_ff = Jl q''
+``FullStateFeedback``     as ``PDStiffness`` plus the torque states tau_J,des, tau_J_dot,des
+(eq. 14)                  fed back through Ct, Cu; tau_ff = Jl q'' (``feedforward="inertial"``)
+                          or 0 (``"none"``, eq. 14 as printed)
+``ModelBased``            tau_J,des = Jl q'' + f(q') with the nonlinear friction f of Fig. 4,
+                          theta_m,des = q + tau_J,des/K and its two derivatives, and the exact
+                          inverse of eq. 6: tau_ff = tau_J,des + Jc K/(bc s + K) theta_m,des''
+========================  ==================================================================
+
+Eq. 14 as printed has no feedforward term; with ``Cp`` near the PD's and no inertial
+feedforward the constant-acceleration error would be ~6x the PD's, contradicting "performance
+approximately equals the original PD" (Sec. V.C), so the default keeps the inertial feedforward
+of eq. 11-12 (``feedforward="none"`` gives the literal form).
+
+The model-based feedforward follows from eq. 6 with eq. 3 substituted:
+``Jc theta_m'' = (bc s + K)(tau_d - tau_J)/K``, i.e. ``tau_d = tau_J + Jc K/(bc s + K) theta_m''``:
+the commanded torque that makes the identified joint follow the desired states exactly. The
+first-order lag ``K/(bc s + K)`` (time constant bc/K, 3 ms for A1) is a filter state in the run
+state. The feedback (FSF gains) then only corrects model errors and disturbances.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from lbrtrack.control.gains import PAPER_PD, FSFGains, PDGains
+from lbrtrack.control.runtime.controller import ControllerState, TrackingController
+from lbrtrack.control.runtime.friction import LinkFriction
+from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.errors import ParameterError
+
+_exp = math.exp
+_tanh = math.tanh
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PDInertial(TrackingController):
+    """PD on motor position with inertial feedforward (eq. 11)."""
+
+    gains: PDGains = PAPER_PD
+    name = "pd"
+
+    def __post_init__(self) -> None:
+        TrackingController.__post_init__(self)
+        if not isinstance(self.gains, PDGains):
+            raise ParameterError(f"pd: 'gains' must be PDGains, got {self.gains!r}")
+        self._set_gains(self.gains.Cp, self.gains.Cd)
+
+    def _desired(self, state: ControllerState, ref: Reference) -> None:
+        state.theta_m_des = ref.pos
+        state.omega_m_des = ref.vel
+        state.tau_J_des = 0.0
+        state.tau_J_dot_des = 0.0
+        state.tau_ff = self.params.Jl * ref.acc
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PDStiffness(TrackingController):
+    """PD with the stiffness feedforward theta_m,des = theta_l,des + tau_J,des/K (eq. 12-13)."""
+
+    gains: PDGains = PAPER_PD
+    name = "pd-stiffness"
+
+    def __post_init__(self) -> None:
+        TrackingController.__post_init__(self)
+        if not isinstance(self.gains, PDGains):
+            raise ParameterError(f"pd-stiffness: 'gains' must be PDGains, got {self.gains!r}")
+        self._set_gains(self.gains.Cp, self.gains.Cd)
+
+    def _desired(self, state: ControllerState, ref: Reference) -> None:
+        p = self.params
+        tau = p.Jl * ref.acc + p.bl * ref.vel
+        tau_dot = p.Jl * ref.jerk + p.bl * ref.acc
+        state.tau_J_des = tau
+        state.tau_J_dot_des = tau_dot
+        state.theta_m_des = ref.pos + tau * self._inv_K
+        state.omega_m_des = ref.vel + tau_dot * self._inv_K
+        state.tau_ff = p.Jl * ref.acc
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FullStateFeedback(TrackingController):
+    """Full-state feedback of motor position/velocity and joint torque/rate (eq. 14).
+
+    ``feedforward``: ``"inertial"`` (default, tau_ff = Jl q'') or ``"none"`` (eq. 14 as printed).
+    ``label`` names the variant in reports (e.g. ``"fsf-aggressive"``).
+    """
+
+    gains: FSFGains
+    feedforward: str = "inertial"
+    label: str = "fsf"
+    _ff_gain: float = field(init=False, repr=False, default=0.0)
+
+    @property
+    def name(self) -> str:  # type: ignore[override]
+        return self.label
+
+    def __post_init__(self) -> None:
+        TrackingController.__post_init__(self)
+        if not isinstance(self.gains, FSFGains):
+            raise ParameterError(f"{self.label}: 'gains' must be FSFGains, got {self.gains!r}")
+        if self.feedforward not in ("inertial", "none"):
+            raise ParameterError(
+                f"{self.label}: 'feedforward' must be 'inertial' or 'none', got {self.feedforward!r}"
+            )
+        g = self.gains
+        self._set_gains(g.Cp, g.Cd, g.Ct, g.Cu)
+        object.__setattr__(
+            self, "_ff_gain", self.params.Jl if self.feedforward == "inertial" else 0.0
+        )
+
+    def _desired(self, state: ControllerState, ref: Reference) -> None:
+        p = self.params
+        tau = p.Jl * ref.acc + p.bl * ref.vel
+        tau_dot = p.Jl * ref.jerk + p.bl * ref.acc
+        state.tau_J_des = tau
+        state.tau_J_dot_des = tau_dot
+        state.theta_m_des = ref.pos + tau * self._inv_K
+        state.omega_m_des = ref.vel + tau_dot * self._inv_K
+        state.tau_ff = self._ff_gain * ref.acc
+
+    def describe(self) -> dict[str, object]:
+        out = TrackingController.describe(self)
+        out["feedforward"] = self.feedforward
+        return out
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ModelBased(TrackingController):
+    """Feedforward through the inverse of the identified joint, FSF feedback on the errors.
+
+    ``friction`` is the nonlinear link friction (default: the linear ``bl`` of ``params``).
+    ``measurement_delay`` (whole samples) is the known transport delay of the sensed signals
+    (FRI): the feedback compares the measurements with the desired states of that many cycles
+    ago (a ring buffer in the run state), while the feedforward acts now. The ``*_des`` fields
+    of the run state are therefore the delayed desired states.
+    """
+
+    gains: FSFGains
+    friction: LinkFriction | None = None
+    measurement_delay: int = 0
+    _fc: float = field(init=False, repr=False, default=0.0)
+    _fd: float = field(init=False, repr=False, default=0.0)
+    _inv_vs2: float = field(init=False, repr=False, default=0.0)
+    _inv_eps: float = field(init=False, repr=False, default=0.0)
+    _bv: float = field(init=False, repr=False, default=0.0)
+    _beta: float = field(init=False, repr=False, default=0.0)
+
+    name = "model-based"
+
+    def __post_init__(self) -> None:
+        TrackingController.__post_init__(self)
+        if not isinstance(self.gains, FSFGains):
+            raise ParameterError(f"model-based: 'gains' must be FSFGains, got {self.gains!r}")
+        fr = self.friction
+        if fr is None:
+            fr = LinkFriction.viscous_only(self.params.bl)
+            object.__setattr__(self, "friction", fr)
+        if not isinstance(fr, LinkFriction):
+            raise ParameterError(f"model-based: 'friction' must be LinkFriction, got {fr!r}")
+        g = self.gains
+        self._set_gains(g.Cp, g.Cd, g.Ct, g.Cu)
+        object.__setattr__(self, "_fc", fr.coulomb)
+        object.__setattr__(self, "_fd", fr.static - fr.coulomb)
+        object.__setattr__(self, "_inv_vs2", 1.0 / fr.stribeck_velocity**2)
+        object.__setattr__(self, "_inv_eps", 1.0 / fr.smoothing)
+        object.__setattr__(self, "_bv", fr.viscous)
+        p = self.params
+        object.__setattr__(self, "_beta", 1.0 - math.exp(-p.K / p.bc * self.dt))
+        d = self.measurement_delay
+        if isinstance(d, bool) or not isinstance(d, int) or not 0 <= d <= 100:
+            raise ParameterError(
+                f"model-based: 'measurement_delay' must be an integer in [0, 100], got {d!r}"
+            )
+
+    def new_state(self) -> ControllerState:
+        """A fresh run state with the desired-state ring buffer of ``measurement_delay`` cycles."""
+        state = ControllerState()
+        state.history = [[0.0] * (self.measurement_delay + 1) for _ in range(4)]
+        return state
+
+    def _desired(self, state: ControllerState, ref: Reference) -> None:
+        p = self.params
+        v = ref.vel
+        a = ref.acc
+        j = ref.jerk
+        # friction f(v) = g(v) h(v) + bv v and its first two derivatives (see .friction)
+        ivs2 = self._inv_vs2
+        ie = self._inv_eps
+        de = self._fd * _exp(-v * v * ivs2)
+        g = self._fc + de
+        g1 = -2.0 * v * ivs2 * de
+        g2 = de * (4.0 * v * v * ivs2 * ivs2 - 2.0 * ivs2)
+        h = _tanh(v * ie)
+        h1 = (1.0 - h * h) * ie
+        h2 = -2.0 * h * h1 * ie
+        f1 = g1 * h + g * h1 + self._bv
+        f2 = g2 * h + 2.0 * g1 * h1 + g * h2
+        tau = p.Jl * a + g * h + self._bv * v
+        tau_dot = p.Jl * j + f1 * a
+        tau_ddot = p.Jl * ref.snap + f2 * a * a + f1 * j
+        ik = self._inv_K
+        hist = state.history
+        if hist is None or self.measurement_delay == 0:
+            state.tau_J_des = tau
+            state.tau_J_dot_des = tau_dot
+            state.theta_m_des = ref.pos + tau * ik
+            state.omega_m_des = v + tau_dot * ik
+        else:
+            h_theta, h_omega, h_tau, h_tau_dot = hist
+            i = state.history_index
+            n = len(h_theta)
+            if state.steps <= 1:  # first cycle: fill the buffer with the present desired states
+                for k in range(n):
+                    h_theta[k] = ref.pos + tau * ik
+                    h_omega[k] = v + tau_dot * ik
+                    h_tau[k] = tau
+                    h_tau_dot[k] = tau_dot
+            h_theta[i] = ref.pos + tau * ik
+            h_omega[i] = v + tau_dot * ik
+            h_tau[i] = tau
+            h_tau_dot[i] = tau_dot
+            i += 1
+            if i == n:
+                i = 0
+            state.history_index = i
+            state.theta_m_des = h_theta[i]
+            state.omega_m_des = h_omega[i]
+            state.tau_J_des = h_tau[i]
+            state.tau_J_dot_des = h_tau_dot[i]
+        target = p.Jc * (a + tau_ddot * ik)
+        if state.ff_primed:
+            state.ff_state += self._beta * (target - state.ff_state)
+        else:
+            state.ff_state = target
+            state.ff_primed = True
+        state.tau_ff = tau + state.ff_state
+
+    def describe(self) -> dict[str, object]:
+        out = TrackingController.describe(self)
+        fr = self.friction
+        assert fr is not None
+        out["friction"] = {
+            "coulomb": fr.coulomb,
+            "static": fr.static,
+            "stribeck_velocity": fr.stribeck_velocity,
+            "viscous": fr.viscous,
+            "smoothing": fr.smoothing,
+        }
+        return out

@@ -1,0 +1,260 @@
+"""The tracking experiment of Sec. V: each controller on the simulated joint, one trajectory.
+
+For every controller the simulator (:mod:`lbrtrack.simulation`, non-idealities as configured)
+is reset at the trajectory's start, and each 1 kHz cycle does
+
+    ref   <- trajectory at t            (in place)
+    tau_d <- controller.step(state, t, sim.theta_m, sim.tau_J, ref)   (sensed signals)
+    sim.step(tau_d)
+
+``position-mode`` instead sends theta_l,des as the motor-position command to the simulator's
+built-in position mode (interpolator + stiff loop), as a user of FRI's position mode would.
+The link error is measured externally (:class:`~.tracker.OpticalTracker` on the true link angle).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lbrtrack.control.runtime.controller import TrackingController
+from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
+from lbrtrack.control.runtime.friction import LinkFriction
+from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.errors import ParameterError
+from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, TrackingMetrics, tracking_metrics
+from lbrtrack.experiments.tracker import OpticalTracker
+from lbrtrack.simulation import JointSimConfig, JointSimulator
+from lbrtrack.trajectories import AccelSquareWave, Trajectory
+
+#: The built-in position mode's name in the experiment.
+POSITION_MODE = "position-mode"
+
+#: Every name :func:`run_tracking` accepts, in report order.
+EXPERIMENT_CONTROLLERS = (*CONTROLLER_NAMES, POSITION_MODE)
+
+
+def friction_from_simulation(config: JointSimConfig, smoothing: float = 0.01) -> LinkFriction:
+    """The link-friction feedforward model matching the simulator's nonlinear friction.
+
+    Stands in for the identified friction (step 3) when the controllers run on the simulator:
+    the same Stribeck/Coulomb/viscous curve, regularised over ``smoothing`` rad/s; with the
+    simulator's nonlinear friction off, the linear ``bl``.
+    """
+    lf = config.nonideal.link_friction
+    if not lf.enabled:
+        return LinkFriction.viscous_only(config.params.bl)
+    return LinkFriction(
+        coulomb=lf.coulomb,
+        static=lf.static,
+        stribeck_velocity=lf.stribeck_velocity,
+        viscous=lf.viscous,
+        smoothing=smoothing,
+    )
+
+
+@dataclass(frozen=True)
+class TrackingRun:
+    """One controller's run: sampled signals (1 per cycle), tracker frames and metrics."""
+
+    name: str
+    t: np.ndarray
+    theta_l_des: np.ndarray
+    theta_l_true: np.ndarray
+    theta_l_est: np.ndarray
+    theta_m: np.ndarray
+    tau_J: np.ndarray
+    omega_m: np.ndarray
+    omega_m_des: np.ndarray
+    tau_d: np.ndarray
+    t_frames: np.ndarray
+    error_frames: np.ndarray
+    metrics: TrackingMetrics
+    description: dict[str, object] = field(default_factory=dict)
+
+    def log_columns(self) -> dict[str, np.ndarray]:
+        """Columns for :func:`lbrtrack.recording.write_log` (project CSV format)."""
+        return {
+            "t": self.t,
+            "tau_d": self.tau_d,
+            "theta_m": self.theta_m,
+            "tau_J": self.tau_J,
+            "theta_l_des": self.theta_l_des,
+            "theta_l_true": self.theta_l_true,
+            "theta_l_est": self.theta_l_est,
+            "omega_m_true": self.omega_m,
+            "omega_m_des": self.omega_m_des,
+        }
+
+
+@dataclass(frozen=True)
+class TrackingResult:
+    """All runs of one experiment, in the order requested."""
+
+    runs: list[TrackingRun]
+    trajectory: dict[str, object]
+    band_hz: tuple[float, float]
+    tracker: OpticalTracker
+
+    def run(self, name: str) -> TrackingRun:
+        """The run of controller ``name``."""
+        for r in self.runs:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    def summary(self) -> dict[str, object]:
+        """JSON-friendly summary: trajectory, band, tracker and per-controller metrics."""
+        return {
+            "trajectory": self.trajectory,
+            "band_hz": list(self.band_hz),
+            "tracker": {
+                "frame_rate_hz": self.tracker.frame_rate_hz,
+                "latency": self.tracker.latency,
+                "noise_std": self.tracker.noise_std,
+            },
+            "controllers": {
+                r.name: {**r.metrics.as_dict(), "description": r.description} for r in self.runs
+            },
+        }
+
+
+def run_controller(
+    controller: TrackingController | str,
+    trajectory: Trajectory,
+    config: JointSimConfig,
+    *,
+    seed: int = 0,
+    tracker: OpticalTracker | None = None,
+    settle: float = 0.5,
+    band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
+) -> TrackingRun:
+    """Run one controller (or ``"position-mode"``) on a fresh simulator; see the module doc."""
+    tracker = tracker or OpticalTracker()
+    dt = config.dt
+    n = int(round((trajectory.duration + settle) / dt)) + 1
+    sim = JointSimulator(config, seed=seed)
+    ref = Reference()
+    trajectory.sample(0.0, ref)
+    sim.reset(theta=ref.pos)
+    posmode = controller == POSITION_MODE
+    if not posmode and not isinstance(controller, TrackingController):
+        raise ParameterError(f"unknown controller {controller!r}")
+    state = None if posmode else controller.new_state()
+    cols = np.zeros((9, n))
+    for k in range(n):
+        t = k * dt
+        trajectory.sample(t, ref)
+        theta_m = sim.theta_m
+        tau_J = sim.tau_J
+        row = cols[:, k]
+        row[0] = t
+        row[1] = ref.pos
+        row[2] = sim.true_theta_l
+        row[4] = theta_m
+        row[5] = tau_J
+        row[6] = sim.true_omega_m
+        if posmode:
+            sim.step_position(ref.pos)
+            row[3] = theta_m - tau_J / config.params.K
+            row[7] = ref.vel
+            row[8] = sim.tau_d_applied
+        else:
+            tau = controller.step(state, t, theta_m, tau_J, ref)
+            sim.step(tau)
+            row[3] = state.theta_l_est
+            row[7] = state.omega_m_des
+            row[8] = tau
+    t_arr = cols[0]
+    t_cap, _, measured = tracker.measure(t_arr, cols[2], seed=seed + 1)
+    error = np.interp(t_cap, t_arr, cols[1]) - measured
+    start = getattr(trajectory, "start", 0.0)
+    corners = trajectory.corner_times() if isinstance(trajectory, AccelSquareWave) else None
+    metrics = tracking_metrics(
+        t=t_arr,
+        tau_d=cols[8],
+        omega_m=cols[6],
+        omega_m_des=cols[7],
+        t_frames=t_cap,
+        error_frames=error,
+        motion=(start, trajectory.duration + settle),
+        corners=corners,
+        band_hz=band_hz,
+        faults=0 if state is None else state.fault,
+    )
+    name = POSITION_MODE if posmode else controller.name
+    desc = {"name": POSITION_MODE} if posmode else controller.describe()
+    return TrackingRun(
+        name=name,
+        t=t_arr,
+        theta_l_des=cols[1],
+        theta_l_true=cols[2],
+        theta_l_est=cols[3],
+        theta_m=cols[4],
+        tau_J=cols[5],
+        omega_m=cols[6],
+        omega_m_des=cols[7],
+        tau_d=cols[8],
+        t_frames=t_cap,
+        error_frames=error,
+        metrics=metrics,
+        description=desc,
+    )
+
+
+def run_tracking(
+    names: Sequence[str],
+    trajectory: Trajectory,
+    config: JointSimConfig,
+    *,
+    seed: int = 0,
+    tracker: OpticalTracker | None = None,
+    settle: float = 0.5,
+    band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
+    friction: LinkFriction | None = None,
+    **controller_options: object,
+) -> TrackingResult:
+    """Run every controller in ``names`` (see :data:`EXPERIMENT_CONTROLLERS`) on ``trajectory``.
+
+    Controllers are built by :func:`~lbrtrack.control.runtime.factory.make_controller` for the
+    simulated joint's observable parameters; ``friction`` (default
+    :func:`friction_from_simulation`) feeds the model-based controller, which also knows the
+    simulated sensor delay (FRI's latency is measurable); ``controller_options``
+    go to ``make_controller``. Every run uses the same simulator seed.
+    """
+    unknown = [n for n in names if n not in EXPERIMENT_CONTROLLERS]
+    if unknown:
+        raise ParameterError(
+            f"unknown controller(s) {unknown}; expected some of {list(EXPERIMENT_CONTROLLERS)}"
+        )
+    if not names:
+        raise ParameterError("no controllers requested")
+    tracker = tracker or OpticalTracker()
+    params = config.observable_params()
+    fr = friction if friction is not None else friction_from_simulation(config)
+    sensors = config.nonideal.sensors
+    delay = sensors.delay_samples if sensors.enabled else 0
+    runs = []
+    for name in names:
+        ctrl: TrackingController | str = (
+            POSITION_MODE
+            if name == POSITION_MODE
+            else make_controller(
+                name,
+                params,
+                dt=config.dt,
+                friction=fr,
+                measurement_delay=delay,
+                **controller_options,  # type: ignore[arg-type]
+            )
+        )
+        runs.append(
+            run_controller(
+                ctrl, trajectory, config, seed=seed, tracker=tracker, settle=settle, band_hz=band_hz
+            )
+        )
+    return TrackingResult(
+        runs=runs, trajectory=trajectory.describe(), band_hz=tuple(band_hz), tracker=tracker
+    )
