@@ -71,22 +71,26 @@ class ChirpSpec:
     ``f(t) = f0 (f1/f0)^(t/T)`` over one period ``T = duration``; ``fade`` seconds of
     raised-cosine fade-in and fade-out; the period is played ``repeats`` times back to back
     (periodic excitation: leakage-free estimates, see :mod:`.spectra`). Units: Hz, s, N m.
-    The default (5 N m up to 50 Hz) keeps the slew rate ``2 pi f1 amplitude`` below the
-    simulator's 2000 N m/s feasibility filter.
+    Above the frequency where ``2 pi f amplitude`` reaches ``max_rate`` (N m/s) the amplitude
+    falls as ``max_rate / (2 pi f)``, which keeps the command below the torque mode's slew-rate
+    (feasibility) filter (the simulator's is 2000 N m/s); ``None`` disables the taper.
     """
 
     f0_hz: float = 0.5
     f1_hz: float = 50.0
     duration: float = 8.0
-    amplitude: float = 5.0
+    amplitude: float = 15.0
     fade: float = 0.5
     repeats: int = 1
+    max_rate: float | None = 1500.0
 
     def __post_init__(self) -> None:
         for name in ("f0_hz", "f1_hz", "duration", "amplitude"):
             _positive(f"chirp {name}", getattr(self, name))
         if self.f1_hz <= self.f0_hz:
             raise ParameterError(f"chirp f1_hz ({self.f1_hz}) must exceed f0_hz ({self.f0_hz})")
+        if self.max_rate is not None:
+            _positive("chirp max_rate", self.max_rate)
         if isinstance(self.repeats, bool) or not isinstance(self.repeats, int) or self.repeats < 1:
             raise ParameterError(f"chirp repeats must be an integer >= 1, got {self.repeats!r}")
         if not 0.0 <= self.fade <= self.duration / 2:
@@ -107,7 +111,11 @@ class ChirpSpec:
         ratio = self.f1_hz / self.f0_hz
         rate = math.log(ratio) / self.duration
         phase = 2.0 * math.pi * self.f0_hz * (np.exp(rate * t) - 1.0) / rate
-        one = self.amplitude * np.sin(phase) * _fade_window(n, dt, self.fade)
+        amplitude = np.full(n, self.amplitude)
+        if self.max_rate is not None:
+            freq = self.f0_hz * np.exp(rate * t)
+            amplitude = np.minimum(amplitude, self.max_rate / (2.0 * math.pi * freq))
+        one = amplitude * np.sin(phase) * _fade_window(n, dt, self.fade)
         return np.tile(one, self.repeats)
 
 

@@ -144,16 +144,21 @@ class _Problem:
         self.m = 2 * sum(len(rs.theta.f_hz) + len(rs.tau.f_hz) for rs, _ in self.data)
         self.hann = any(rs.window == "hann" for rs, _ in self.data)
         self.delay = 0
+        self.grids = []
+        for rs, _ in self.data:
+            grid = np.union1d(rs.theta.f_hz, rs.tau.f_hz)
+            self.grids.append(
+                (grid, np.searchsorted(grid, rs.theta.f_hz), np.searchsorted(grid, rs.tau.f_hz))
+            )
 
     def params(self, x: np.ndarray) -> JointParams:
         return _params_from(dict(zip(self.names, np.exp(x).tolist(), strict=True)), self.base)
 
     def log_ratios(self, params: JointParams) -> list[tuple[np.ndarray, np.ndarray]]:
         out = []
-        for rs, env in self.data:
-            th = zoh_response(params, rs.theta.f_hz, rs.dt, env, self.delay)[0]
-            ta = zoh_response(params, rs.tau.f_hz, rs.dt, env, self.delay)[1]
-            out.append((np.log(rs.theta.H / th), np.log(rs.tau.H / ta)))
+        for (rs, env), (grid, i_th, i_ta) in zip(self.data, self.grids, strict=True):
+            model = zoh_response(params, grid, rs.dt, env, self.delay)
+            out.append((np.log(rs.theta.H / model[0, i_th]), np.log(rs.tau.H / model[1, i_ta])))
         return out
 
     def residuals(self, x: np.ndarray) -> np.ndarray:
@@ -224,7 +229,7 @@ def _fit(
         if value is None:
             continue
         if name in names:
-            sd = float(sigma[names.index(name)])
+            sd = min(float(sigma[names.index(name)]), 50.0)  # an unidentifiable one: huge
             estimates[name] = Estimate(
                 value, value * math.exp(-_Z95 * sd), value * math.exp(_Z95 * sd)
             )

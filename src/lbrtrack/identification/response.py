@@ -42,7 +42,8 @@ def zoh_response(
     lhs = z[:, None, None] * np.eye(n) - Ad
     x = np.linalg.solve(lhs, np.broadcast_to(Bd, (len(z), n))[..., None])[..., 0]
     rows = ss.C[[ss.output_index("theta_m"), ss.output_index("tau_J")]]
-    return (x @ rows.T).T * z ** (-delay)
+    # einsum, not matmul: a (n, 4) @ (4, 2) product would wake BLAS threads (slow when shared)
+    return np.einsum("fn,on->of", x, rows) * z ** (-delay)
 
 
 def continuous_response(
@@ -55,4 +56,4 @@ def continuous_response(
     lhs = s[:, None, None] * np.eye(n) - ss.A
     x = np.linalg.solve(lhs, np.broadcast_to(ss.B[:, 0], (len(s), n))[..., None])[..., 0]
     rows = ss.C[[ss.output_index("theta_m"), ss.output_index("tau_J")]]
-    return (x @ rows.T).T
+    return np.einsum("fn,on->of", x, rows)
