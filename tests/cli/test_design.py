@@ -1,0 +1,81 @@
+"""``lbrtrack design fsf``: gains and achieved poles; --json is one object; errors exit 2."""
+
+import json
+import math
+
+import pytest
+
+from lbrtrack.cli.design import parse_pole_tokens
+from lbrtrack.cli.main import main
+from lbrtrack.control.gains import PAPER_FSF_PUBLISHED
+from lbrtrack.errors import DesignError
+
+POLES = ["9.5", "9.0", "7.5", "7.0"]
+
+
+def test_paper_model_json_reproduces_published_gains(capsys):
+    assert main(["design", "fsf", "--poles-hz", *POLES, "--model", "paper", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("Cp", "Cd", "Ct", "Cu"):
+        assert data[key] == pytest.approx(getattr(PAPER_FSF_PUBLISHED, key), rel=0.01)
+    hz = sorted(p["hz"] for p in data["poles"])
+    assert hz == pytest.approx([7.0, 7.5, 9.0, 9.5], rel=1e-9)
+    assert all(p["zeta"] == pytest.approx(1.0) for p in data["poles"])
+    assert data["check"]["stable"] and data["check"]["sampled_stable"]
+
+
+def test_default_model_places_table1_poles_and_text_output(capsys):
+    assert main(["design", "fsf", "--poles-hz", *POLES]) == 0
+    out = capsys.readouterr().out
+    assert "Table I plant" in out and "Cp =" in out
+    assert main(["design", "fsf", "--poles-hz", *POLES, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["model"] == "table1"
+    assert data["Cp"] > 1.5 * PAPER_FSF_PUBLISHED.Cp
+    assert sorted(p["hz"] for p in data["poles"]) == pytest.approx([7.0, 7.5, 9.0, 9.5])
+
+
+def test_pair_and_complex_tokens():
+    poles = parse_pole_tokens(["12@0.7", "(-3+4j)", "(-3-4j)"])
+    assert len(poles) == 4
+    assert abs(poles[0]) == pytest.approx(12.0)
+    assert poles[2] == complex(-3, 4)
+    assert parse_pole_tokens(["9.5"]) == [9.5]
+    with pytest.raises(DesignError, match="cannot read"):
+        parse_pole_tokens(["fast"])
+
+
+def test_filter_aware_design_places_poles_with_filter(capsys):
+    args = ["design", "fsf", "--poles-hz", *POLES, "--design-cutoff-hz", "50", "--json"]
+    assert main(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    hz = sorted(p["hz"] for p in data["check"]["poles"])
+    # the four targets are exact on the filtered Table I loop, the fifth is the filter's
+    assert hz[:4] == pytest.approx([7.0, 7.5, 9.0, 9.5], rel=1e-6)
+    assert hz[4] > 20.0
+
+
+@pytest.mark.parametrize(
+    ("poles", "message"),
+    [
+        (["9.5", "9.0", "7.5"], "exactly 4 poles"),
+        (["9.5", "9.0", "7.5", "(1+0j)"], "right half plane"),
+        (["9.5", "9.0", "7.5", "(-1+2j)"], "conjugate"),
+    ],
+)
+def test_impossible_requests_exit_2_with_stderr(poles, message, capsys):
+    assert main(["design", "fsf", "--poles-hz", *poles, "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert message in captured.err
+
+
+def test_bad_cutoff_and_params(tmp_path, capsys):
+    assert main(["design", "fsf", "--poles-hz", *POLES, "--design-cutoff-hz", "-1"]) == 2
+    assert "--design-cutoff-hz" in capsys.readouterr().err
+    bad = tmp_path / "j.toml"
+    bad.write_text("[joint]\nJc = 1.0\nbc = 50.0\nJl = 5.0\nbl = 20.0\nK = 'stiff'\n")
+    assert main(["design", "fsf", "--poles-hz", *POLES, "--params", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "'K'" in err
+    assert math.isfinite(1.0)
