@@ -16,7 +16,7 @@ raises :class:`~lbrtrack.errors.ParameterError` naming the key. A configuration 
     preset = "paper"             # "paper" | "off": starting point for the tables below
 
     [simulation.ripple]          # any field of the dataclasses below; unknown keys are refused
-    amplitude = 4.0
+    amplitude = 9.0
     ...
 
 Sub-tables: ``ripple``, ``motor_friction``, ``link_friction``, ``slew``, ``sensors``,
@@ -96,7 +96,7 @@ class Ripple(_Validated):
     """
 
     enabled: bool = True
-    amplitude: float = 4.0  # N m
+    amplitude: float = 9.0  # N m (motor side; 1.8 N m referred to tau_d via 1 + Kp)
     period: float = HARMONIC_DRIVE_PERIOD  # rad of motor position
     phase: float = 0.0  # rad
 

@@ -133,16 +133,17 @@ def torque_ramp(config: JointSimConfig, rate: float, duration: float = 3.0, seed
     return run_torque(config, tau_d, seed=seed)
 
 
-def breakaway_error(trace: Trace, threshold: float = 0.5) -> float:
+def breakaway_error(trace: Trace, threshold: float = 0.1) -> float:
     """Command error ``tau_d - tau_J`` (N m) when the true joint torque first leaves zero.
 
-    ``threshold`` (N m) is the joint torque counted as "left zero" (the paper reads ~2 N m).
+    ``threshold`` (N m) is the joint torque counted as "left zero"; the paper reads the error
+    as nearly 2 N m at both ramp rates (Fig. 10).
     """
     moved = np.nonzero(np.abs(trace["true_tau_J"]) > threshold)[0]
     if moved.size == 0:
         raise ParameterError("breakaway_error: the joint torque never left zero in this run")
     k = int(moved[0])
-    return float(trace["tau_d_applied"][k] - trace["true_tau_J"][k] + threshold)
+    return float(trace["tau_d_applied"][k] - trace["true_tau_J"][k])
 
 
 # ---------------------------------------------------------------------- Sec. V / Figs. 3, 6
@@ -218,3 +219,91 @@ def position_mode_tracking_error(config: JointSimConfig, wave: SquareWave, seed:
     """
     trace = position_mode_run(config, wave.position[1:], seed=seed)
     return float(np.max(np.abs(wave.position[1:] - trace["true_theta_l"])))
+
+
+# ---------------------------------------------------------------------- analysis of Fig. 9 runs
+def oscillation_amplitude(
+    trace: Trace, t0: float, t1: float, smooth: float = 0.05, window: float = 0.1
+) -> float:
+    """Largest ripple amplitude (N m) of the true joint torque between ``t0`` and ``t1`` s.
+
+    The torque error ``tau_J - tau_d_applied`` minus its ``smooth``-second moving average,
+    half its peak-to-peak in ``window``-second windows, maximised over the windows.
+    """
+    dt = float(trace.t[1] - trace.t[0])
+    e = trace["true_tau_J"] - trace["tau_d_applied"]
+    n = max(1, round(smooth / dt))
+    hp = e - np.convolve(e, np.ones(n) / n, mode="same")
+    sel = hp[(trace.t >= t0) & (trace.t < t1)]
+    w = max(2, round(window / dt))
+    if sel.size < w:
+        raise ParameterError(
+            f"oscillation_amplitude: window {t0:g}..{t1:g} s holds too few samples"
+        )
+    chunks = sel[: sel.size // w * w].reshape(-1, w)
+    return float(np.max(np.ptp(chunks, axis=1)) / 2.0)
+
+
+def spatial_period(trace: Trace, min_velocity: float = 0.05) -> float:
+    """Dominant spatial period (rad of motor position) of the joint-torque ripple (Fig. 9).
+
+    Uses the samples moving faster than ``min_velocity`` rad/s, resamples the high-passed torque
+    error on a uniform motor-position grid and returns the period of the FFT peak.
+    """
+    dt = float(trace.t[1] - trace.t[0])
+    moving = trace["true_omega_l"] > min_velocity
+    if np.count_nonzero(moving) < 200:
+        raise ParameterError("spatial_period: the joint hardly moved forward in this run")
+    e = trace["true_tau_J"] - trace["tau_d_applied"]
+    n = max(1, round(0.05 / dt))
+    hp = (e - np.convolve(e, np.ones(n) / n, mode="same"))[moving]
+    th = trace["true_theta_m"][moving]
+    order = np.argsort(th)
+    th, hp = th[order], hp[order]
+    grid = np.linspace(th[0], th[-1], 8192)
+    sig = np.interp(grid, th, hp)
+    sig = (sig - sig.mean()) * np.hanning(sig.size)
+    spec = np.abs(np.fft.rfft(sig))
+    freqs = np.fft.rfftfreq(sig.size, d=grid[1] - grid[0])  # cycles per rad
+    spec[freqs < 5.0] = 0.0  # ignore anything slower than 0.2 rad per cycle
+    return float(1.0 / freqs[int(np.argmax(spec))])
+
+
+def ripple_frequency_vs_velocity(
+    trace: Trace, window: float = 0.25, min_velocity: float = 0.05
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mean link velocity (rad/s) and dominant torque-ripple frequency (Hz) per time window."""
+    dt = float(trace.t[1] - trace.t[0])
+    w = round(window / dt)
+    e = trace["true_tau_J"] - trace["tau_d_applied"]
+    n = max(1, round(0.05 / dt))
+    hp = e - np.convolve(e, np.ones(n) / n, mode="same")
+    vel, freq = [], []
+    for k in range(0, len(hp) - w, w):
+        v = float(np.mean(trace["true_omega_l"][k : k + w]))
+        if v < min_velocity:
+            continue
+        seg = (hp[k : k + w] - hp[k : k + w].mean()) * np.hanning(w)
+        spec = np.abs(np.fft.rfft(seg, n=8 * w))
+        f = np.fft.rfftfreq(8 * w, d=dt)
+        spec[f < 2.0] = 0.0
+        vel.append(v)
+        freq.append(float(f[int(np.argmax(spec))]))
+    return np.array(vel), np.array(freq)
+
+
+def link_motion(
+    config: JointSimConfig, acceleration: float = 4.0, half_period: float = 0.5, seed: int = 0
+) -> Trace:
+    """Fig. 6: a square-wave motion in position mode; motor (sensed) and link (true) positions.
+
+    ``delayed_theta_l`` is the true link position delayed like the sensors, the fair reference
+    for the estimate ``theta_m - tau_J / K`` built from the (delayed) sensed signals.
+    """
+    wave = square_wave(config.dt, acceleration=acceleration, half_period=half_period, cycles=1)
+    trace = position_mode_run(config, wave.position[1:], seed=seed)
+    sensors = config.nonideal.sensors
+    d = sensors.delay_samples if sensors.enabled else 0
+    tl = trace["true_theta_l"]
+    delayed = np.concatenate([np.full(d, tl[0]), tl[: len(tl) - d]])
+    return Trace(t=trace.t, columns=trace.columns | {"delayed_theta_l": delayed})
