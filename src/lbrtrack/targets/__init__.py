@@ -1,0 +1,26 @@
+"""Hand targets: sources (NatNet, UDP, CSV replay, synthetic), the hand-to-joint mapping, and
+the conditioning that turns samples into a smooth, limited, latency-compensated joint target
+that the 1 kHz loop reads without waiting (issue 7, items 1-3; see docs/targets.md)."""
+
+from lbrtrack.targets.conditioning import ConditioningConfig, TargetConditioner, TargetPump
+from lbrtrack.targets.handoff import LatestTarget
+from lbrtrack.targets.mapping import (
+    A1PointingMapping,
+    FrameTransform,
+    JointTargetMapping,
+    UnmappableTargetError,
+)
+from lbrtrack.targets.sample import TargetSample, TargetSource
+
+__all__ = [
+    "A1PointingMapping",
+    "ConditioningConfig",
+    "FrameTransform",
+    "JointTargetMapping",
+    "LatestTarget",
+    "TargetConditioner",
+    "TargetPump",
+    "TargetSample",
+    "TargetSource",
+    "UnmappableTargetError",
+]

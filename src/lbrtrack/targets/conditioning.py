@@ -1,0 +1,551 @@
+"""Target conditioning outside the 1 kHz loop (issue 7, item 3).
+
+Pipeline, per hand sample (``TargetConditioner.add_sample``):
+
+1. **Reject** NaN/inf positions or times (``"nan rejected"``), samples the tracker itself flags
+   as not tracked (``"tracking lost"``), repeated or out-of-order capture times, and hands that
+   have no joint target (on the A1 axis).
+2. **Latency**: the capture time is mapped to the local clock and the latency measured from
+   the stream's timestamps (:mod:`lbrtrack.targets.latency`).
+3. **Jump rejection**: a hand that moved faster than ``max_hand_speed`` (plus a noise margin)
+   since the last accepted sample is rejected (``"jump rejected"``). If ``reacquire_samples``
+   rejected samples in a row agree with each other, the new place is accepted
+   (``"reacquired after jump"``) and the limits below slew the arm there.
+4. **Estimation**: a Kalman filter on a constant-jerk model of the joint target (state
+   ``theta, omega, alpha, jerk``, white snap noise) on the local capture-time axis, with
+   irregular sample intervals. Its bandwidth ``filter_bandwidth_hz`` sets how much tremor and
+   tracker noise pass (``q = r (2 pi f)^8``, the corner of a fourth-order chain).
+
+Per tick (``TargetConditioner.tick``, every ``tick_period``):
+
+5. **Prediction**: the estimate is extrapolated from its (local) capture time to now, which
+   compensates the measured latency and the age of the last sample. While tracking, the
+   published target *is* this prediction: a cubic in time between tracker frames (so the
+   feedforward's velocity, acceleration and jerk are exact derivatives of the angle), which
+   the filter's correction steps slightly at each new frame.
+6. **Limits**: when the prediction breaks a limit (``max_velocity``, ``max_acceleration``,
+   ``max_jerk``, or the joint range, to which the angle is clamped), after a reacquired jump,
+   after the watchdog, and at start-up (from ``theta0``), the target is produced instead by a
+   triple-integrator follower with a jerk input that starts from the current target (so angle,
+   velocity and acceleration stay continuous) and steers onto the prediction within the limits:
+   ``v_ref = clamp(omega_d + (p/3) e, +-max_velocity)``,
+   ``a_ref = clamp(alpha_d + p (v_ref - omega), +-max_acceleration)``,
+   ``jerk = clamp(jerk_d + 3p (a_ref - alpha), +-max_jerk)`` (a triple pole at
+   ``p = 2 pi follower_bandwidth_hz`` when unsaturated). Once it has converged
+   (``reacquired_tolerance``) the prediction takes over again.
+7. **Watchdog**: with no accepted sample for ``stale_after`` s the target is frozen: the
+   follower's velocity reference becomes zero, so velocity and acceleration ramp to zero within
+   the acceleration and jerk limits and the angle holds where it stops. The status says why
+   (``"stale: no sample for 0.25 s"``, ``"stale: nan rejected"``,
+   ``"stale: unknown NatNet version 9.0"``).
+
+The target (angle, velocity, acceleration, jerk) is published as one tuple to a
+:class:`~lbrtrack.targets.handoff.LatestTarget`, from which the loop reads without waiting.
+Everything here takes the time as an argument, so the same code runs in real time
+(:class:`TargetPump`) and in lockstep with a simulator.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from lbrtrack.errors import ParameterError
+from lbrtrack.targets.handoff import LatestTarget
+from lbrtrack.targets.latency import LatencyEstimator
+from lbrtrack.targets.mapping import A1PointingMapping, JointTargetMapping, UnmappableTargetError
+from lbrtrack.targets.sample import TargetSample, TargetSource
+
+OK = "ok"
+NAN_REJECTED = "nan rejected"
+JUMP_REJECTED = "jump rejected"
+TRACKING_LOST = "tracking lost"
+OUT_OF_ORDER = "out-of-order sample"
+REACQUIRED = "reacquired after jump"
+REACQUIRING = "reacquiring"
+AT_LIMIT = "at joint limit"
+VELOCITY_LIMITED = "velocity limited"
+ACCELERATION_LIMITED = "acceleration limited"
+
+
+_POSITIVE_FIELDS = (
+    "tick_period",
+    "stale_after",
+    "measurement_noise",
+    "filter_bandwidth_hz",
+    "max_prediction",
+    "max_hand_speed",
+    "max_velocity",
+    "max_acceleration",
+    "max_jerk",
+    "follower_bandwidth_hz",
+    "latency_window",
+    "reacquired_tolerance",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class ConditioningConfig:
+    """Settings of :class:`TargetConditioner` (SI units).
+
+    Attributes:
+        tick_period: follower/publication period, s.
+        stale_after: watchdog timeout since the last accepted sample, s.
+        measurement_noise: standard deviation of a mapped joint target sample, rad.
+        filter_bandwidth_hz: Kalman filter bandwidth, Hz (2 Hz passes voluntary reaching and
+            attenuates 8-12 Hz tremor ~(10/2)^4-fold).
+        predict: compensate latency by prediction (False: use the last estimate as is).
+        max_prediction: longest extrapolation of the estimate, s.
+        max_hand_speed: faster apparent hand motion is a jump, m/s.
+        jump_margin: noise allowance of the jump test, m.
+        reacquire_samples: consistent rejected samples in a row that re-seed the target.
+        max_velocity, max_acceleration, max_jerk: limits of the conditioned target
+            (rad/s, rad/s^2, rad/s^3; the iiwa's A1 is rated 85 deg/s = 1.48 rad/s).
+        theta_min, theta_max: joint position limits, rad (A1 is +-170 deg).
+        follower_bandwidth_hz: bandwidth of the limiting follower, Hz.
+        latency_window: window of the latency floor, s.
+        transit_floor: assumed fastest delivery, s (see :mod:`lbrtrack.targets.latency`).
+        reacquired_tolerance: follower error (rad; 10x in rad/s, 200x in rad/s^2) below which
+            the prediction takes over from the follower.
+    """
+
+    tick_period: float = 0.004
+    stale_after: float = 0.1
+    measurement_noise: float = 5e-4
+    filter_bandwidth_hz: float = 2.0
+    predict: bool = True
+    max_prediction: float = 0.1
+    max_hand_speed: float = 5.0
+    jump_margin: float = 0.03
+    reacquire_samples: int = 5
+    max_velocity: float = 1.48
+    max_acceleration: float = 10.0
+    max_jerk: float = 100.0
+    theta_min: float = -math.radians(170.0)
+    theta_max: float = math.radians(170.0)
+    follower_bandwidth_hz: float = 3.0
+    latency_window: float = 10.0
+    transit_floor: float = 0.0
+    reacquired_tolerance: float = 0.001
+
+    def __post_init__(self) -> None:
+        for name in _POSITIVE_FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ParameterError(f"ConditioningConfig.{name} must be a number, got {value!r}")
+            if not (math.isfinite(value) and value > 0.0):
+                raise ParameterError(
+                    f"ConditioningConfig.{name} must be finite and > 0, got {value}"
+                )
+        for name in ("jump_margin", "transit_floor"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ParameterError(f"ConditioningConfig.{name} must be >= 0, got {value}")
+        if not isinstance(self.reacquire_samples, int) or self.reacquire_samples < 1:
+            raise ParameterError("ConditioningConfig.reacquire_samples must be an integer >= 1")
+        if not self.theta_min < self.theta_max:
+            raise ParameterError("ConditioningConfig: theta_min must be < theta_max")
+        if self.stale_after <= self.tick_period:
+            raise ParameterError("ConditioningConfig: stale_after must exceed tick_period")
+
+
+class JerkKalman:
+    """Kalman filter on ``x = (theta, omega, alpha, jerk)`` with white snap noise.
+
+    Args:
+        sigma: measurement standard deviation, rad.
+        bandwidth_hz: filter corner, Hz; the snap noise density is ``sigma^2 (2 pi f)^8``.
+    """
+
+    def __init__(self, sigma: float, bandwidth_hz: float):
+        self.r = sigma * sigma
+        self.q = self.r * (2.0 * math.pi * bandwidth_hz) ** 8
+        self.x = np.zeros(4)
+        self.P = np.eye(4)
+        self.t = math.nan
+        self.initialised = False
+        self._fact = (1.0, 1.0, 2.0, 6.0)
+
+    def reset(self, t: float, theta: float) -> None:
+        """Start at ``theta`` with zero derivatives of wide uncertainty."""
+        self.x = np.array([theta, 0.0, 0.0, 0.0])
+        self.P = np.diag([self.r, 1.0, 100.0, 1.0e4])
+        self.t = t
+        self.initialised = True
+
+    def _transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        F = np.eye(4)
+        for i in range(4):
+            for j in range(i + 1, 4):
+                F[i, j] = dt ** (j - i) / self._fact[j - i]
+        Q = np.empty((4, 4))
+        f = self._fact
+        for i in range(4):
+            for j in range(4):
+                p = 7 - i - j
+                Q[i, j] = self.q * dt**p / (p * f[3 - i] * f[3 - j])
+        return F, Q
+
+    def update(self, t: float, theta: float) -> None:
+        """Fold in a measurement ``theta`` (rad) taken at local time ``t`` (s)."""
+        dt = t - self.t
+        F, Q = self._transition(dt)
+        x = F @ self.x
+        P = F @ self.P @ F.T + Q
+        s = P[0, 0] + self.r
+        k = P[:, 0] / s
+        x = x + k * (theta - x[0])
+        P = P - np.outer(k, P[0, :])
+        self.x = x
+        self.P = 0.5 * (P + P.T)
+        self.t = t
+
+    def predict(self, t: float) -> tuple[float, float, float, float]:
+        """The estimate extrapolated to local time ``t`` (no state change)."""
+        tau = t - self.t
+        th, om, al, je = (float(v) for v in self.x)
+        return (
+            th + tau * (om + tau * (0.5 * al + tau * je / 6.0)),
+            om + tau * (al + 0.5 * tau * je),
+            al + tau * je,
+            je,
+        )
+
+
+@dataclass(slots=True)
+class ConditionerCounters:
+    """How many samples met each fate (mutable run state)."""
+
+    received: int = 0
+    accepted: int = 0
+    nan: int = 0
+    jump: int = 0
+    tracking_lost: int = 0
+    out_of_order: int = 0
+    unmappable: int = 0
+    reacquired: int = 0
+    stale_events: int = 0
+
+
+@dataclass(slots=True)
+class _Follower:
+    t: float = math.nan
+    theta: float = math.nan
+    omega: float = 0.0
+    alpha: float = 0.0
+    jerk: float = 0.0
+
+    def advance(self, t: float) -> None:
+        tau = t - self.t
+        j = self.jerk
+        self.theta += tau * (self.omega + tau * (0.5 * self.alpha + tau * j / 6.0))
+        self.omega += tau * (self.alpha + 0.5 * tau * j)
+        self.alpha += tau * j
+        self.t = t
+
+
+@dataclass(slots=True)
+class _Rejected:
+    position: tuple[float, float, float]
+    t: float
+    count: int = 1
+
+
+class TargetConditioner:
+    """Hand samples in, a limited, latency-compensated joint target out (see module doc).
+
+    Args:
+        mapping: hand position -> joint targets (default: the paper's A1 pointing map).
+        config: settings.
+        joint: which of the mapping's outputs this conditioner follows (0 for A1).
+        output: the hand-off the loop reads; a new one if None.
+        theta0: the joint angle to hold before the first sample (rad), e.g. the measured one.
+    """
+
+    def __init__(
+        self,
+        mapping: JointTargetMapping | None = None,
+        config: ConditioningConfig | None = None,
+        joint: int = 0,
+        output: LatestTarget | None = None,
+        theta0: float = 0.0,
+    ):
+        self.mapping: JointTargetMapping = mapping if mapping is not None else A1PointingMapping()
+        self.config = config if config is not None else ConditioningConfig()
+        self.joint = joint
+        self.output = output if output is not None else LatestTarget(theta0)
+        cfg = self.config
+        self.latency = LatencyEstimator(cfg.latency_window, cfg.transit_floor)
+        self.kalman = JerkKalman(cfg.measurement_noise, cfg.filter_bandwidth_hz)
+        self.counters = ConditionerCounters()
+        p = 2.0 * math.pi * cfg.follower_bandwidth_hz
+        self._kj = 3.0 * p
+        self._kv = p
+        self._kp = p / 3.0
+        self._follower = _Follower(theta=float(theta0))
+        self._last_position: tuple[float, float, float] | None = None
+        self._last_t_local = -math.inf
+        self._last_t_capture = -math.inf
+        self._last_accept_receive = -math.inf
+        self._last_theta: float | None = None
+        self._rejected: _Rejected | None = None
+        self._last_reject_reason = ""
+        self._last_reject_receive = -math.inf
+        self._stale = True
+        self._tracking = False
+        self._just_reacquired = False
+        self.status = "no target yet"
+        self.last_latency = math.nan
+
+    # -- per sample ------------------------------------------------------------------------
+    def add_sample(self, sample: TargetSample) -> str:
+        """Fold in one sample; return ``"ok"`` or the reason it was rejected."""
+        c = self.counters
+        c.received += 1
+        if not sample.finite:
+            c.nan += 1
+            return self._reject(NAN_REJECTED, sample.t_receive)
+        if not sample.valid:
+            c.tracking_lost += 1
+            return self._reject(TRACKING_LOST, sample.t_receive)
+        if sample.t_capture <= self._last_t_capture:
+            c.out_of_order += 1
+            return self._reject(OUT_OF_ORDER, sample.t_receive)
+        try:
+            previous = None if self._last_theta is None else (self._last_theta,)
+            theta = self.mapping.joint_targets(sample.position, previous)[self.joint]
+        except UnmappableTargetError as exc:
+            c.unmappable += 1
+            return self._reject(str(exc), sample.t_receive)
+        t_local, latency = self.latency.update(sample)
+        self._last_t_capture = sample.t_capture
+        position = sample.position
+        gap = t_local - self._last_t_local
+        if self._last_position is not None and not self._consistent(
+            self._last_position, position, gap
+        ):
+            if self._rejected is not None and self._consistent(
+                self._rejected.position, position, t_local - self._rejected.t
+            ):
+                self._rejected = _Rejected(position, t_local, self._rejected.count + 1)
+            else:
+                self._rejected = _Rejected(position, t_local)
+            if self._rejected.count < self.config.reacquire_samples:
+                c.jump += 1
+                return self._reject(JUMP_REJECTED, sample.t_receive)
+            c.reacquired += 1
+            self._just_reacquired = True
+            self.kalman.initialised = False
+        self._rejected = None
+        if not self.kalman.initialised or gap > self.config.stale_after:
+            self.kalman.reset(t_local, theta)
+        else:
+            self.kalman.update(t_local, theta)
+        self._last_position = position
+        self._last_t_local = t_local
+        self._last_theta = theta
+        self._last_accept_receive = sample.t_receive
+        self.last_latency = latency
+        c.accepted += 1
+        return OK
+
+    def _consistent(
+        self, p0: tuple[float, float, float], p1: tuple[float, float, float], dt: float
+    ) -> bool:
+        d = math.dist(p0, p1)
+        return d <= self.config.max_hand_speed * max(dt, 0.0) + self.config.jump_margin
+
+    def _reject(self, reason: str, t_receive: float) -> str:
+        self._last_reject_reason = reason
+        if math.isfinite(t_receive):
+            self._last_reject_receive = t_receive
+        return reason
+
+    # -- per tick --------------------------------------------------------------------------
+    def tick(
+        self, now: float, source_status: str = OK
+    ) -> tuple[float, float, float, float, float, str]:
+        """Advance to local time ``now`` (s), publish the segment and return it."""
+        cfg = self.config
+        f = self._follower
+        if math.isnan(f.t):
+            f.t = now
+        f.advance(now)
+        age = now - self._last_accept_receive
+        if not self.kalman.initialised or age > cfg.stale_after:
+            if not self._stale:
+                self.counters.stale_events += 1
+            self._stale = True
+            self._tracking = False
+            self._steer(None)
+            status = self._stale_reason(age, source_status)
+        else:
+            if self._stale or self._just_reacquired:
+                self._tracking = False
+            self._stale = False
+            desired, status = self._limit(self._desired(now))
+            if self._tracking and status == OK:
+                f.theta, f.omega, f.alpha, f.jerk = desired
+            else:
+                self._tracking = False
+                self._steer(desired)
+                if status == OK:
+                    if self._converged(desired):
+                        self._tracking = True
+                        f.theta, f.omega, f.alpha, f.jerk = desired
+                    else:
+                        status = REACQUIRED if self._just_reacquired else REACQUIRING
+            self._just_reacquired = False
+            if status == OK and self._last_reject_receive > self._last_accept_receive:
+                status = self._last_reject_reason
+        self.status = status
+        segment = (now, f.theta, f.omega, f.alpha, f.jerk, status)
+        self.output.publish(segment)
+        return segment
+
+    def _limit(
+        self, desired: tuple[float, float, float, float]
+    ) -> tuple[tuple[float, float, float, float], str]:
+        """Clamp the desired angle to the joint limits; name the limit the target breaks."""
+        cfg = self.config
+        th, om, al, je = desired
+        if th > cfg.theta_max or th < cfg.theta_min:
+            return (min(max(th, cfg.theta_min), cfg.theta_max), 0.0, 0.0, 0.0), AT_LIMIT
+        if abs(om) > cfg.max_velocity:
+            return desired, VELOCITY_LIMITED
+        if abs(al) > cfg.max_acceleration or abs(je) > cfg.max_jerk:
+            return desired, ACCELERATION_LIMITED
+        return desired, OK
+
+    def _converged(self, desired: tuple[float, float, float, float]) -> bool:
+        f = self._follower
+        tol = self.config.reacquired_tolerance
+        return (
+            abs(desired[0] - f.theta) < tol
+            and abs(desired[1] - f.omega) < 10.0 * tol
+            and abs(desired[2] - f.alpha) < 200.0 * tol
+        )
+
+    def _stale_reason(self, age: float, source_status: str) -> str:
+        if source_status and source_status != OK:
+            return f"stale: {source_status}"
+        if self._last_reject_receive > self._last_accept_receive:
+            return f"stale: {self._last_reject_reason}"
+        if not self.kalman.initialised:
+            return "stale: no sample yet"
+        return f"stale: no sample for {age:.2f} s"
+
+    def _desired(self, now: float) -> tuple[float, float, float, float]:
+        cfg = self.config
+        k = self.kalman
+        if cfg.predict:
+            t_eval = min(now, k.t + cfg.max_prediction)
+            return k.predict(t_eval)
+        th, om, al, je = (float(v) for v in k.x)
+        return th, om, al, je
+
+    def _steer(self, desired: tuple[float, float, float, float] | None) -> None:
+        """Choose the follower's jerk for the next tick (``None``: brake to a stop and hold).
+
+        Cascade with a triple pole ``p`` (``follower_bandwidth_hz``):
+        ``v_ref = clamp(omega_d + p/3 e)``, ``a_ref = clamp(alpha_d + p (v_ref - omega))``,
+        ``jerk = clamp(jerk_d + 3p (a_ref - alpha))``.
+        """
+        cfg = self.config
+        f = self._follower
+        dt = cfg.tick_period
+        if desired is None:
+            v_ref = a_ff = j_ff = 0.0
+        else:
+            th_d, om_d, a_ff, j_ff = desired
+            v_ref = om_d + self._kp * (th_d - f.theta)
+            if abs(v_ref) > cfg.max_velocity:
+                v_ref = math.copysign(cfg.max_velocity, v_ref)
+                a_ff = j_ff = 0.0
+        a_max = cfg.max_acceleration
+        a_ref = min(max(a_ff + self._kv * (v_ref - f.omega), -a_max), a_max)
+        j = j_ff + self._kj * (a_ref - f.alpha)
+        hi = min(cfg.max_jerk, (a_max - f.alpha) / dt)
+        lo = max(-cfg.max_jerk, (-a_max - f.alpha) / dt)
+        f.jerk = min(max(j, lo), hi) if lo <= hi else (lo if j < lo else hi)
+        if desired is None and abs(f.omega) < 1e-4 and abs(f.alpha) < 1e-3:
+            f.omega = f.alpha = f.jerk = 0.0
+
+    # -- reporting -------------------------------------------------------------------------
+    def stats(self) -> dict[str, Any]:
+        """Status, latency (s), follower state and sample counters for the status line/log."""
+        lat = self.latency.stats()
+        f = self._follower
+        return {
+            "status": self.status,
+            "latency": lat.as_dict(),
+            "theta": f.theta,
+            "omega": f.omega,
+            "alpha": f.alpha,
+            "counters": {k: getattr(self.counters, k) for k in ConditionerCounters.__slots__},
+        }
+
+
+@dataclass
+class TargetPump:
+    """Runs a source and a conditioner in a background thread at the tick period.
+
+    The thread reads samples (waiting no longer than the next tick), feeds the conditioner and
+    publishes each tick to ``conditioner.output``; the 1 kHz loop only calls
+    ``conditioner.output.read(t)``. ``clock`` must be the loop's clock (``time.monotonic``).
+    """
+
+    source: TargetSource
+    conditioner: TargetConditioner
+    clock: Callable[[], float] = time.monotonic
+    on_sample: Callable[[TargetSample, str], None] | None = None
+    _thread: threading.Thread | None = field(default=None, init=False, repr=False)
+    _stop: threading.Event = field(default_factory=threading.Event, init=False, repr=False)
+    error: BaseException | None = field(default=None, init=False)
+
+    def start(self) -> TargetPump:
+        """Start the thread (idempotent)."""
+        if self._thread is None:
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._run, name="lbrtrack-target", daemon=True)
+            self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        cond = self.conditioner
+        period = cond.config.tick_period
+        next_tick = self.clock()
+        try:
+            while not self._stop.is_set():
+                now = self.clock()
+                if now >= next_tick:
+                    cond.tick(now, self.source.status)
+                    next_tick += period
+                    if next_tick < now:
+                        next_tick = now + period
+                    continue
+                sample = self.source.read(next_tick - now)
+                if sample is not None:
+                    result = cond.add_sample(sample)
+                    if self.on_sample is not None:
+                        self.on_sample(sample, result)
+        except Exception as exc:
+            self.error = exc
+            now = self.clock()
+            theta = cond.output.read(now)[0]
+            reason = f"stale: target thread failed ({type(exc).__name__}: {exc})"
+            cond.output.publish((now, theta, 0.0, 0.0, 0.0, reason))
+
+    def stop(self) -> None:
+        """Stop the thread and close the source."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        self.source.close()

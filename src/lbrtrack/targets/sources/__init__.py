@@ -1,0 +1,1 @@
+"""Target sources: each yields :class:`~lbrtrack.targets.sample.TargetSample` and a status."""
