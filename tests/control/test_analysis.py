@@ -173,3 +173,11 @@ def test_bad_analysis_requests(kwargs, message):
 def test_bad_sampling_requests(kwargs, message):
     with pytest.raises(DesignError, match=message):
         sampled_closed_loop_poles(PAPER_A1, PAPER_PD, **kwargs)
+
+
+def test_paper_pd_numbers_need_table1_zero_and_filter():
+    # the paper's Sec. V.A poles are not those of the zero-free model nor of ideal derivatives
+    paper_resonance = -89.9 + 108j
+    for kwargs in ({"model": "paper"}, {"derivative_cutoff_hz": None}):
+        poles = closed_loop_poles(PAPER_A1, PAPER_PD, **kwargs)
+        assert np.min(np.abs(poles - paper_resonance)) > 0.1 * abs(paper_resonance)
