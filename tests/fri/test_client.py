@@ -387,3 +387,27 @@ def test_run_max_cycles_and_duration(pair_factory) -> None:
         sender.halt.set()
         sender.join()
     assert stats.accepted > 30
+
+
+def test_session_survives_fuzzed_datagrams_and_counts_them(pair_factory) -> None:
+    import random
+
+    from lbrtrack.fri.fuzz import mutate
+
+    controller = RecordingController(value=0.0)
+    session, robot = pair_factory("2.7", ControllerClient(controller))
+    robot.commanding(SessionState.COMMANDING_ACTIVE, TORQUE)
+    good = robot.encoder.encode(robot.data)
+    rng = random.Random(3)
+    for _ in range(300):
+        robot.sock.sendto(mutate(rng, good, [good], framed=True), session.local_address)
+        session.step(0.2)
+        while (cmd := robot.receive(timeout=0.0005)) is not None:
+            assert all(math.isfinite(x) for x in cmd.joint_torque + cmd.joint_position)
+    s = session.stats
+    assert s.received == 300
+    assert s.accepted + s.rejected_total + s.skipped_stale == 300
+    assert s.rejected_total > 150
+    # a valid message after the storm is answered (a fresh counter: mutations may have moved it)
+    robot.seq = (session.state.sequence_counter + 100) & 0xFFFFFFFF
+    assert cycle(session, robot).reflected_sequence_counter == robot.seq - 1

@@ -311,7 +311,15 @@ class MonitoringEncoder:
                     raise FriEncodeError(f"timestamp_nanosec {d.timestamp_nanosec} not in [0, 1e9)")
                 md.timestamp.sec = d.timestamp_sec
                 md.timestamp.nanosec = d.timestamp_nanosec
-        if not md.ListFields():
+        if (
+            d.measured_joint_position is None
+            and d.measured_torque is None
+            and (d.commanded_joint_position is None or not v1)
+            and d.commanded_torque is None
+            and d.external_torque is None
+            and (d.external_force is None or self.version is not FriVersion.V2_7)
+            and (d.timestamp_sec is None or d.timestamp_nanosec is None or self.version.framed)
+        ):
             msg.ClearField("monitorData")
 
         ipo = msg.ipoData
@@ -321,7 +329,12 @@ class MonitoringEncoder:
         if d.tracking_performance is not None and not _isfinite(d.tracking_performance):
             raise FriEncodeError(f"tracking_performance: non-finite {d.tracking_performance!r}")
         _opt(ipo, "trackingPerformance", d.tracking_performance)
-        if not ipo.ListFields():
+        if (
+            d.ipo_joint_position is None
+            and d.client_command_mode is None
+            and d.overlay_type is None
+            and d.tracking_performance is None
+        ):
             msg.ClearField("ipoData")
 
 
@@ -393,7 +406,11 @@ def _parse(msg: Any, datagram: Any, framed: bool, expected_id: int, what: str) -
 
 
 def _joints(parent: Any, field: str, current: list[float] | None) -> list[float] | None:
-    """Copy a present JointValues into ``current`` (reused) after checking 7 finite values."""
+    """Copy a present JointValues into ``current`` (reused), then check 7 finite values.
+
+    The check runs on the copied Python list (iterating the protobuf container costs more);
+    on failure ``current`` holds the rejected values and the caller discards the message.
+    """
     if not parent.HasField(field):
         return None
     values = getattr(parent, field).value
@@ -401,12 +418,13 @@ def _joints(parent: Any, field: str, current: list[float] | None) -> list[float]
         raise FriDecodeError(
             "joint_count", f"{field}: {len(values)} values, expected {NUMBER_OF_JOINTS}"
         )
-    for x in values:
+    if current is None:
+        current = list(values)
+    else:
+        current[:] = values
+    for x in current:
         if not _isfinite(x):
             raise FriDecodeError("non_finite", f"{field}: non-finite value {x!r}")
-    if current is None:
-        return list(values)
-    current[:] = values
     return current
 
 

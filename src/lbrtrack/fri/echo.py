@@ -1,0 +1,150 @@
+"""Client processes for the two-process timing run against the emulator (``docs/fri.md``).
+
+``python -m lbrtrack.fri.echo --robot HOST[:PORT] [--port 30200] [--version V] [--duration S]``
+
+- default (``--echo``): the floor. Receive a datagram, reply at once with one fixed, pre-encoded
+  header-only command (sequence counters 0): no decoding, no validation, no hooks. A robot in
+  COMMANDING_* rejects it as inconsistent; the point is the shortest possible reply path.
+- ``--session``: the real :class:`~lbrtrack.fri.client.FriSession` with a zero-torque
+  controller (holds the arm), all validation, guard and statistics.
+
+Both print one JSON object (their own counts and the client-side response-latency histogram) on
+exit (``--duration`` elapsed or Ctrl-C). The emulator measures the response times that count.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import select
+import signal
+import socket
+import sys
+import threading
+import time
+from collections.abc import Sequence
+
+from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession
+from lbrtrack.fri.protocol import CommandData, encode_command
+from lbrtrack.fri.rt import RealtimeOptions, realtime
+from lbrtrack.fri.schema import MAX_DATAGRAM_SIZE, FriVersion
+from lbrtrack.fri.stats import Histogram
+
+
+class ZeroTorque:
+    """A :class:`~lbrtrack.fri.client.TorqueController` commanding 0 N m (hold)."""
+
+    def reset(self, t: float, theta_m: Sequence[float], tau_J: Sequence[float]) -> None:
+        """Nothing to reset."""
+
+    def step(
+        self, t: float, theta_m: Sequence[float], tau_J: Sequence[float], tau_d: list[float]
+    ) -> None:
+        for i in range(7):
+            tau_d[i] = 0.0
+
+
+def run_echo(
+    bind: tuple[str, int],
+    version: FriVersion | str,
+    duration_s: float | None,
+    robot: tuple[str, int] | None = None,
+    options: RealtimeOptions | None = None,
+) -> dict[str, object]:
+    """The echo floor: reply to every datagram (from ``robot`` if given) with fixed bytes."""
+    reply = encode_command(CommandData(0, 0), version)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(bind)
+    sock.setblocking(False)
+    poll = select.poll()
+    poll.register(sock, select.POLLIN)
+    buf = bytearray(MAX_DATAGRAM_SIZE + 64)
+    latency = Histogram(bin_ns=5_000)
+    received = sent = foreign = 0
+    stop: list[int] = []
+    main_thread = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, lambda *_: stop.append(1)) if main_thread else None
+    deadline = None if duration_s is None else time.monotonic() + duration_s
+    try:
+        with realtime(options or RealtimeOptions()) as report:
+            while not stop and (deadline is None or time.monotonic() < deadline):
+                if not poll.poll(50):
+                    continue
+                while True:
+                    try:
+                        _, addr = sock.recvfrom_into(buf)
+                    except (BlockingIOError, InterruptedError):
+                        break
+                    except OSError:
+                        break
+                    t0 = time.perf_counter_ns()
+                    received += 1
+                    if robot is not None and addr != robot:
+                        foreign += 1
+                        continue
+                    try:
+                        sock.sendto(reply, addr)
+                    except OSError:
+                        continue
+                    latency.record(time.perf_counter_ns() - t0)
+                    sent += 1
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
+        sock.close()
+    return {
+        "client": "echo",
+        "received": received,
+        "sent": sent,
+        "foreign": foreign,
+        "latency": latency.summary(),
+        "realtime": report.as_dict(),
+    }
+
+
+def _host_port(text: str, default_port: int) -> tuple[str, int]:
+    host, _, port = text.partition(":")
+    return socket.gethostbyname(host), int(port) if port else default_port
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m lbrtrack.fri.echo", description=__doc__)
+    parser.add_argument("--robot", required=True, metavar="HOST[:PORT]")
+    parser.add_argument("--port", type=int, default=30200, help="local port (default 30200)")
+    parser.add_argument("--bind", default="0.0.0.0", help="local address (default 0.0.0.0)")
+    parser.add_argument("--version", default="1.15", help="FRI version (default 1.15)")
+    parser.add_argument("--duration", type=float, default=None, help="seconds (default: Ctrl-C)")
+    parser.add_argument("--fifo", type=int, default=None, help="SCHED_FIFO priority 1-99")
+    parser.add_argument("--cpu", type=int, action="append", default=None, help="pin to CPU")
+    parser.add_argument("--mode", choices=("torque", "position"), default="torque")
+    kind = parser.add_mutually_exclusive_group()
+    kind.add_argument("--echo", action="store_true", help="the floor (default)")
+    kind.add_argument("--session", action="store_true", help="the full FriSession")
+    args = parser.parse_args(argv)
+    options = RealtimeOptions(
+        fifo_priority=args.fifo, cpus=tuple(args.cpu) if args.cpu else None, hold_gc=True
+    )
+    robot = _host_port(args.robot, args.port)
+    if args.session:
+        config = ClientConfig(
+            robot_host=robot[0],
+            robot_port=robot[1],
+            port=args.port,
+            bind_host=args.bind,
+            version=args.version,
+            mode=args.mode,
+            realtime=options,
+        )
+        with FriSession(config, ControllerClient(ZeroTorque())) as session:
+            stats = session.run(duration_s=args.duration)
+            report = session.realtime_report
+        result: dict[str, object] = {"client": "session", **stats.summary()}
+        result["realtime"] = report.as_dict() if report else None
+    else:
+        result = run_echo((args.bind, args.port), args.version, args.duration, robot, options)
+    sys.stdout.write(json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
