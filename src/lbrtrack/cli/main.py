@@ -16,7 +16,16 @@ from lbrtrack import __version__
 from lbrtrack.errors import LbrtrackError
 
 #: Subcommand modules, in the order of ``lbrtrack --help``.
-COMMAND_MODULES: tuple[str, ...] = ("analyze", "design", "plot", "sim")
+COMMAND_MODULES: tuple[str, ...] = (
+    "analyze",
+    "design",
+    "plot",
+    "emulate",
+    "sim",
+    "excite",
+    "identify",
+    "experiment",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,6 +8,7 @@ commanded-torque ripple that the paper sees in Fig. 8a/8d and not in 8c.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -74,9 +75,9 @@ class TrackingMetrics:
 def steady_state_mask(
     t: np.ndarray, corners: list[float], settle_fraction: float = 0.5
 ) -> np.ndarray:
-    """Boolean mask of ``t`` in the last ``1 - settle_fraction`` of each interval between corners."""
+    """Mask of ``t`` in the last ``1 - settle_fraction`` of each interval between corners."""
     mask = np.zeros(t.shape, dtype=bool)
-    for a, b in zip(corners[:-1], corners[1:], strict=True):
+    for a, b in itertools.pairwise(corners):
         mask |= (t >= a + settle_fraction * (b - a)) & (t < b)
     return mask
 

@@ -134,7 +134,7 @@ def run_controller(
     """Run one controller (or ``"position-mode"``) on a fresh simulator; see the module doc."""
     tracker = tracker or OpticalTracker()
     dt = config.dt
-    n = int(round((trajectory.duration + settle) / dt)) + 1
+    n = round((trajectory.duration + settle) / dt) + 1
     sim = JointSimulator(config, seed=seed)
     ref = Reference()
     trajectory.sample(0.0, ref)

@@ -107,7 +107,7 @@ def replay_from_samples(
     else:
         bspline = interpolate.make_interp_spline(times, values, k=5)
         derivs = [bspline.derivative(n) if n else bspline for n in range(5)]
-    n_rows = int(math.floor((times[-1] - times[0]) / dt + 1e-9)) + 1
+    n_rows = math.floor((times[-1] - times[0]) / dt + 1e-9) + 1
     grid = times[0] + dt * np.arange(n_rows)
     table = np.vstack([np.asarray(d(grid), dtype=float) for d in derivs])
     return TabulatedTrajectory(float(times[0]), dt, table)

@@ -62,8 +62,8 @@ class AccelSquareWave(Trajectory):
         self.rise_time = check_number("rise_time", rise_time)
         if self.rise_time < 0.0 or self.rise_time > self.half_period:
             raise ParameterError(
-                f"trajectory parameter 'rise_time' must be in [0, half_period={self.half_period}] s,"
-                f" got {rise_time!r}"
+                "trajectory parameter 'rise_time' must be in "
+                f"[0, half_period={self.half_period}] s, got {rise_time!r}"
             )
         self.offset = check_number("offset", offset)
         self.motion_time = 4.0 * self.half_period * cycles

@@ -27,7 +27,9 @@ The model-based feedforward follows from eq. 6 with eq. 3 substituted:
 ``Jc theta_m'' = (bc s + K)(tau_d - tau_J)/K``, i.e. ``tau_d = tau_J + Jc K/(bc s + K) theta_m''``:
 the commanded torque that makes the identified joint follow the desired states exactly. The
 first-order lag ``K/(bc s + K)`` (time constant bc/K, 3 ms for A1) is a filter state in the run
-state. The feedback (FSF gains) then only corrects model errors and disturbances.
+state. The command is held over the coming sample (zero-order hold), so the feedforward is
+evaluated half a sample ahead (first-order Taylor step with the available derivatives). The
+feedback (FSF gains) then only corrects model errors and disturbances.
 """
 
 from __future__ import annotations
@@ -113,7 +115,8 @@ class FullStateFeedback(TrackingController):
             raise ParameterError(f"{self.label}: 'gains' must be FSFGains, got {self.gains!r}")
         if self.feedforward not in ("inertial", "none"):
             raise ParameterError(
-                f"{self.label}: 'feedforward' must be 'inertial' or 'none', got {self.feedforward!r}"
+                f"{self.label}: 'feedforward' must be 'inertial' or 'none', "
+                f"got {self.feedforward!r}"
             )
         g = self.gains
         self._set_gains(g.Cp, g.Cd, g.Ct, g.Cu)
@@ -145,7 +148,10 @@ class ModelBased(TrackingController):
     ``measurement_delay`` (whole samples) is the known transport delay of the sensed signals
     (FRI): the feedback compares the measurements with the desired states of that many cycles
     ago (a ring buffer in the run state), while the feedforward acts now. The ``*_des`` fields
-    of the run state are therefore the delayed desired states.
+    of the run state are therefore the delayed desired states. The desired motor velocity and
+    torque rate pass through the same filtered backward difference as the measured ones, so
+    that the filter's lag does not turn exact tracking into a feedback torque (the paper's
+    controllers compare the analytic desired rates with the lagging filtered measurements).
     """
 
     gains: FSFGains
@@ -157,6 +163,8 @@ class ModelBased(TrackingController):
     _inv_eps: float = field(init=False, repr=False, default=0.0)
     _bv: float = field(init=False, repr=False, default=0.0)
     _beta: float = field(init=False, repr=False, default=0.0)
+    _lead: float = field(init=False, repr=False, default=0.0)
+    _k_bc: float = field(init=False, repr=False, default=0.0)
 
     name = "model-based"
 
@@ -179,6 +187,8 @@ class ModelBased(TrackingController):
         object.__setattr__(self, "_bv", fr.viscous)
         p = self.params
         object.__setattr__(self, "_beta", 1.0 - math.exp(-p.K / p.bc * self.dt))
+        object.__setattr__(self, "_lead", 0.5 * self.dt)
+        object.__setattr__(self, "_k_bc", p.K / p.bc)
         d = self.measurement_delay
         if isinstance(d, bool) or not isinstance(d, int) or not 0 <= d <= 100:
             raise ParameterError(
@@ -212,26 +222,43 @@ class ModelBased(TrackingController):
         tau_dot = p.Jl * j + f1 * a
         tau_ddot = p.Jl * ref.snap + f2 * a * a + f1 * j
         ik = self._inv_K
+        theta_des = ref.pos + tau * ik
+        # desired rates through the same filtered backward difference as the measured ones, so
+        # that exact tracking gives zero feedback (the filter's lag cancels in the error)
+        if state.des_primed:
+            av = self._alpha_v
+            at = self._alpha_t
+            idt = self._inv_dt
+            state.des_omega_f += av * ((theta_des - state.des_theta_prev) * idt - state.des_omega_f)
+            state.des_tau_dot_f += at * ((tau - state.des_tau_prev) * idt - state.des_tau_dot_f)
+        else:
+            state.des_primed = True
+            state.des_omega_f = v + tau_dot * ik
+            state.des_tau_dot_f = tau_dot
+        state.des_theta_prev = theta_des
+        state.des_tau_prev = tau
+        omega_des = state.des_omega_f
+        tau_dot_des = state.des_tau_dot_f
         hist = state.history
         if hist is None or self.measurement_delay == 0:
             state.tau_J_des = tau
-            state.tau_J_dot_des = tau_dot
-            state.theta_m_des = ref.pos + tau * ik
-            state.omega_m_des = v + tau_dot * ik
+            state.tau_J_dot_des = tau_dot_des
+            state.theta_m_des = theta_des
+            state.omega_m_des = omega_des
         else:
             h_theta, h_omega, h_tau, h_tau_dot = hist
             i = state.history_index
             n = len(h_theta)
             if state.steps <= 1:  # first cycle: fill the buffer with the present desired states
                 for k in range(n):
-                    h_theta[k] = ref.pos + tau * ik
-                    h_omega[k] = v + tau_dot * ik
+                    h_theta[k] = theta_des
+                    h_omega[k] = omega_des
                     h_tau[k] = tau
-                    h_tau_dot[k] = tau_dot
-            h_theta[i] = ref.pos + tau * ik
-            h_omega[i] = v + tau_dot * ik
+                    h_tau_dot[k] = tau_dot_des
+            h_theta[i] = theta_des
+            h_omega[i] = omega_des
             h_tau[i] = tau
-            h_tau_dot[i] = tau_dot
+            h_tau_dot[i] = tau_dot_des
             i += 1
             if i == n:
                 i = 0
@@ -246,7 +273,10 @@ class ModelBased(TrackingController):
         else:
             state.ff_state = target
             state.ff_primed = True
-        state.tau_ff = tau + state.ff_state
+        h = self._lead
+        state.tau_ff = (
+            tau + h * tau_dot + state.ff_state + h * self._k_bc * (target - state.ff_state)
+        )
 
     def describe(self) -> dict[str, object]:
         out = TrackingController.describe(self)

@@ -1,0 +1,120 @@
+"""``lbrtrack experiment tracking``: the controllers of Sec. V on the simulator (Fig. 8)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.errors import ParameterError
+from lbrtrack.experiments import EXPERIMENT_CONTROLLERS, OpticalTracker, run_tracking
+from lbrtrack.model.params import resolve_params
+from lbrtrack.simulation import JointSimConfig, NonIdealities
+from lbrtrack.trajectories import AccelSquareWave, Sinusoid, load_csv_trajectory
+
+_COLUMNS = (
+    ("max_error", "max err", 1e3, "mrad"),
+    ("rms_error", "rms err", 1e3, "mrad"),
+    ("steady_state_error", "ss err", 1e3, "mrad"),
+    ("velocity_oscillation", "vel osc", 1e3, "mrad/s"),
+    ("velocity_oscillation_hz", "osc f", 1.0, "Hz"),
+    ("torque_ripple", "tau ripple", 1.0, "N m"),
+    ("peak_torque", "peak tau", 1.0, "N m"),
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("experiment", help="run the paper's experiments on the simulator")
+    inner = parser.add_subparsers(dest="experiment", metavar="EXPERIMENT")
+    inner.required = True
+    p = inner.add_parser("tracking", help="Sec. V / Fig. 8: controllers on one trajectory")
+    p.add_argument(
+        "--controllers",
+        default=",".join(EXPERIMENT_CONTROLLERS),
+        help=f"comma-separated, from {','.join(EXPERIMENT_CONTROLLERS)} (default: all)",
+    )
+    p.add_argument(
+        "--trajectory", choices=("accel-square", "sinusoid", "csv"), default="accel-square"
+    )
+    p.add_argument("--amplitude", type=float, default=1.0, help="rad/s^2 (accel-square) or rad")
+    p.add_argument("--half-period", type=float, default=0.5, help="accel-square half-period, s")
+    p.add_argument("--cycles", type=int, default=1, help="accel-square periods (4 half-periods)")
+    p.add_argument(
+        "--rise-time", type=float, default=0.0, help="accel-square corner ramp, s (0 = ideal)"
+    )
+    p.add_argument("--frequency", type=float, default=0.5, help="sinusoid frequency, Hz")
+    p.add_argument("--csv", type=Path, help="recorded path to replay (--trajectory csv)")
+    p.add_argument("--ideal", action="store_true", help="simulate without non-idealities")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--plot", type=Path, metavar="PNG", help="write Fig. 8 here")
+    p.add_argument("--record", type=Path, metavar="DIR", help="write one CSV log per controller")
+    add_params_argument(p)
+    add_json_argument(p)
+    p.set_defaults(func=run)
+
+
+def _trajectory(args: argparse.Namespace):
+    if args.trajectory == "accel-square":
+        return AccelSquareWave(
+            args.amplitude,
+            args.half_period,
+            cycles=args.cycles,
+            start=0.2,
+            rise_time=args.rise_time,
+        )
+    if args.trajectory == "sinusoid":
+        return Sinusoid(
+            args.amplitude,
+            args.frequency,
+            phase=-1.5707963267948966,
+            offset=args.amplitude,
+            start=0.2,
+            duration=2.0 / args.frequency,
+        )
+    if args.csv is None:
+        raise ParameterError("--trajectory csv needs --csv FILE")
+    return load_csv_trajectory(args.csv)
+
+
+def run(args: argparse.Namespace) -> int:
+    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    params = resolve_params(args.params)
+    nonideal = NonIdealities.off() if args.ideal else NonIdealities.paper()
+    config = JointSimConfig(params=params, nonideal=nonideal)
+    result = run_tracking(
+        names, _trajectory(args), config, seed=args.seed, tracker=OpticalTracker()
+    )
+    summary = result.summary()
+    if args.plot is not None:
+        from lbrtrack.experiments.plot import plot_fig8
+
+        summary["plot"] = str(plot_fig8(result, args.plot))
+    if args.record is not None:
+        from lbrtrack.recording import write_log
+
+        args.record.mkdir(parents=True, exist_ok=True)
+        summary["logs"] = {}
+        for r in result.runs:
+            path = args.record / f"tracking-{r.name}.csv"
+            write_log(
+                path,
+                r.log_columns(),
+                {"source": "lbrtrack experiment tracking", "controller": r.name},
+            )
+            summary["logs"][r.name] = str(path)
+    if args.json:
+        emit_json(summary)
+        return 0
+    print(f"trajectory: {summary['trajectory']}")
+    print(f"band: {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz")
+    head = f"{'controller':15s}" + "".join(f"{label:>12s}" for _, label, _, _ in _COLUMNS)
+    units = f"{'':15s}" + "".join(f"{'[' + u + ']':>12s}" for *_, u in _COLUMNS)
+    print(head)
+    print(units)
+    for r in result.runs:
+        m = r.metrics.as_dict()
+        print(f"{r.name:15s}" + "".join(f"{m[k] * s:12.3f}" for k, _, s, _ in _COLUMNS))
+    for key in ("plot",):
+        if key in summary:
+            print(f"{key}: {summary[key]}")
+    return 0
