@@ -128,6 +128,6 @@ class EmulatorConfig:
         return self.clock == "lockstep"
 
 
-def arm_config(mode: str = "torque", nonideal_all: bool = False, **kwargs: object) -> ArmConfig:
+def arm_config(mode: str = "torque", ideal: bool = False, **kwargs: object) -> ArmConfig:
     """An :class:`ArmConfig` with the default joints (A1 = the paper's joint) in ``mode``."""
-    return ArmConfig(joints=default_joint_configs(nonideal_all=nonideal_all), mode=mode, **kwargs)  # type: ignore[arg-type]
+    return ArmConfig(joints=default_joint_configs(ideal=ideal), mode=mode, **kwargs)  # type: ignore[arg-type]

@@ -14,8 +14,9 @@ counter. Content per state:
   adds ``amplitude`` rad * sin to the masked joints (LBRJointSineOverlay), ``"torque_sine"``
   commands ``amplitude`` N m * sin on the masked joints (LBRTorqueSineOverlay).
 
-Fault behaviour for tests: ``stop_after`` commands it falls silent (keeps receiving);
-``garbage_every`` sends a malformed datagram instead of every n-th command.
+Fault behaviour for tests: after ``stop_after`` commands it falls silent (keeps receiving), for
+``silent_for`` monitoring messages (None = for good); ``garbage_every`` sends a malformed datagram
+instead of every n-th command.
 
 It is also the "minimal echo client" floor of ``benchmarks/bench_emulator.py``.
 """
@@ -52,6 +53,7 @@ class ReferenceClientConfig:
     frequency_hz: float = 0.25
     joint_mask: int = 0x1
     stop_after: int | None = None
+    silent_for: int | None = None
     garbage_every: int | None = None
 
     def __post_init__(self) -> None:
@@ -83,6 +85,7 @@ class ReferenceClient:
         self._thread: threading.Thread | None = None
         self._last_send_counter = 0
         self._phi = 0.0
+        self._silent = 0
         self.sequence_counter = 0
         self.received = 0
         self.sent = 0
@@ -179,7 +182,12 @@ class ReferenceClient:
         if self._last_send_counter < (mon.receive_multiplier or 0):
             return None
         self._last_send_counter = 0
-        if cfg.stop_after is not None and self.sent >= cfg.stop_after:
+        if (
+            cfg.stop_after is not None
+            and self.sent >= cfg.stop_after
+            and (cfg.silent_for is None or self._silent < cfg.silent_for)
+        ):
+            self._silent += 1
             return None
         cmd.sequence_counter = self.sequence_counter & 0xFFFFFFFF
         cmd.reflected_sequence_counter = mon.sequence_counter

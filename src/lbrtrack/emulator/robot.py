@@ -15,8 +15,9 @@ Modes (the client command mode the robot program asks for):
 is. In position mode the built-in position loop holds the interpolator's last target. In torque
 mode the robot's own hold controller acts through the same torque interface (the simulator's
 interpolator cannot be entered bumplessly after torque steps): ``tau = Kh (theta_hold -
-theta_m) - Dh omega_m`` on the motor, with the paper's PD gains (eq. 11: 2000 N m/rad,
-140 N m s/rad) as defaults, evaluated every physics sample.
+theta_m) - Dh omega_m`` on the motor, evaluated every physics sample, with ``Kh = J w^2`` and
+``Dh = 2 zeta J w`` for the joint's total inertia ``J = Jc + Jl``. The defaults (2.7 Hz, 0.6)
+give A1 the paper's PD gains (eq. 11: about 2000 N m/rad and 140 N m s/rad).
 
 **Command checks** (COMMANDING_WAIT and _ACTIVE; reasons in :data:`REJECT_REASONS`): the decoder
 has already guaranteed seven finite values per joint field. Torque mode needs ``jointPosition``
@@ -36,8 +37,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from lbrtrack.errors import ParameterError
-from lbrtrack.model.params import PAPER_A1
 from lbrtrack.simulation import JointSimConfig, JointSimulator, NonIdealities
+from lbrtrack.simulation.arm import default_arm_configs
 
 N_JOINTS = 7
 #: Maximum joint torques of the LBR iiwa 7 R800, N m (data sheet).
@@ -57,21 +58,14 @@ REJECT_REASONS = (
 )
 
 
-def default_joint_configs(
-    dt: float = 1e-3, nonideal_all: bool = False
-) -> tuple[JointSimConfig, ...]:
-    """Seven joint configurations: A1 the paper's joint with its non-idealities, A2-A7 linear.
+def default_joint_configs(dt: float = 1e-3, ideal: bool = False) -> tuple[JointSimConfig, ...]:
+    """The simulator's seven joints with the paper's non-idealities (none when ``ideal``).
 
-    No parameters of A2-A7 are published; they are copies of ``PAPER_A1`` with the
-    non-idealities off (cheap exact linear steps), or on when ``nonideal_all``.
+    A1 is ``PAPER_A1``; A2-A7 are the simulator's scaled joints
+    (:func:`lbrtrack.simulation.arm.default_arm_configs`).
     """
-    a1 = JointSimConfig(params=PAPER_A1, nonideal=NonIdealities.paper(), dt=dt)
-    rest = JointSimConfig(
-        params=PAPER_A1,
-        nonideal=NonIdealities.paper() if nonideal_all else NonIdealities.off(),
-        dt=dt,
-    )
-    return (a1,) + (rest,) * (N_JOINTS - 1)
+    nonideal = NonIdealities.off() if ideal else NonIdealities.paper()
+    return tuple(default_arm_configs(nonideal=nonideal, dt=dt))
 
 
 def _seven(values: Sequence[float], name: str, positive: bool = False) -> tuple[float, ...]:
@@ -97,8 +91,8 @@ class ArmConfig:
     torque_limits: tuple[float, ...] = IIWA7_TORQUE_LIMITS
     position_limits: tuple[float, ...] = IIWA_POSITION_LIMITS
     max_position_offset: float = 0.2
-    hold_stiffness: float = 2000.0
-    hold_damping: float = 140.0
+    hold_frequency_hz: float = 2.7
+    hold_damping_ratio: float = 0.6
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -125,7 +119,7 @@ class ArmConfig:
                 raise ParameterError(
                     f"ArmConfig: 'initial_position'[{i}] = {q:g} rad is beyond the limit {lim:g}"
                 )
-        for key in ("max_position_offset", "hold_stiffness", "hold_damping"):
+        for key in ("max_position_offset", "hold_frequency_hz", "hold_damping_ratio"):
             v = getattr(self, key)
             if (
                 isinstance(v, bool)
@@ -174,8 +168,9 @@ class EmulatedArm:
         self._limits_tau = config.torque_limits
         self._limits_q = config.position_limits
         self._offset = config.max_position_offset
-        self._kh = config.hold_stiffness
-        self._dh = config.hold_damping
+        w = 2.0 * math.pi * config.hold_frequency_hz
+        inertia = [c.params.Jc + c.link_inertia for c in config.joints]
+        self.hold_gains = [(j * w * w, 2.0 * config.hold_damping_ratio * j * w) for j in inertia]
         self._publish()
 
     @property
@@ -259,14 +254,14 @@ class EmulatedArm:
         holding = self.holding
         target = self._hold_target if holding else self.commanded_position
         tau_cmd = self.commanded_torque
-        kh = self._kh
-        dh = self._dh
+        gains = self.hold_gains
         for _ in range(self.steps_per_period):
             for i in range(N_JOINTS):
                 sim = joints[i]
                 if not torque_mode:
                     sim.step_position(target[i])
                 elif holding:
+                    kh, dh = gains[i]
                     sim.step(kh * (target[i] - sim.true_theta_m) - dh * sim.true_omega_m)
                 else:
                     sim.step(tau_cmd[i])

@@ -383,8 +383,10 @@ class Emulator:
         stats.faults = dict(faults.counts) if faults is not None else {}
 
     def _send(self, data: bytes, k: int) -> float:
+        """Send message ``k``; returns the time taken just before the send (s)."""
         sock = self._sock
         faults = self.faults
+        t = time.perf_counter()
         try:
             if faults is None:
                 sock.sendto(data, self._client)  # type: ignore[union-attr]
@@ -394,7 +396,7 @@ class Emulator:
             self.stats.monitoring_sent += 1
         except OSError:
             self.stats.send_errors += 1
-        return time.perf_counter()
+        return t
 
     def _handle(self, data: memoryview | bytes, addr: tuple[str, int], t_rx: float) -> None:
         """One received datagram (see module docstring, step 2)."""
@@ -514,6 +516,8 @@ class Emulator:
         if closed is not None:
             self._record(closed)
         self._record(self.session.open(k))
+        self._motion_done = False  # the robot program starts again
+        self._stopped_by_safety = False
         self._fill_monitoring(k)
         self._next = self._encoder.encode(self._mon)
         self.clock.start(time.perf_counter(), k)

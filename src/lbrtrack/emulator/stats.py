@@ -1,9 +1,10 @@
 """Statistics the emulator keeps while it runs: counters and the response-time histogram.
 
-The response time of cycle ``k`` is measured by the emulator, from just after monitoring message
-``k`` left its socket to just after the command reflecting ``k`` was read from the socket
-(``time.perf_counter``). A reply is *late* when that is longer than the send period; a cycle
-whose reply never came is *lost*. Everything here is preallocated; recording is integer arithmetic.
+The response time of cycle ``k`` is measured by the emulator, from just before monitoring
+message ``k`` is handed to its socket to just after the command reflecting ``k`` was read from the
+socket (``time.perf_counter``; the send system call is included, so the figure is conservative).
+A reply is *late* when it comes after the cycle's deadline (one send period after the message);
+a cycle whose reply never came is *lost*. Everything here is preallocated; recording is integer arithmetic.
 """
 
 from __future__ import annotations

@@ -1,0 +1,213 @@
+"""``lbrtrack emulate``: run the FRI robot emulator (docs/emulator.md).
+
+The emulator binds the FRI port and sends monitoring messages to the client every send period;
+on exit (``--duration``, ``--max-cycles`` or Ctrl-C) it prints its statistics: cycles per session
+state, connection quality, replies on time / late / lost, rejected and malformed datagrams, and
+the response-time distribution measured on its side.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from lbrtrack.cli.common import add_json_argument, emit_json
+from lbrtrack.emulator import (
+    ArmConfig,
+    Emulator,
+    EmulatorConfig,
+    FaultConfig,
+    FaultSpec,
+    default_joint_configs,
+)
+from lbrtrack.errors import ParameterError
+
+#: Edges of the printed response-time distribution, s.
+DISTRIBUTION_EDGES_S = (0.0, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 5e-3, 10e-3)
+
+
+def parse_host_port(text: str, default_port: int | None) -> tuple[str, int | None]:
+    """``HOST`` or ``HOST:PORT`` -> (host, port or ``default_port``)."""
+    host, sep, port = text.rpartition(":")
+    if not sep:
+        return text, default_port
+    try:
+        value = int(port)
+    except ValueError:
+        raise ParameterError(f"--client {text!r}: port {port!r} is not an integer") from None
+    if not 1 <= value <= 65535:
+        raise ParameterError(f"--client {text!r}: port must be in 1..65535")
+    return host, value
+
+
+def build_config(args: argparse.Namespace) -> EmulatorConfig:
+    """The :class:`EmulatorConfig` the command-line arguments describe."""
+    host, client_port = parse_host_port(args.client, None)
+    spec = FaultSpec(
+        drop=args.drop,
+        delay=args.delay,
+        duplicate=args.duplicate,
+        reorder=args.reorder,
+        delay_cycles=args.delay_cycles,
+    )
+    none = FaultSpec()
+    faults = FaultConfig(
+        to_client=spec if args.fault_direction in ("to_client", "both") else none,
+        from_client=spec if args.fault_direction in ("from_client", "both") else none,
+        restart_at_cycles=tuple(args.restart_at or ()),
+        seed=args.seed,
+    )
+    arm = ArmConfig(
+        joints=default_joint_configs(ideal=args.ideal),
+        mode=args.mode,
+        max_position_offset=args.max_position_offset,
+        seed=args.seed,
+    )
+    return EmulatorConfig(
+        port=args.port,
+        bind_host=args.bind,
+        client_host=host,
+        client_port=client_port,
+        accept_any_sender=args.accept_any_sender,
+        fri_version=args.fri_version,
+        send_period_ms=args.send_period,
+        receive_multiplier=args.receive_multiplier,
+        clock="lockstep" if args.lockstep else "realtime",
+        lockstep_timeout_s=args.lockstep_timeout,
+        arm=arm,
+        auto_command=not args.monitor_only,
+        command_delay_cycles=args.command_delay,
+        motion_cycles=args.motion_cycles,
+        rearm=args.rearm,
+        max_cycles=args.max_cycles,
+        duration_s=args.duration,
+        faults=faults,
+    )
+
+
+def report(emu: Emulator) -> dict[str, Any]:
+    """Configuration summary, statistics and final arm state of a finished run."""
+    cfg = emu.config
+    stats = emu.stats.as_dict(cfg.period_s)
+    stats["response_time"]["distribution"] = [
+        {"from_s": lo, "to_s": hi, "count": n}
+        for lo, hi, n in emu.stats.response.distribution(DISTRIBUTION_EDGES_S)
+    ]
+    return {
+        "config": {
+            "address": list(emu.address),
+            "client": list(cfg.client_address),
+            "fri_version": cfg.fri_version.value,  # type: ignore[union-attr]
+            "send_period_s": cfg.period_s,
+            "clock": cfg.clock,
+            "mode": cfg.arm.mode,
+        },
+        "stats": stats,
+        "overruns": emu.clock.overruns,
+        "final_state": emu.state.name,
+        "measured_position": list(emu.arm.measured_position),
+        "measured_torque": list(emu.arm.measured_torque),
+        "simulated_time_s": emu.arm.t,
+    }
+
+
+def print_report(rep: dict[str, Any]) -> None:
+    """Human-readable form of :func:`report`."""
+    c = rep["config"]
+    s = rep["stats"]
+    r = s["response_time"]
+    print(
+        f"FRI {c['fri_version']} emulator on {c['address'][0]}:{c['address'][1]} -> "
+        f"{c['client'][0]}:{c['client'][1]}, {c['send_period_s'] * 1e3:g} ms, {c['clock']},"
+        f" {c['mode']} mode"
+    )
+    print(
+        f"cycles {s['cycles']}  sent {s['monitoring_sent']}  received {s['received']}  "
+        f"on time {s['replies_on_time']}  late {s['late_replies']}  lost {s['lost_cycles']}  "
+        f"late fraction {s['late_fraction'] * 100:.4f} %"
+    )
+    print(
+        f"malformed {s['malformed']}  rejected {s['rejected']} {s['rejected_reasons']}  "
+        f"stale {s['stale']}  foreign {s['foreign_datagrams']}  safety stops {s['safety_stops']}"
+        f"  restarts {s['restarts']}  overruns {rep['overruns']}"
+    )
+    print("cycles per state:", {k: v for k, v in s["state_cycles"].items() if v})
+    print("cycles per quality:", {k: v for k, v in s["quality_cycles"].items() if v})
+    if s["faults"]:
+        print("faults injected:", s["faults"])
+    print(
+        f"response time: n {r['count']}  mean {r['mean_s'] * 1e6:.1f} us  p50 "
+        f"{r['p50_s'] * 1e6:.0f} us  p99 {r['p99_s'] * 1e6:.0f} us  p99.9 {r['p999_s'] * 1e6:.0f}"
+        f" us  max {r['max_s'] * 1e6:.0f} us"
+    )
+    for row in r["distribution"]:
+        hi = "inf" if row["to_s"] == float("inf") else f"{row['to_s'] * 1e6:.0f}"
+        print(f"  {row['from_s'] * 1e6:6.0f} .. {hi:>6} us: {row['count']}")
+    print("transitions:")
+    for t in s["transitions"]:
+        stop = "  [safety stop]" if t["safety_stop"] else ""
+        print(f"  cycle {t['cycle']:8d}: {t['from']} -> {t['to']} ({t['reason']}){stop}")
+    print(f"final state {rep['final_state']} after {rep['simulated_time_s']:.3f} s simulated")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the emulator until its limit or Ctrl-C, then report."""
+    emu = Emulator(build_config(args))
+    if not args.json:
+        print("emulating an LBR iiwa on the FRI port; Ctrl-C to stop", flush=True)
+    emu.run()
+    rep = report(emu)
+    if args.json:
+        emit_json(rep)
+    else:
+        print_report(rep)
+    return 0
+
+
+def _probability(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a probability in [0, 1]")
+    return value
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``emulate`` subcommand."""
+    p = sub.add_parser("emulate", help="run the FRI robot emulator (an LBR iiwa on UDP)")
+    p.add_argument("--port", type=int, default=30200, help="FRI port to bind and send from (30200)")
+    p.add_argument("--bind", default="0.0.0.0", metavar="HOST", help="address to bind (0.0.0.0)")
+    p.add_argument(
+        "--client",
+        default="127.0.0.1",
+        metavar="HOST[:PORT]",
+        help="where monitoring messages go (default 127.0.0.1, port = --port)",
+    )
+    p.add_argument("--fri-version", default="1.15", metavar="V", help="1.11, 1.14-1.16, 2.5, 2.7")
+    p.add_argument("--send-period", type=int, default=1, metavar="MS", help="1, 2, 5 or 10 ms")
+    p.add_argument("--receive-multiplier", type=int, default=1, metavar="N")
+    p.add_argument(
+        "--lockstep", action="store_true", help="advance one period per reply (no wall clock)"
+    )
+    p.add_argument("--lockstep-timeout", type=float, default=0.5, metavar="S")
+    p.add_argument("--mode", choices=("torque", "position"), default="torque")
+    p.add_argument("--ideal", action="store_true", help="joints without non-idealities")
+    p.add_argument("--max-position-offset", type=float, default=0.2, metavar="RAD")
+    p.add_argument("--duration", type=float, default=None, metavar="S")
+    p.add_argument("--max-cycles", type=int, default=None, metavar="N")
+    p.add_argument("--monitor-only", action="store_true", help="never queue a commanding motion")
+    p.add_argument("--command-delay", type=int, default=100, metavar="CYCLES")
+    p.add_argument("--motion-cycles", type=int, default=None, metavar="N")
+    p.add_argument("--rearm", action="store_true", help="queue a new motion after each end/stop")
+    p.add_argument("--accept-any-sender", action="store_true")
+    p.add_argument("--drop", type=_probability, default=0.0, metavar="P")
+    p.add_argument("--delay", type=_probability, default=0.0, metavar="P")
+    p.add_argument("--delay-cycles", type=int, default=3, metavar="N")
+    p.add_argument("--duplicate", type=_probability, default=0.0, metavar="P")
+    p.add_argument("--reorder", type=_probability, default=0.0, metavar="P")
+    p.add_argument(
+        "--fault-direction", choices=("from_client", "to_client", "both"), default="both"
+    )
+    p.add_argument("--restart-at", type=int, action="append", metavar="CYCLE")
+    p.add_argument("--seed", type=int, default=0)
+    add_json_argument(p)
+    p.set_defaults(func=run)
