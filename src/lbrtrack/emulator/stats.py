@@ -4,7 +4,8 @@ The response time of cycle ``k`` is measured by the emulator, from just before m
 message ``k`` is handed to its socket to just after the command reflecting ``k`` was read from the
 socket (``time.perf_counter``; the send system call is included, so the figure is conservative).
 A reply is *late* when it comes after the cycle's deadline (one send period after the message);
-a cycle whose reply never came is *lost*. Everything here is preallocated; recording is integer arithmetic.
+a cycle whose reply never came is *lost*. Everything here is preallocated; recording is integer
+arithmetic.
 """
 
 from __future__ import annotations
