@@ -51,8 +51,8 @@ class TabulatedTrajectory(Trajectory):
     def sample(self, t: float, ref: Reference) -> Reference:
         x = (t - self.t0) * self._inv_dt
         pos, vel, acc, jerk, snap = self._rows
-        if x <= 0.0 or x >= self._n - 1:
-            ref.pos = pos[0] if x <= 0.0 else pos[-1]
+        if x < 0.0 or x >= self._n - 1:
+            ref.pos = pos[0] if x < 0.0 else pos[-1]
             ref.vel = ref.acc = ref.jerk = ref.snap = 0.0
             return ref
         i = int(x)

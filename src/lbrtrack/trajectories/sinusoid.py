@@ -40,8 +40,8 @@ class Sinusoid(Trajectory):
 
     def sample(self, t: float, ref: Reference) -> Reference:
         u = t - self.start
-        if u <= 0.0 or u >= self.motion_time:
-            u = 0.0 if u <= 0.0 else self.motion_time
+        if u < 0.0 or u >= self.motion_time:
+            u = 0.0 if u < 0.0 else self.motion_time
             ref.pos = self.offset + self.amplitude * math.sin(self._w * u + self.phase)
             ref.vel = ref.acc = ref.jerk = ref.snap = 0.0
             return ref
