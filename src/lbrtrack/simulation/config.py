@@ -248,8 +248,8 @@ class PositionModeConfig(_Validated):
     and 1.7 Hz (integral); the link then rings at 8.7 Hz (zeta 0.04) against the spring.
     """
 
-    smoothing: float = 0.0016  # s
-    reversal: float = 0.0008  # s
+    smoothing: float = 0.0015  # s
+    reversal: float = 0.001  # s
     stiffness: float = 200000.0  # N m/rad
     damping: float = 1400.0  # N m s/rad
     integral_gain: float = 2000000.0  # N m/(rad s)

@@ -110,7 +110,7 @@ class JointSimulator:
     def _build_position_constants(self) -> None:
         pm = self.config.position_mode
         lin = self.linear
-        self.interpolator = Interpolator(pm, self.dt)
+        self.interpolator = Interpolator(pm, self.dt, self.substeps)
         self.position_loop = PositionLoopJoint.build(
             lin.Jm, lin.K, lin.Jl, lin.bl, lin.Ke, pm.stiffness, pm.damping, pm.integral_gain
         )
@@ -141,6 +141,7 @@ class JointSimulator:
         self._buf_i = 0
         self.interpolator.reset(theta)
         self._pos_int = 0.0
+        self._in_position_mode = False
         self.tau_d_applied = 0.0
         self._publish()
 
@@ -189,6 +190,7 @@ class JointSimulator:
                 f"step: tau_d and tau_ext must be finite N m, got tau_d={tau_d!r}, "
                 f"tau_ext={tau_ext!r}; state unchanged"
             )
+        self._in_position_mode = False
         if self._dynamics_on:
             self._advance(tau_d, tau_ext)
         else:
@@ -338,7 +340,7 @@ class JointSimulator:
 
         The interpolator (:mod:`lbrtrack.simulation.position_mode`) filters the command once per
         sample; the stiff motor PID (:class:`~lbrtrack.simulation.discrete.PositionLoopJoint`,
-        exact ZOH per sub-step) tracks its output, ramped linearly over the sub-steps, with the
+        exact ZOH per sub-step) tracks its sub-step outputs, with the
         same ripple, friction and sensors as :meth:`step`. ``tau_d_applied`` then holds the
         position loop's motor torque (N m).
         """
@@ -347,14 +349,27 @@ class JointSimulator:
                 f"step_position: theta_cmd and tau_ext must be finite, got theta_cmd="
                 f"{theta_cmd!r}, tau_ext={tau_ext!r}; state unchanged"
             )
+        if not self._in_position_mode:
+            self._enter_position_mode()
         y0 = self.interpolator.output
-        y1 = self.interpolator.update(theta_cmd)
-        self._advance_position(y0, y1, tau_ext)
+        self.interpolator.update(theta_cmd)
+        self._advance_position(y0, self.interpolator.outputs, tau_ext)
         self._k += 1
         self.t = self._k * self.dt
         self._publish()
 
-    def _advance_position(self, y0: float, y1: float, tau_ext: float) -> None:
+    def _enter_position_mode(self) -> None:
+        """Bumpless entry: interpolator at the motor, integral holding the present motor torque."""
+        lin = self.linear
+        self.interpolator.reset(self._tm)
+        tau_j = lin.K * (self._tm - self._tl)
+        motor_torque = self._te + lin.Kp * (self._te - tau_j)  # eq. 4 without derivative/friction
+        ki = self._pos_gains[2]
+        self._pos_int = motor_torque / ki if ki > 0.0 else 0.0
+        self._in_position_mode = True
+
+    def _advance_position(self, y0: float, refs: list[float], tau_ext: float) -> None:
+        """One sub-stepped sample under the position loop; ``refs`` are the sub-step targets."""
         c = self._coef_pos
         a, b = c[:25], c[25:]
         (r_on, r_amp, r_k, r_ph, mf_on, mf_s, mf_c, mf_iv, mf_comp, mf_dz, _,
@@ -364,11 +379,12 @@ class JointSimulator:
         lin = self.linear
         n = self.substeps
         x = [self._tm, self.true_omega_m, self._tl, self._wl, self._pos_int]
-        yd = (y1 - y0) / self.dt
-        dy = (y1 - y0) / n
+        inv_h = 1.0 / self.h
         yk = y0
-        for _ in range(n):
-            yk += dy
+        yd = 0.0
+        for k in range(n):
+            yd = (refs[k] - yk) * inv_h
+            yk = refs[k]
             wm, wl = x[1], x[3]
             tnm = 0.0
             tnl = tau_ext + lf_visc * wl
