@@ -116,6 +116,7 @@ class Emulator:
         self._stopped_by_safety = False
         self._next: bytes = b""
         self._motion_done = False
+        self._first_seen = False
         self._t_wall0 = time.time()
         self.address: tuple[str, int] = (config.bind_host, config.port)
 
@@ -336,6 +337,7 @@ class Emulator:
             slot = k % _RING
             self._status[slot] = _PENDING
             self._ended = False
+            self._first_seen = False
             sent_at = self._send(self._next, k)
             self._sent_at[slot] = sent_at
             due = (k - self._last_reply_cycle) >= n_mult
@@ -405,8 +407,11 @@ class Emulator:
         if addr != self._client and not self.config.accept_any_sender:
             stats.foreign_datagrams += 1
             return
-        cmd = self._cmd
         k = self._cycle
+        if not self._first_seen:
+            self._first_seen = True
+            stats.first_datagram.record(t_rx - self._sent_at[k % _RING])
+        cmd = self._cmd
         try:
             self._decoder.decode(data, cmd)
         except FriDecodeError:

@@ -4,8 +4,9 @@ The response time of cycle ``k`` is measured by the emulator, from just before m
 message ``k`` is handed to its socket to just after the command reflecting ``k`` was read from the
 socket (``time.perf_counter``; the send system call is included, so the figure is conservative).
 A reply is *late* when it comes after the cycle's deadline (one send period after the message);
-a cycle whose reply never came is *lost*. Everything here is preallocated; recording is integer
-arithmetic.
+a cycle whose reply never came is *lost*. ``first_datagram`` is the same time to the first
+datagram from the client in the cycle, valid or not (the floor a fixed-reply echo client reaches).
+Everything here is preallocated; recording is integer arithmetic.
 """
 
 from __future__ import annotations
@@ -94,6 +95,7 @@ class EmulatorStats:
         "commands_applied",
         "cycles",
         "faults",
+        "first_datagram",
         "foreign_datagrams",
         "late_replies",
         "lost_cycles",
@@ -134,6 +136,7 @@ class EmulatorStats:
         self.state_cycles = [0] * len(SessionState)
         self.transitions: list[Transition] = []
         self.response = ResponseHistogram()
+        self.first_datagram = ResponseHistogram()
 
     def reject(self, reason: str) -> None:
         """Count one rejected (well-formed but inconsistent) command under ``reason``."""
@@ -188,6 +191,16 @@ class EmulatorStats:
                 "max_s": r.max_s,
             },
         }
+        f = self.first_datagram
+        out["first_datagram_time"] = {
+            "count": f.count,
+            "mean_s": f.mean_s,
+            "p50_s": f.quantile(0.5),
+            "p99_s": f.quantile(0.99),
+            "p999_s": f.quantile(0.999),
+            "max_s": f.max_s,
+        }
         if send_period_s is not None:
             out["response_time"]["over_send_period"] = r.count_above(send_period_s)
+            out["first_datagram_time"]["over_send_period"] = f.count_above(send_period_s)
         return out
