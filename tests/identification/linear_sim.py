@@ -68,4 +68,5 @@ def record(connection, excitation, loop=None, bounds=None):
     from lbrtrack.recording import make_log
 
     result = run_experiment(connection, excitation, bounds=bounds, loop=loop)
+    assert result.completed, result.reason
     return make_log(result.columns, source="sim.csv"), result

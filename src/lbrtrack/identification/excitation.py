@@ -79,7 +79,7 @@ class ChirpSpec:
     f0_hz: float = 0.5
     f1_hz: float = 50.0
     duration: float = 8.0
-    amplitude: float = 15.0
+    amplitude: float = 30.0
     fade: float = 0.5
     repeats: int = 1
     max_rate: float | None = 1500.0
@@ -136,7 +136,7 @@ class TorqueSteps:
     ``rest`` s of zero torque before each pair. Levels in N m, times in s.
     """
 
-    levels: tuple[float, ...] = (3.0, 5.0, 8.0, 12.0, 16.0, 20.0)
+    levels: tuple[float, ...] = (2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
     hold: float = 2.0
     rest: float = 0.5
 

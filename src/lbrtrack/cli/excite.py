@@ -1,0 +1,143 @@
+"""``lbrtrack excite``: record an identification experiment from the simulator into a CSV log.
+
+``lbrtrack excite chirp|steps [--params P] [--environment free|fixed] [--duration S] -o LOG.csv``
+
+The chirp is periodic (``--period`` s, repeated to fill ``--duration``) and, in free space, runs
+with the weak position loop unless ``--no-weak-loop``. Steps run without the loop (a position
+spring would spoil the steady states). The log's metadata records what was run, including the
+``excitation_period`` that :mod:`lbrtrack.identification.spectra` uses.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.errors import ParameterError
+from lbrtrack.identification.excitation import (
+    ChirpSpec,
+    SafetyBounds,
+    SimulatorConnection,
+    TorqueSteps,
+    WeakPositionLoop,
+    run_experiment,
+)
+from lbrtrack.model import resolve_params
+from lbrtrack.recording import write_log
+
+_NONIDEAL = ("paper", "off", "sensors")
+
+
+def _nonidealities(name: str):
+    from lbrtrack.simulation import NonIdealities
+
+    if name == "paper":
+        return NonIdealities.paper()
+    if name == "off":
+        return NonIdealities.off()
+    return NonIdealities.paper().only("sensors")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the experiment on a fresh simulator and write the log."""
+    from lbrtrack.simulation import JointSimConfig, JointSimulator
+
+    params = resolve_params(args.params)
+    config = JointSimConfig(
+        params=params,
+        nonideal=_nonidealities(args.nonideal),
+        environment=args.environment,
+        added_inertia=args.added_inertia,
+    )
+    sim = JointSimulator(config, seed=args.seed)
+    sim.reset()
+    dt = config.dt
+    metadata = {
+        "source": f"lbrtrack excite {args.kind}",
+        "environment": args.environment,
+        "params": params.name,
+        "nonideal": args.nonideal,
+        "added_inertia": f"{args.added_inertia:g}",
+        "seed": str(args.seed),
+    }
+    loop = None
+    if args.kind == "chirp":
+        repeats = round(args.duration / args.period)
+        if repeats < 2:
+            raise ParameterError(
+                f"--duration {args.duration} s must hold at least 2 periods of {args.period} s"
+            )
+        spec = ChirpSpec(
+            f0_hz=args.f0,
+            f1_hz=args.f1,
+            duration=args.period,
+            amplitude=args.amplitude,
+            repeats=repeats,
+        )
+        excitation = spec.signal(dt)
+        if args.environment == "free" and not args.no_weak_loop:
+            loop = WeakPositionLoop(Kp=args.loop_kp)
+        bounds = SafetyBounds(max_position=args.max_position, max_torque=args.max_torque)
+        metadata |= {
+            "excitation": "periodic exponential chirp",
+            "excitation_period": f"{args.period:g}",
+            "f0_hz": f"{args.f0:g}",
+            "f1_hz": f"{args.f1:g}",
+            "amplitude": f"{args.amplitude:g}",
+            "weak_loop_kp": f"{loop.Kp:g}" if loop else "0",
+        }
+    else:
+        steps = TorqueSteps(levels=tuple(args.levels), hold=args.hold)
+        excitation = steps.signal(dt)
+        bounds = SafetyBounds(
+            max_position=max(args.max_position, 2.5), max_velocity=5.0, max_torque=args.max_torque
+        )
+        metadata |= {
+            "excitation": "torque steps",
+            "levels": " ".join(f"{v:g}" for v in args.levels),
+        }
+    result = run_experiment(SimulatorConnection(sim), excitation, bounds=bounds, loop=loop)
+    metadata["completed"] = "yes" if result.completed else f"no: {result.reason}"
+    log = write_log(args.output, result.columns, metadata)
+    summary = {
+        "output": args.output,
+        "rows": len(log),
+        "duration": log.duration,
+        "completed": result.completed,
+        "reason": result.reason,
+        "theta_m_range": [float(log.theta_m.min()), float(log.theta_m.max())],
+        "tau_J_range": [float(log.tau_J.min()), float(log.tau_J.max())],
+    }
+    if args.json:
+        emit_json(summary)
+    else:
+        state = "completed" if result.completed else f"STOPPED ({result.reason})"
+        print(f"wrote {args.output}: {len(log)} rows, {log.duration:.1f} s, {state}")
+    return 0 if result.completed else 1
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``excite`` subcommand."""
+    p = sub.add_parser("excite", help="record a chirp or torque-step experiment (simulator)")
+    p.add_argument("kind", choices=("chirp", "steps"))
+    add_params_argument(p)
+    p.add_argument("--environment", choices=("free", "fixed"), default="free")
+    p.add_argument("--added-inertia", type=float, default=0.0, help="kg m^2 on the free link")
+    p.add_argument("--nonideal", choices=_NONIDEAL, default="paper", help="simulator effects")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration", type=float, default=40.0, help="chirp log length, s (40)")
+    p.add_argument("--period", type=float, default=8.0, help="chirp period, s (8)")
+    p.add_argument("--f0", type=float, default=0.5, help="chirp start, Hz (0.5)")
+    p.add_argument("--f1", type=float, default=50.0, help="chirp end, Hz (50)")
+    p.add_argument("--amplitude", type=float, default=ChirpSpec().amplitude, help="N m")
+    p.add_argument("--loop-kp", type=float, default=WeakPositionLoop().Kp, help="N m/rad")
+    p.add_argument("--no-weak-loop", action="store_true", help="free space without the loop")
+    p.add_argument(
+        "--levels", type=float, nargs="+", default=list(TorqueSteps().levels), help="N m"
+    )
+    p.add_argument("--hold", type=float, default=TorqueSteps().hold, help="s per step")
+    p.add_argument("--max-position", type=float, default=SafetyBounds().max_position, help="rad")
+    p.add_argument("--max-torque", type=float, default=SafetyBounds().max_torque, help="N m")
+    p.add_argument("-o", "--output", required=True, metavar="LOG.csv")
+    add_json_argument(p)
+    p.set_defaults(func=run)

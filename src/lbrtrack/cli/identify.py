@@ -1,0 +1,113 @@
+"""``lbrtrack identify``: fit the joint's parameters to chirp logs (Sec. IV, Fig. 7).
+
+``lbrtrack identify FREE.csv [--fixed FIXED.csv] [--ke VALUE] [--steps STEPS.csv]
+[-o params.toml] [--plot fig7.png] [--json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+
+from lbrtrack.cli.common import add_json_argument, emit_json
+from lbrtrack.errors import LogError
+from lbrtrack.identification.pipeline import identify_logs, save_identified
+from lbrtrack.identification.spectra import LowCoherenceWarning
+from lbrtrack.model import resolve_params
+from lbrtrack.recording import DEFAULT_SAMPLING_TOLERANCE, read_log
+
+
+def _band(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected F_LO,F_HI in Hz, got {text!r}") from None
+    return lo, hi
+
+
+def run(args: argparse.Namespace) -> int:
+    """Identify and print, write and plot as asked."""
+    tol = args.sampling_tolerance
+    free = read_log(args.free, sampling_tolerance=tol)
+    fixed = read_log(args.fixed, sampling_tolerance=tol) if args.fixed else None
+    steps = read_log(args.steps, sampling_tolerance=tol) if args.steps else None
+    if args.ke is not None and fixed is None:
+        raise LogError("--ke needs a clamped log (--fixed FIXED.csv)")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LowCoherenceWarning)
+        result = identify_logs(
+            free,
+            fixed,
+            steps,
+            ke=args.ke,
+            band_hz=args.band,
+            fixed_band_hz=args.fixed_band,
+            min_coherence=args.min_coherence,
+            start=resolve_params(args.start),
+            joint=args.joint,
+        )
+    notes = [str(w.message) for w in caught if issubclass(w.category, LowCoherenceWarning)]
+    if args.output:
+        save_identified(result, args.output)
+    if args.plot:
+        from lbrtrack.identification.plot import plot_identification
+
+        plot_identification(result, args.plot)
+    if args.json:
+        out = result.as_dict()
+        out["warnings"] = notes
+        if args.output:
+            out["params_file"] = args.output
+        emit_json(out)
+        return 0
+    for note in notes:
+        print(f"warning: {note}")
+    print(f"{'param':9} {'value':>12} {'95% interval':>27}")
+    for name, est in result.fit.estimates.items():
+        if name in ("Jl_fixed", "Ke") and result.fixed is None:
+            continue
+        ci = f"[{est.low:.4g}, {est.high:.4g}]" if est.fitted else "(given)"
+        print(f"{name:9} {est.value:12.5g} {ci:>27}")
+    print(f"delay: {result.fit.delay} sample(s)")
+    for r in result.fit.residuals:
+        print(
+            f"residual {r.environment:5} {r.output:7}: {r.magnitude_db_rms:.2f} dB rms,"
+            f" {r.phase_deg_rms:.2f} deg rms over {r.n_bins} bins"
+        )
+    if result.friction is not None:
+        c = result.friction.curve
+        print(
+            f"friction: Coulomb {c.coulomb:.3g} N m, viscous {c.viscous:.3g} N m s/rad,"
+            f" static {c.static:.3g} N m (rms residual {result.friction.rms_residual:.3g} N m)"
+        )
+    if args.output:
+        print(f"wrote {args.output}")
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``identify`` subcommand."""
+    p = sub.add_parser("identify", help="fit Jc, bc, Jl, bl, K (+Jl*, Ke, friction) to logs")
+    p.add_argument("free", metavar="FREE.csv", help="free-space chirp log")
+    p.add_argument("--fixed", metavar="FIXED.csv", help="clamped-flange chirp log")
+    p.add_argument("--ke", type=float, help="clamped environment stiffness, N m/rad (else fitted)")
+    p.add_argument("--steps", metavar="STEPS.csv", help="torque-step log for the friction curve")
+    p.add_argument("-o", "--output", metavar="params.toml", help="write the parameter file")
+    p.add_argument("--plot", metavar="fig7.png", help="write a Fig. 7 style figure")
+    p.add_argument("--band", type=_band, default=(0.5, 50.0), help="F_LO,F_HI Hz (0.5,50)")
+    p.add_argument("--fixed-band", type=_band, help="band of the clamped log (default --band)")
+    p.add_argument("--min-coherence", type=float, default=0.8, help="bins below are excluded")
+    p.add_argument("--start", default="paper-a1", help="start of the fit: preset or file")
+    p.add_argument(
+        "--joint", action="store_true", help="fit free and clamped logs together (shared params)"
+    )
+    p.add_argument(
+        "--sampling-tolerance",
+        type=float,
+        default=DEFAULT_SAMPLING_TOLERANCE,
+        help="allowed relative deviation of a time step (default 0.05)",
+    )
+    add_json_argument(p)
+    p.set_defaults(func=run)
