@@ -2,9 +2,11 @@
 
 ``python -m lbrtrack.fri.echo --robot HOST[:PORT] [--port 30200] [--version V] [--duration S]``
 
-- default (``--echo``): the floor. Receive a datagram, reply at once with one fixed, pre-encoded
-  header-only command (sequence counters 0): no decoding, no validation, no hooks. A robot in
-  COMMANDING_* rejects it as inconsistent; the point is the shortest possible reply path.
+- default (``--echo``): the floor. Receive a datagram, parse it with the bare protobuf class (no
+  validation, no hooks, no guard, no statistics beyond a latency histogram) and reply at once
+  with a fixed command: zero torque, the measured position as joint position in COMMANDING_*
+  (header only otherwise), the counters set as a client must (a robot pairs a reply with its
+  cycle by ``reflectedSequenceCounter``, so a reply with constant counters is not an answer).
 - ``--session``: the real :class:`~lbrtrack.fri.client.FriSession` with a zero-torque
   controller (holds the arm), all validation, guard and statistics.
 
@@ -25,9 +27,14 @@ import time
 from collections.abc import Sequence
 
 from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession
-from lbrtrack.fri.protocol import CommandData, encode_command
+from lbrtrack.fri.protocol import frame
 from lbrtrack.fri.rt import RealtimeOptions, realtime
-from lbrtrack.fri.schema import MAX_DATAGRAM_SIZE, FriVersion
+from lbrtrack.fri.schema import (
+    COMMAND_MESSAGE_ID,
+    MAX_DATAGRAM_SIZE,
+    FriVersion,
+    message_classes,
+)
 from lbrtrack.fri.stats import Histogram
 
 
@@ -51,16 +58,27 @@ def run_echo(
     robot: tuple[str, int] | None = None,
     options: RealtimeOptions | None = None,
 ) -> dict[str, object]:
-    """The echo floor: reply to every datagram (from ``robot`` if given) with fixed bytes."""
-    reply = encode_command(CommandData(0, 0), version)
+    """The echo floor: answer every datagram (from ``robot`` if given) with a fixed command."""
+    version = FriVersion.parse(version)
+    classes = message_classes(version)
+    mon = classes.monitoring()
+    cmd = classes.command()
+    cmd.header.messageIdentifier = COMMAND_MESSAGE_ID
+    cmd.header.sequenceCounter = 0
+    cmd.header.reflectedSequenceCounter = 0
+    header = cmd.header
+    framed = version.framed
+    zeros = [0.0] * 7
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(bind)
     sock.setblocking(False)
     poll = select.poll()
     poll.register(sock, select.POLLIN)
     buf = bytearray(MAX_DATAGRAM_SIZE + 64)
+    view = memoryview(buf)
     latency = Histogram(bin_ns=5_000)
-    received = sent = foreign = 0
+    received = sent = foreign = errors = 0
+    seq = 0
     stop: list[int] = []
     main_thread = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, lambda *_: stop.append(1)) if main_thread else None
@@ -72,7 +90,7 @@ def run_echo(
                     continue
                 while True:
                     try:
-                        _, addr = sock.recvfrom_into(buf)
+                        n, addr = sock.recvfrom_into(buf)
                     except (BlockingIOError, InterruptedError):
                         break
                     except OSError:
@@ -83,11 +101,25 @@ def run_echo(
                         foreign += 1
                         continue
                     try:
-                        sock.sendto(reply, addr)
-                    except OSError:
+                        mon.ParseFromString(view[4 : n - 4] if framed else view[:n])
+                        header.sequenceCounter = seq
+                        header.reflectedSequenceCounter = mon.header.sequenceCounter
+                        if mon.connectionInfo.sessionState >= 3:  # COMMANDING_*
+                            data = cmd.commandData
+                            data.jointPosition.value[:] = (
+                                mon.monitorData.measuredJointPosition.value
+                            )
+                            data.jointTorque.value[:] = zeros
+                        else:
+                            cmd.ClearField("commandData")
+                        body = cmd.SerializeToString()
+                        sock.sendto(frame(body) if framed else body, addr)
+                    except Exception:  # the floor has no validation; count and go on
+                        errors += 1
                         continue
                     latency.record(time.perf_counter_ns() - t0)
                     sent += 1
+                    seq = (seq + 1) & 0xFFFFFFFF
     finally:
         if old is not None:
             signal.signal(signal.SIGINT, old)
@@ -97,6 +129,7 @@ def run_echo(
         "received": received,
         "sent": sent,
         "foreign": foreign,
+        "errors": errors,
         "latency": latency.summary(),
         "realtime": report.as_dict(),
     }
