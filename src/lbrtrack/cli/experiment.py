@@ -36,7 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--trajectory", choices=("accel-square", "sinusoid", "csv"), default="accel-square"
     )
-    p.add_argument("--amplitude", type=float, default=1.0, help="rad/s^2 (accel-square) or rad")
+    p.add_argument(
+        "--amplitude", type=float, default=1.2, help="rad/s^2 (accel-square, default 1.2) or rad"
+    )
     p.add_argument("--half-period", type=float, default=0.5, help="accel-square half-period, s")
     p.add_argument("--cycles", type=int, default=1, help="accel-square periods (4 half-periods)")
     p.add_argument(

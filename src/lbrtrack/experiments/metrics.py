@@ -19,6 +19,10 @@ from lbrtrack.errors import ParameterError
 #: Default band around the 22 Hz mode, Hz.
 DEFAULT_BAND_HZ = (15.0, 32.0)
 
+#: Where the dominant oscillation of the motor-velocity error is searched, Hz (above the
+#: trajectory's own content, below the derivative filter's cut-off).
+OSCILLATION_SEARCH_HZ = (10.0, 60.0)
+
 
 def band_rms(
     x: np.ndarray, fs: float, band_hz: tuple[float, float], mask: np.ndarray | None = None
@@ -53,7 +57,7 @@ class TrackingMetrics:
         steady_state_max_error: max |error| there, rad.
         velocity_oscillation: band RMS of the true motor velocity, rad/s.
         torque_ripple: band RMS of the commanded torque tau_d, N m.
-        velocity_oscillation_hz: dominant frequency of the motor-velocity error in the band, Hz.
+        velocity_oscillation_hz: dominant frequency (10-60 Hz) of the motor-velocity error, Hz.
         peak_torque: max |tau_d|, N m.
         faults: the controller's latched fault code at the end (0 = none).
     """
@@ -114,7 +118,7 @@ def tracking_metrics(
         steady_state_max_error=ss_max,
         velocity_oscillation=band_rms(omega_m, fs, band_hz, in_motion),
         torque_ripple=band_rms(tau_d, fs, band_hz, in_motion),
-        velocity_oscillation_hz=dominant_frequency(vel_err[in_motion], fs, (5.0, 60.0)),
+        velocity_oscillation_hz=dominant_frequency(vel_err[in_motion], fs, OSCILLATION_SEARCH_HZ),
         peak_torque=float(np.max(np.abs(tau_d))),
         faults=int(faults),
     )

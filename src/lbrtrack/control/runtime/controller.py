@@ -62,7 +62,7 @@ class ControllerState:
     latched fault bits (0 = none); ``bad_samples`` how many inputs were rejected; ``hold`` the
     reference held after a fault; ``ff_state`` the model-based feedforward filter memory;
     ``history`` / ``history_index`` its ring buffer of desired states (delay compensation);
-    ``des_*`` its filtered differences of the desired motor position and joint torque.
+    ``des_*`` its filtered desired motor velocity and joint-torque rate.
     """
 
     __slots__ = (
@@ -70,8 +70,6 @@ class ControllerState:
         "des_omega_f",
         "des_primed",
         "des_tau_dot_f",
-        "des_tau_prev",
-        "des_theta_prev",
         "fault",
         "ff_primed",
         "ff_state",
@@ -121,8 +119,6 @@ class ControllerState:
         self.ff_primed = False
         self.history_index = 0
         self.des_primed = False
-        self.des_theta_prev = 0.0
-        self.des_tau_prev = 0.0
         self.des_omega_f = 0.0
         self.des_tau_dot_f = 0.0
         self.hold.set(0.0)

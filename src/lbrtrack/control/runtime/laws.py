@@ -149,9 +149,10 @@ class ModelBased(TrackingController):
     (FRI): the feedback compares the measurements with the desired states of that many cycles
     ago (a ring buffer in the run state), while the feedforward acts now. The ``*_des`` fields
     of the run state are therefore the delayed desired states. The desired motor velocity and
-    torque rate pass through the same filtered backward difference as the measured ones, so
-    that the filter's lag does not turn exact tracking into a feedback torque (the paper's
-    controllers compare the analytic desired rates with the lagging filtered measurements).
+    torque rate pass through the same lag as the measured ones (the low-pass and the backward
+    difference's half sample), so that the filter's lag does not turn exact tracking into a
+    feedback torque (the paper's controllers compare the analytic desired rates with the
+    lagging filtered measurements, which costs ``Cd * acceleration * 3 ms`` of torque).
     """
 
     gains: FSFGains
@@ -223,20 +224,18 @@ class ModelBased(TrackingController):
         tau_ddot = p.Jl * ref.snap + f2 * a * a + f1 * j
         ik = self._inv_K
         theta_des = ref.pos + tau * ik
-        # desired rates through the same filtered backward difference as the measured ones, so
-        # that exact tracking gives zero feedback (the filter's lag cancels in the error)
+        # desired rates through the same lag as the measured ones (low-pass, and the backward
+        # difference's half sample), so that exact tracking gives zero feedback
+        h = self._lead
+        omega_raw = v + tau_dot * ik - h * (a + tau_ddot * ik)
+        tau_dot_raw = tau_dot - h * tau_ddot
         if state.des_primed:
-            av = self._alpha_v
-            at = self._alpha_t
-            idt = self._inv_dt
-            state.des_omega_f += av * ((theta_des - state.des_theta_prev) * idt - state.des_omega_f)
-            state.des_tau_dot_f += at * ((tau - state.des_tau_prev) * idt - state.des_tau_dot_f)
+            state.des_omega_f += self._alpha_v * (omega_raw - state.des_omega_f)
+            state.des_tau_dot_f += self._alpha_t * (tau_dot_raw - state.des_tau_dot_f)
         else:
             state.des_primed = True
-            state.des_omega_f = v + tau_dot * ik
-            state.des_tau_dot_f = tau_dot
-        state.des_theta_prev = theta_des
-        state.des_tau_prev = tau
+            state.des_omega_f = omega_raw
+            state.des_tau_dot_f = tau_dot_raw
         omega_des = state.des_omega_f
         tau_dot_des = state.des_tau_dot_f
         hist = state.history
@@ -273,7 +272,6 @@ class ModelBased(TrackingController):
         else:
             state.ff_state = target
             state.ff_primed = True
-        h = self._lead
         state.tau_ff = (
             tau + h * tau_dot + state.ff_state + h * self._k_bc * (target - state.ff_state)
         )
