@@ -376,16 +376,21 @@ def test_run_stops_on_sigint_cleanly() -> None:
 
 
 def test_run_max_cycles_and_duration(pair_factory) -> None:
+    import time
+
     session, robot = pair_factory("2.5")
     sender = ThreadRobot(robot)
     sender.start()
     try:
         stats = session.run(max_cycles=30)
         assert stats.accepted == 30
-        stats = session.run(duration_s=0.1)
+        t0 = time.monotonic()
+        stats = session.run(duration_s=0.3)
+        elapsed = time.monotonic() - t0
     finally:
         sender.halt.set()
         sender.join()
+    assert 0.3 <= elapsed < 0.3 + 0.2  # one poll timeout (50 ms) plus scheduling slack
     assert stats.accepted > 30
 
 

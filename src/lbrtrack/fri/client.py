@@ -339,8 +339,13 @@ class FriSession:
         return True
 
     def _drain(self) -> int:
-        """Read every queued datagram; keep the newest valid one. Returns its receive time."""
+        """Read every queued datagram; keep the newest valid one. Returns its receive time.
+
+        Called after ``poll`` reported data; between datagrams ``poll(0)`` (about 1 us) asks
+        whether more are queued, cheaper than a receive that fails with ``BlockingIOError``.
+        """
         sock = self._sock
+        poll = self._poll.poll
         stats = self.stats
         robot = self._robot_addr
         view = self._view
@@ -357,17 +362,19 @@ class FriSession:
             stats.received += 1
             if addr != robot:
                 stats.foreign += 1
-                continue
-            try:
-                self._decoder.decode(view[:n], self._scratch)
-            except FriDecodeError as exc:
-                stats.rejected[exc.reason] += 1
-                continue
-            if t_recv >= 0:
-                stats.skipped_stale += 1
-            # the newest valid message becomes current; the old object is the next scratch
-            self.state.monitoring, self._scratch = self._scratch, self.state.monitoring
-            t_recv = now
+            else:
+                try:
+                    self._decoder.decode(view[:n], self._scratch)
+                except FriDecodeError as exc:
+                    stats.rejected[exc.reason] += 1
+                else:
+                    if t_recv >= 0:
+                        stats.skipped_stale += 1
+                    # the newest valid message becomes current; the old one the next scratch
+                    self.state.monitoring, self._scratch = self._scratch, self.state.monitoring
+                    t_recv = now
+            if not poll(0):
+                return t_recv
 
     def _cycle(self, t_recv: int) -> None:
         cfg = self.config
