@@ -415,9 +415,17 @@ class TargetConditioner:
         """Clamp the desired angle to the joint limits; name the limit the target breaks."""
         cfg = self.config
         th, om, al, je = desired
-        if th > cfg.theta_max or th < cfg.theta_min:
+        # where braking from here would end: velocity after the acceleration is ramped out at
+        # max_jerk; angle after braking at half the acceleration and jerk limits (the margin
+        # lets the follower, which may brake at the full limits, stop inside the range)
+        v_peak = om + al * abs(al) / (2.0 * cfg.max_jerk) if al * om > 0.0 else om
+        if om > 0.0:
+            th_stop = th + self._stop_distance(om, al, 0.5)
+        else:
+            th_stop = th - self._stop_distance(-om, -al, 0.5)
+        if th_stop > cfg.theta_max or th_stop < cfg.theta_min:
             return (min(max(th, cfg.theta_min), cfg.theta_max), 0.0, 0.0, 0.0), AT_LIMIT
-        if abs(om) > cfg.max_velocity:
+        if abs(v_peak) > cfg.max_velocity:
             return desired, VELOCITY_LIMITED
         if abs(al) > cfg.max_acceleration or abs(je) > cfg.max_jerk:
             return desired, ACCELERATION_LIMITED
@@ -465,17 +473,60 @@ class TargetConditioner:
         else:
             th_d, om_d, a_ff, j_ff = desired
             v_ref = om_d + self._kp * (th_d - f.theta)
-            if abs(v_ref) > cfg.max_velocity:
-                v_ref = math.copysign(cfg.max_velocity, v_ref)
+            v_max = cfg.max_velocity
+            # brake in time for the joint range (stopping distance v^2 / (2 a), a = a_max / 2)
+            a_brake = 0.5 * cfg.max_acceleration
+            v_max_up = math.sqrt(2.0 * a_brake * max(cfg.theta_max - f.theta, 0.0))
+            v_max_down = math.sqrt(2.0 * a_brake * max(f.theta - cfg.theta_min, 0.0))
+            if v_ref > min(v_max, v_max_up) or v_ref < -min(v_max, v_max_down):
+                v_ref = min(max(v_ref, -min(v_max, v_max_down)), min(v_max, v_max_up))
                 a_ff = j_ff = 0.0
         a_max = cfg.max_acceleration
+        j_max = cfg.max_jerk
         a_ref = min(max(a_ff + self._kv * (v_ref - f.omega), -a_max), a_max)
+        # backstop: brake at full deceleration once the stop would reach the joint range's end
+        # (looking one tick ahead, since the decision holds for a tick)
+        ahead = f.omega * dt + 0.5 * f.alpha * dt * dt
+        if f.omega > 0.0 and self._stop_distance(f.omega, f.alpha) + ahead >= (
+            cfg.theta_max - f.theta
+        ):
+            a_ref, j_ff = -a_max, 0.0
+        elif f.omega < 0.0 and self._stop_distance(-f.omega, -f.alpha) - ahead >= (
+            f.theta - cfg.theta_min
+        ):
+            a_ref, j_ff = a_max, 0.0
         j = j_ff + self._kj * (a_ref - f.alpha)
-        hi = min(cfg.max_jerk, (a_max - f.alpha) / dt)
-        lo = max(-cfg.max_jerk, (-a_max - f.alpha) / dt)
+        hi = min(j_max, (a_max - f.alpha) / dt, self._velocity_guard(f.omega, f.alpha))
+        lo = max(-j_max, (-a_max - f.alpha) / dt, -self._velocity_guard(-f.omega, -f.alpha))
         f.jerk = min(max(j, lo), hi) if lo <= hi else (lo if j < lo else hi)
         if desired is None and abs(f.omega) < 1e-4 and abs(f.alpha) < 1e-3:
             f.omega = f.alpha = f.jerk = 0.0
+
+    def _stop_distance(self, omega: float, alpha: float, share: float = 1.0) -> float:
+        """Travel (rad) until stopped from ``omega > 0`` braking at ``share`` of the limits."""
+        a, J = share * self.config.max_acceleration, share * self.config.max_jerk
+        t1 = max(alpha + a, 0.0) / J
+        omega1 = omega + alpha * t1 - 0.5 * J * t1 * t1
+        d1 = omega * t1 + 0.5 * alpha * t1 * t1 - J * t1**3 / 6.0
+        if omega1 <= 0.0:
+            return max(d1, 0.0)
+        return d1 + omega1 * omega1 / (2.0 * a)
+
+    def _velocity_guard(self, omega: float, alpha: float) -> float:
+        """Largest jerk this tick after which braking at ``max_jerk`` keeps omega <= v_max.
+
+        With ``u`` the acceleration at the tick's end, the velocity peaks at
+        ``omega + (alpha + u) dt / 2 + u^2 / (2 J)``; solving ``peak = v_max`` for ``u``.
+        """
+        cfg = self.config
+        dt, J, V = cfg.tick_period, cfg.max_jerk, cfg.max_velocity
+        room = V - omega - 0.5 * alpha * dt
+        disc = 0.25 * dt * dt + 2.0 * room / J
+        u = J * (-0.5 * dt + math.sqrt(disc)) if disc > 0.0 else -J * dt
+        if u < 0.0:
+            # the peak formula holds for u >= 0; below it, keep omega + (alpha + u) dt/2 <= V
+            u = min(0.0, 2.0 * room / dt)
+        return (u - alpha) / dt
 
     # -- reporting -------------------------------------------------------------------------
     def stats(self) -> dict[str, Any]:

@@ -55,7 +55,7 @@ class SyntheticHandConfig:
     height_range: tuple[float, float] = (0.2, 0.5)
     reach_range: tuple[float, float] = (0.2, 0.9)
     duration_base: float = 0.5
-    duration_per_rad: float = 0.8
+    duration_per_rad: float = 1.2
     duration_spread: float = 0.15
     pause_range: tuple[float, float] = (0.2, 1.0)
     tremor_rms: float = 3e-4

@@ -1,0 +1,99 @@
+"""Open a target source from a command-line spec (for ``lbrtrack track --source SPEC``).
+
+=============================== ==========================================================
+spec                            source
+=============================== ==========================================================
+``natnet:SERVER[:PORT]``        NatNet unicast from Motive at SERVER (command port 1510)
+``natnet-multicast:SERVER``     NatNet multicast (group 239.255.42.99, data port 1511)
+``udp:PORT`` / ``udp:HOST:PORT`` lbrtrack target datagrams (docs/targets.md) bound there
+``csv:FILE``                    replay of a recorded hand path (t,x,y,z[,valid])
+``synthetic[:SEED]``            the synthetic hand (reaches, pauses, tremor)
+=============================== ==========================================================
+
+``body`` selects the NatNet rigid body (name or id) or the UDP body id.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from lbrtrack.errors import ParameterError
+from lbrtrack.targets.sample import TargetSource
+
+KINDS = ("natnet", "natnet-multicast", "udp", "csv", "synthetic")
+
+
+def _port(text: str, spec: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        raise ParameterError(f"--source {spec!r}: port {text!r} is not a number") from None
+    if not 0 <= port <= 65535:
+        raise ParameterError(f"--source {spec!r}: port {port} is out of range 0-65535")
+    return port
+
+
+def open_source(
+    spec: str,
+    body: str | None = None,
+    clock: Callable[[], float] = time.monotonic,
+    local: str = "0.0.0.0",
+    duration: float = 60.0,
+    latency: float = 0.010,
+) -> TargetSource:
+    """Open the source ``spec`` (see the module doc); bad specs raise ParameterError.
+
+    ``local`` is this machine's address on the tracker network (NatNet multicast/UDP bind);
+    ``duration`` and ``latency`` apply to the synthetic hand and the CSV replay (s).
+    """
+    kind, _, rest = spec.partition(":")
+    kind = kind.strip().lower()
+    if kind not in KINDS:
+        raise ParameterError(f"--source {spec!r}: unknown kind {kind!r}; expected one of {KINDS}")
+    if kind.startswith("natnet"):
+        from lbrtrack.targets.sources.natnet_source import NatNetSource
+
+        if not rest:
+            raise ParameterError(f"--source {spec!r}: expected natnet:SERVER[:PORT]")
+        if body is None:
+            raise ParameterError("--source natnet: needs --body NAME|ID (the rigid body)")
+        host, _, port = rest.partition(":")
+        multicast = kind == "natnet-multicast"
+        return NatNetSource(
+            host,
+            body,
+            local="127.0.0.1" if local == "0.0.0.0" else local,
+            multicast=multicast,
+            command_port=_port(port, spec) if port else 1510,
+            clock=clock,
+        )
+    if kind == "udp":
+        from lbrtrack.targets.sources.udp_source import UdpTargetSource
+
+        host, _, port = rest.rpartition(":")
+        if not port:
+            raise ParameterError(f"--source {spec!r}: expected udp:PORT or udp:HOST:PORT")
+        body_id = None
+        if body is not None:
+            if not body.isdigit():
+                raise ParameterError(f"--body {body!r}: a UDP body id is a number 0-65535")
+            body_id = int(body)
+        return UdpTargetSource(_port(port, spec), host or local, body=body_id, clock=clock)
+    if kind == "csv":
+        from lbrtrack.targets.sources.csv_source import csv_replay_source
+
+        if not rest:
+            raise ParameterError(f"--source {spec!r}: expected csv:FILE")
+        return csv_replay_source(rest, latency=latency, clock=clock)
+    from lbrtrack.targets.sources.paced import PathSource
+    from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
+
+    seed = 0
+    if rest:
+        try:
+            seed = int(rest)
+        except ValueError:
+            raise ParameterError(f"--source {spec!r}: seed {rest!r} is not an integer") from None
+    hand = SyntheticHand(SyntheticHandConfig(seed=seed, duration=duration))
+    return PathSource(hand, latency=latency, processing=min(0.004, latency), clock=clock)

@@ -1,0 +1,291 @@
+"""Target conditioning: latency, prediction, limits, jump/NaN rejection, watchdog hold."""
+
+import math
+
+import numpy as np
+import pytest
+
+from lbrtrack.errors import ParameterError
+from lbrtrack.targets.conditioning import ConditioningConfig, TargetConditioner
+from lbrtrack.targets.latency import LatencyEstimator
+from lbrtrack.targets.mapping import A1PointingMapping
+from lbrtrack.targets.sample import TargetSample
+from lbrtrack.targets.sources.paced import PathSource
+from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
+
+from .helpers import run_lockstep
+
+R = 0.8  # tip radius used throughout, m
+
+
+class ArcPath:
+    """A hand on a circle about the A1 axis at azimuth ``azimuth(t)`` (rad)."""
+
+    def __init__(self, azimuth, duration, distance=0.9, height=0.3):
+        self.azimuth, self.duration, self.d, self.h = azimuth, duration, distance, height
+
+    def positions(self, times):
+        a = self.azimuth(np.asarray(times, float))
+        return np.column_stack((self.d * np.cos(a), self.d * np.sin(a), np.full(a.shape, self.h)))
+
+
+def hand_source(path, latency=0.02, rate=120.0, **kw):
+    return PathSource(path, rate_hz=rate, latency=latency, processing=latency, **kw).start(0.0)
+
+
+def conditioner(theta0=0.0, **cfg):
+    return TargetConditioner(
+        A1PointingMapping(tip_radius=R), ConditioningConfig(**cfg), theta0=theta0
+    )
+
+
+V_TOL = 1.0 + 1e-4  # the jerk-aware velocity guard is exact to 0.01 % between ticks
+
+
+# -- latency --------------------------------------------------------------------------------
+def test_latency_is_measured_from_the_stream_timestamps():
+    """Sender clock 12345 s ahead; 6 ms tracker processing; 0.3 ms + jitter on the wire."""
+    rng = np.random.default_rng(1)
+    est = LatencyEstimator(window=5.0, transit_floor=0.0003)
+    lat = []
+    for i in range(1200):
+        t_cap = i / 120.0
+        wire = 0.0003 + rng.exponential(0.001)
+        s = TargetSample(i, t_cap + 12345.0, t_cap + 12345.006, t_cap + 0.006 + wire, 0, 0, 0)
+        t_local, latency = est.update(s)
+        lat.append((latency, 0.006 + wire, t_local - t_cap))
+    lat = np.array(lat[120:])
+    # after the first second the floor has met a near-minimal delivery
+    assert np.max(np.abs(lat[:, 0] - lat[:, 1])) < 2e-4
+    assert np.max(np.abs(lat[:, 2])) < 2e-4
+    stats = est.stats()
+    assert stats.median == pytest.approx(0.006 + 0.0003 + 0.001 * math.log(2), abs=3e-4)
+    assert stats.p95 > stats.median
+
+
+def test_latency_without_send_time_is_the_part_above_the_fastest_delivery():
+    est = LatencyEstimator(window=5.0, transit_floor=0.004)
+    for i in range(100):
+        jitter = 0.002 if i % 2 else 0.0
+        est.update(TargetSample(i, i / 100.0 - 50.0, None, i / 100.0 + 0.01 + jitter, 0, 0, 0))
+    assert est.stats().maximum == pytest.approx(0.006, abs=1e-9)  # 4 ms floor + 2 ms jitter
+    assert est.stats().median == pytest.approx(0.006, abs=1e-9)
+
+
+# -- prediction -----------------------------------------------------------------------------
+def test_prediction_compensates_latency_on_a_synthetic_hand():
+    hand = SyntheticHand(SyntheticHandConfig(seed=4, duration=12.0))
+    truth = lambda t: hand.cylindrical(t)[:, 0]  # noqa: E731 - voluntary motion, no tremor
+    errors = {}
+    for predict in (True, False):
+        src = hand_source(hand, latency=0.025, noise=1e-4, seed=2)
+        cond = TargetConditioner(
+            A1PointingMapping(tip_radius=R), ConditioningConfig(predict=predict), theta0=0.0
+        )
+        out = run_lockstep(src.pending, cond, 12.0)
+        keep = out["t"] > 2.0
+        e = out["theta"][keep] - truth(out["t"][keep])
+        errors[predict] = (np.sqrt(np.mean(e**2)), np.max(np.abs(e)))
+        assert cond.stats()["latency"]["median"] == pytest.approx(0.025, abs=1e-6)
+    rms_pred, max_pred = errors[True]
+    rms_lag, max_lag = errors[False]
+    assert rms_lag > 8.0 * rms_pred
+    assert rms_pred * R < 1.0e-3  # < 1 mm RMS at the tip despite 25 ms latency and tremor
+    assert max_pred * R < 4.0e-3
+    assert max_lag * R > 1.0e-2  # without prediction the lag alone costs over 1 cm
+
+
+def test_target_is_smooth_and_consistent_while_tracking():
+    hand = SyntheticHand(SyntheticHandConfig(seed=7, duration=8.0))
+    cond = conditioner()
+    out = run_lockstep(hand_source(hand, noise=1e-4, seed=3).pending, cond, 8.0)
+    th, om, al, je, t = (out[k] for k in ("theta", "omega", "alpha", "jerk", "t"))
+    assert set(out["status"][2000:]) == {"ok"}
+    keep = t[1:] > 2.0
+    dt = 0.001
+    # between frames the target is a cubic; at each 120 Hz frame the filter's correction steps it
+    step = (th[1:] - (th[:-1] + dt * (om[:-1] + dt * (0.5 * al[:-1] + dt * je[:-1] / 6.0))))[keep]
+    frames = np.abs(step) > 1e-9
+    assert 100 * 5.5 < frames.sum() <= 120 * 6 + 1
+    assert np.sqrt(np.mean(step[frames] ** 2)) < 0.6e-3  # 0.5 mm at the tip
+    assert np.max(np.abs(step)) < 2.0e-3
+    # the velocity feedforward integrates to the angle's motion (0.25 s windows): the frame
+    # corrections add up to a few percent of the path (the filter's velocity lags reach onsets)
+    win = 250
+    moved = th[win::win] - th[:-win:win]
+    integral = np.add.reduceat(om[:-1] * dt, np.arange(0, len(om) - win, win))[: len(moved)]
+    mismatch = np.abs(moved - integral)[8:]
+    assert mismatch.sum() < 0.08 * np.abs(moved[8:]).sum()
+    assert mismatch.max() < 8e-3
+    # jerk stays at human-reach levels: tremor (8-12 Hz) is filtered out of the target
+    assert np.max(np.abs(je[1:][keep])) < 60.0
+
+
+# -- limits ---------------------------------------------------------------------------------
+def test_velocity_acceleration_and_jerk_limits_hold_on_a_too_fast_hand():
+    fast = ArcPath(lambda t: 1.2 * np.clip((t - 0.5) / 0.4, 0.0, 1.0), duration=4.0)  # 3 rad/s
+    cfg = dict(max_velocity=1.0, max_acceleration=6.0, max_jerk=80.0)
+    cond = conditioner(**cfg)
+    out = run_lockstep(hand_source(fast, latency=0.01).pending, cond, 4.0)
+    assert np.max(np.abs(out["omega"])) <= 1.0 * V_TOL
+    assert np.max(np.abs(out["alpha"])) <= 6.0 + 1e-9
+    assert np.max(np.abs(out["jerk"])) <= 80.0 + 1e-9
+    assert "velocity limited" in out["status"]
+    assert out["theta"][-1] == pytest.approx(1.2, abs=1e-3)  # arrives, slower
+    assert out["status"][-1] == "ok"
+
+
+def test_joint_limit_clamps_the_target():
+    beyond = ArcPath(lambda t: 0.2 + 0.4 * np.clip(t - 0.5, 0.0, 1.0), duration=3.0)
+    cond = conditioner(theta0=0.2, theta_max=0.4)
+    out = run_lockstep(hand_source(beyond).pending, cond, 3.0)
+    assert np.max(out["theta"]) <= 0.4 + 1e-3
+    assert out["status"][-1] == "at joint limit"
+    assert out["theta"][-1] == pytest.approx(0.4, abs=1e-4)
+
+
+# -- bad samples ----------------------------------------------------------------------------
+def steady_samples(extra):
+    """A hand at rest at azimuth 0.3 plus the samples ``extra(i, t)`` may replace."""
+    path = ArcPath(lambda t: np.full(np.shape(t), 0.3), duration=6.0)
+    src = hand_source(path, latency=0.01)
+
+    def samples_by(t):
+        out = []
+        for s in src.pending(t):
+            out.append(extra(s) or s)
+        return out
+
+    return samples_by
+
+
+def replace(s, **changes):
+    fields = {k: getattr(s, k) for k in ("seq", "t_capture", "t_send", "t_receive", "x", "y", "z")}
+    fields.update(changes)
+    return TargetSample(**fields)
+
+
+def test_nan_samples_are_rejected_and_said():
+    cond = conditioner()
+    t_nan = (2.0, 2.1)
+    out = run_lockstep(
+        steady_samples(
+            lambda s: replace(s, x=math.nan) if t_nan[0] < s.seq / 120 < t_nan[1] else None
+        ),
+        cond,
+        3.0,
+    )
+    assert np.all(np.isfinite(out["theta"]))
+    assert cond.counters.nan == 11
+    during = [st for t, st in zip(out["t"], out["status"], strict=True) if 2.05 < t < 2.1]
+    assert set(during) == {"nan rejected"}
+    assert out["status"][-1] == "ok"
+    assert np.max(np.abs(out["theta"][out["t"] > 1.5] - 0.3)) < 1e-3
+
+
+def test_sustained_nan_holds_with_the_reason():
+    cond = conditioner()
+    out = run_lockstep(
+        steady_samples(lambda s: replace(s, y=math.nan) if s.seq / 120 > 2.0 else None), cond, 3.0
+    )
+    assert out["status"][-1] == "stale: nan rejected"
+    assert out["omega"][-1] == 0.0 and out["alpha"][-1] == 0.0
+    assert out["theta"][-1] == pytest.approx(0.3, abs=1e-3)
+
+
+def test_a_jump_across_the_room_is_rejected():
+    cond = conditioner()
+    away = (-2.0, 1.5, 0.3)  # a reflection seen 3 m away, for two frames
+    out = run_lockstep(
+        steady_samples(lambda s: replace(s, x=away[0], y=away[1]) if s.seq in (300, 301) else None),
+        cond,
+        4.0,
+    )
+    assert cond.counters.jump == 2
+    assert "jump rejected" in out["status"]
+    assert np.max(np.abs(out["theta"][out["t"] > 1.5] - 0.3)) < 1e-3
+    assert out["status"][-1] == "ok"
+
+
+def test_a_real_relocation_is_reacquired_within_the_limits():
+    """The hand is lost and found 1 rad away: after 5 agreeing frames the arm slews there."""
+    cond = conditioner()
+    moved = 0.9 * np.array([math.cos(1.3), math.sin(1.3)])
+    out = run_lockstep(
+        steady_samples(lambda s: replace(s, x=moved[0], y=moved[1]) if s.seq >= 240 else None),
+        cond,
+        6.0,
+    )
+    assert cond.counters.jump == 4 and cond.counters.reacquired == 1
+    assert "reacquired after jump" in out["status"]
+    cfg = cond.config
+    assert np.max(np.abs(out["omega"])) <= cfg.max_velocity * V_TOL
+    assert np.max(np.abs(out["alpha"])) <= cfg.max_acceleration + 1e-9
+    assert out["theta"][-1] == pytest.approx(1.3, abs=1e-3)
+    assert out["status"][-1] == "ok"
+
+
+# -- watchdog -------------------------------------------------------------------------------
+def test_watchdog_holds_a_moving_target_when_the_stream_stops():
+    moving = ArcPath(lambda t: 0.8 * np.sin(0.8 * t), duration=6.0)  # up to 0.64 rad/s
+    src = hand_source(moving, latency=0.01)
+    cut = 2.0
+    cond = conditioner()
+    out = run_lockstep(
+        lambda t: src.pending(t) if t < cut else [],
+        cond,
+        4.0,
+        source_status=lambda t: "ok" if t < cut else "unknown NatNet version 9.0",
+    )
+    t = out["t"]
+    cfg = cond.config
+    assert out["status"][-1] == "stale: unknown NatNet version 9.0"
+    first_stale = t[out["status"].index("stale: unknown NatNet version 9.0")]
+    assert cut + cfg.stale_after - 0.02 < first_stale < cut + cfg.stale_after + 0.03
+    after = t > first_stale
+    # ramps to a stop within the limits, then holds still
+    assert np.max(np.abs(out["alpha"][after])) <= cfg.max_acceleration + 1e-9
+    assert np.max(np.abs(out["jerk"][after])) <= cfg.max_jerk + 1e-9
+    assert out["omega"][-1] == 0.0
+    assert np.ptp(out["theta"][t > 3.5]) == 0.0
+    # stopping distance: the speed at cut-off, braked within the limits, not a runaway
+    speed = abs(0.64 * math.cos(0.8 * cut))
+    assert abs(out["theta"][-1] - 0.8 * math.sin(0.8 * cut)) < speed * 0.4
+
+
+def test_stale_reason_without_a_source_reason():
+    cond = conditioner()
+    src = hand_source(ArcPath(lambda t: 0.1 + 0 * t, duration=1.0))
+    out = run_lockstep(src.pending, cond, 1.6)
+    assert out["status"][0] == "stale: no sample yet"
+    assert out["status"][-1].startswith("stale: no sample for 0.")
+
+
+def test_stream_returning_after_a_hold_is_reacquired_smoothly():
+    path = ArcPath(lambda t: 0.5 * np.sin(t), duration=8.0)
+    src = hand_source(path, latency=0.01)
+    cond = conditioner()
+    out = run_lockstep(
+        lambda t: [s for s in src.pending(t) if not 2.0 < s.seq / 120 < 3.0], cond, 8.0
+    )
+    assert "reacquiring" in out["status"]
+    dv = np.abs(np.diff(out["omega"][out["t"] > 1.0]))
+    assert np.max(dv) < 0.02  # no velocity steps through hold and reacquisition
+    assert out["status"][-1] == "ok"
+    assert out["theta"][-1] == pytest.approx(0.5 * math.sin(out["t"][-1]), abs=2e-3)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"tick_period": 0.0}, "tick_period"),
+        ({"max_velocity": -1.0}, "max_velocity"),
+        ({"stale_after": 0.001}, "stale_after"),
+        ({"theta_min": 1.0, "theta_max": 0.5}, "theta_min"),
+        ({"reacquire_samples": 0}, "reacquire_samples"),
+        ({"filter_bandwidth_hz": math.inf}, "filter_bandwidth_hz"),
+    ],
+)
+def test_bad_config_is_rejected(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        ConditioningConfig(**kwargs)
