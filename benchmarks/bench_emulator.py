@@ -2,10 +2,10 @@
 
 Issue 6 goal: at 1 kHz for 10 minutes, at most 0.01 % of cycles answered late (later than the
 send period) and p99 response time under 0.2 ms, measured by the emulator. The floor is the
-minimal echo client (``python -m lbrtrack.fri.echo``: receive, reply at once with one fixed
-pre-encoded command; the emulator rejects its counters, so its figure is the time to the first
-datagram), measured in the same run; the project's client is ``--session`` (the full
-:class:`lbrtrack.fri.client.FriSession` with a zero-torque controller).
+minimal echo client (``python -m lbrtrack.fri.echo``: receive, reply at once with a fixed,
+consistent zero-torque command carrying the right counters), measured in the same run; the
+project's client is ``--session`` (the full :class:`lbrtrack.fri.client.FriSession` with a
+zero-torque controller).
 
     python benchmarks/bench_emulator.py [--duration 600] [--period-ms 1] [--version 1.15]
 
@@ -23,6 +23,7 @@ import sys
 import time
 
 from lbrtrack.emulator import ArmConfig, Emulator, EmulatorConfig, default_joint_configs
+from lbrtrack.fri.rt import RealtimeOptions
 
 EDGES_S = (0.0, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 5e-3)
 
@@ -33,7 +34,9 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def run_one(kind: str, duration_s: float, period_ms: int, version: str) -> dict[str, object]:
+def run_one(
+    kind: str, duration_s: float, period_ms: int, version: str, ideal: bool
+) -> dict[str, object]:
     """One emulator run (this process) against one client process; the emulator's figures."""
     client_port, robot_port = _free_port(), _free_port()
     child = subprocess.Popen(
@@ -50,16 +53,16 @@ def run_one(kind: str, duration_s: float, period_ms: int, version: str) -> dict[
         fri_version=version,
         send_period_ms=period_ms,
         duration_s=duration_s,
-        arm=ArmConfig(joints=default_joint_configs()),
+        arm=ArmConfig(joints=default_joint_configs(ideal=ideal)),
+        realtime=RealtimeOptions(hold_gc=True),
     )
     emu = Emulator(cfg)
     emu.run()
     out, err = child.communicate(timeout=duration_s + 30.0)
     st = emu.stats
     period = cfg.period_s
-    valid = kind == "session"
-    hist = st.response if valid else st.first_datagram
-    late = hist.count_above(period) + (st.lost_cycles if valid else st.cycles - hist.count)
+    hist = st.response
+    late = hist.count_above(period) + st.lost_cycles
     return {
         "client": kind,
         "cycles": st.cycles,
@@ -85,10 +88,12 @@ def main() -> int:
     parser.add_argument("--period-ms", type=int, default=1)
     parser.add_argument("--version", default="1.15")
     parser.add_argument("--clients", default="echo,session")
+    parser.add_argument("--ideal", action="store_true", help="joints without non-idealities")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     rows = [
-        run_one(k, args.duration, args.period_ms, args.version) for k in args.clients.split(",")
+        run_one(k, args.duration, args.period_ms, args.version, args.ideal)
+        for k in args.clients.split(",")
     ]
     if args.json:
         print(json.dumps(rows, indent=2, default=str))

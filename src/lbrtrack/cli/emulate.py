@@ -21,6 +21,7 @@ from lbrtrack.emulator import (
     default_joint_configs,
 )
 from lbrtrack.errors import ParameterError
+from lbrtrack.fri.rt import RealtimeOptions
 
 #: Edges of the printed response-time distribution, s.
 DISTRIBUTION_EDGES_S = (0.0, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 5e-3, 10e-3)
@@ -82,6 +83,9 @@ def build_config(args: argparse.Namespace) -> EmulatorConfig:
         max_cycles=args.max_cycles,
         duration_s=args.duration,
         faults=faults,
+        realtime=RealtimeOptions(
+            fifo_priority=args.fifo, cpus=tuple(args.cpu) if args.cpu else None, hold_gc=True
+        ),
     )
 
 
@@ -104,6 +108,7 @@ def report(emu: Emulator) -> dict[str, Any]:
         },
         "stats": stats,
         "overruns": emu.clock.overruns,
+        "realtime": emu.realtime_report.as_dict() if emu.realtime_report else None,
         "final_state": emu.state.name,
         "measured_position": list(emu.arm.measured_position),
         "measured_torque": list(emu.arm.measured_torque),
@@ -209,5 +214,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--restart-at", type=int, action="append", metavar="CYCLE")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="SCHED_FIFO 1-99")
+    p.add_argument("--cpu", type=int, action="append", default=None, help="pin to this CPU")
     add_json_argument(p)
     p.set_defaults(func=run)

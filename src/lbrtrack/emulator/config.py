@@ -10,6 +10,10 @@ Robot program: with ``auto_command`` a motion with an FRI overlay is queued afte
 ``command_delay_cycles`` cycles in MONITORING_READY, runs ``motion_cycles`` cycles of
 COMMANDING_ACTIVE (None = until the emulator stops) and is queued again afterwards only when
 ``rearm`` (also after a safety stop).
+
+``realtime``: low-latency options (``lbrtrack.fri.rt``: SCHED_FIFO, CPU affinity, garbage
+collector held) applied to the loop's thread for the run, each only where the machine permits;
+None applies nothing (``hold_gc`` is process-wide, so in-process tests leave it off).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from lbrtrack.emulator.quality import QualityThresholds
 from lbrtrack.emulator.robot import ArmConfig, default_joint_configs
 from lbrtrack.emulator.session import SessionPolicy
 from lbrtrack.errors import ParameterError
+from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.fri.schema import FriVersion
 
 #: Send periods a KUKA controller offers, ms.
@@ -61,6 +66,7 @@ class EmulatorConfig:
     duration_s: float | None = None
     faults: FaultConfig = field(default_factory=FaultConfig)
     send_idle_on_stop: bool = True
+    realtime: RealtimeOptions | None = None
 
     def __post_init__(self) -> None:
         _int("port", self.port, 0)

@@ -35,6 +35,7 @@ import select
 import socket
 import threading
 import time
+from contextlib import nullcontext
 from types import TracebackType
 
 from lbrtrack.emulator.clock import LockstepClock, RealTimeClock
@@ -52,6 +53,7 @@ from lbrtrack.fri.protocol import (
     MonitoringData,
     MonitoringEncoder,
 )
+from lbrtrack.fri.rt import RealtimeReport, realtime
 from lbrtrack.fri.schema import (
     ClientCommandMode,
     ControlMode,
@@ -118,6 +120,7 @@ class Emulator:
         self._motion_done = False
         self._first_seen = False
         self._t_wall0 = time.time()
+        self.realtime_report: RealtimeReport | None = None
         self.address: tuple[str, int] = (config.bind_host, config.port)
 
     # ------------------------------------------------------------------ public API
@@ -184,7 +187,7 @@ class Emulator:
         """Run the loop in this thread until ``max_cycles``/``duration_s`` or Ctrl-C."""
         self._open_socket()
         try:
-            self._loop()
+            self._run_loop()
         except KeyboardInterrupt:
             pass
         finally:
@@ -229,9 +232,15 @@ class Emulator:
             self._sock.close()
             self._sock = None
 
+    def _run_loop(self) -> None:
+        opts = self.config.realtime
+        with realtime(opts) if opts is not None else nullcontext() as report:
+            self.realtime_report = report
+            self._loop()
+
     def _thread_main(self) -> None:
         try:
-            self._loop()
+            self._run_loop()
         except BaseException as exc:
             self._error = exc
         finally:
