@@ -8,7 +8,7 @@ Public API (the contract of ``/work/notes/simapi.md``; SI units throughout)::
                          environment="free",              # "free" | "fixed" (clamped: Ke, Jl_fixed)
                          added_inertia=0.0,               # kg m^2 (paper's validation: 3.09)
                          dt=1e-3,                         # s, sample period of step()
-                         substep_rate=4000.0,             # Hz, internal controller rate (>= 1 kHz)
+                         substep_rate=2000.0,             # Hz, internal controller rate (>= 1 kHz)
                          Kp=4.0)                          # hidden torque-loop gain (eq. 4, 7-8)
     cfg = load_sim_config("joint.toml")                   # [joint] + [simulation] tables
     sim = JointSimulator(cfg, seed=0)

@@ -16,6 +16,8 @@ from lbrtrack.simulation.config import JointSimConfig, NonIdealities
 from lbrtrack.simulation.errors import SimulationInputError
 from lbrtrack.simulation.joint import JointSimulator
 
+_INF = math.inf
+
 #: Per-joint scale factors relative to A1 ``(inertia, stiffness)``: the iiwa's distal joints
 #: carry less of the arm (link inertia falls roughly geometrically towards the wrist) and have
 #: smaller harmonic drives (lower stiffness, lower friction). ``Jc`` and ``bc`` follow from the
@@ -77,7 +79,7 @@ def _scaled_nonideal(base: NonIdealities, factor: float) -> NonIdealities:
 
 
 def default_arm_configs(
-    nonideal: NonIdealities | None = None, dt: float = 1e-3, substep_rate: float = 4000.0
+    nonideal: NonIdealities | None = None, dt: float = 1e-3, substep_rate: float = 2000.0
 ) -> list[JointSimConfig]:
     """Seven free-space joint configurations A1..A7 with torques scaled to each drive."""
     base = NonIdealities.paper() if nonideal is None else nonideal
@@ -124,6 +126,8 @@ class ArmSimulator:
     def _check(self, values: Sequence[float], where: str) -> None:
         if len(values) != self.n:
             raise SimulationInputError(f"ArmSimulator.{where}: expected {self.n} values")
+        if -_INF < sum(values) < _INF:  # any NaN/inf makes the sum non-finite
+            return
         for i, v in enumerate(values):
             if not math.isfinite(v):
                 raise SimulationInputError(
@@ -138,10 +142,19 @@ class ArmSimulator:
             self._check(tau_ext, "step")
         th = self.theta_m
         tq = self.tau_J
-        for i, j in enumerate(self.joints):
-            j.step(tau_d[i], 0.0 if tau_ext is None else tau_ext[i])
-            th[i] = j.theta_m
-            tq[i] = j.tau_J
+        i = 0
+        if tau_ext is None:
+            for j in self.joints:
+                j.step(tau_d[i])
+                th[i] = j.theta_m
+                tq[i] = j.tau_J
+                i += 1
+        else:
+            for j in self.joints:
+                j.step(tau_d[i], tau_ext[i])
+                th[i] = j.theta_m
+                tq[i] = j.tau_J
+                i += 1
         self.t = self.joints[0].t
 
     def step_position(self, theta_cmd: Sequence[float]) -> None:

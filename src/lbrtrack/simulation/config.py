@@ -11,7 +11,7 @@ raises :class:`~lbrtrack.errors.ParameterError` naming the key. A configuration 
     environment = "free"         # "free" | "fixed"
     added_inertia = 0.0          # kg m^2, free environment only (paper validation: 3.09)
     dt = 0.001                   # s, sample period of step()
-    substep_rate = 4000.0        # Hz, rate of the internal controller / nonlinear sub-steps
+    substep_rate = 2000.0        # Hz, rate of the internal controller / nonlinear sub-steps
     Kp = 4.0                     # internal torque controller's proportional gain (eq. 4)
     preset = "paper"             # "paper" | "off": starting point for the tables below
 
@@ -333,7 +333,9 @@ class JointSimConfig:
         added_inertia: kg m^2 added to the free link (the paper's validation used 3.09).
         dt: sample period of ``step()``, s.
         substep_rate: rate of the internal torque controller's nonlinear parts, Hz (>= 1 kHz,
-            an integer multiple of ``1/dt`` after rounding).
+            an integer multiple of ``1/dt`` after rounding). The default 2 kHz is converged: the
+            linear part (including the torque loop's P and D) is exact at any rate, and the
+            Fig. 9/10/Sec. V signatures change by < 0.5 % up to 16 kHz (docs/simulation.md).
         Kp: the hidden torque controller's proportional gain (eq. 4, 7-8), > -1.
         position_mode: the built-in position mode (:class:`PositionModeConfig`).
     """
@@ -343,7 +345,7 @@ class JointSimConfig:
     environment: str = "free"
     added_inertia: float = 0.0
     dt: float = 1e-3
-    substep_rate: float = 4000.0
+    substep_rate: float = 2000.0
     Kp: float = DEFAULT_KP
     position_mode: PositionModeConfig = field(default_factory=PositionModeConfig)
 

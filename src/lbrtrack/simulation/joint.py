@@ -23,7 +23,8 @@ sampled response equals the ZOH equivalent of Table I to rounding.
 from __future__ import annotations
 
 import math
-import random
+
+import numpy as np
 
 from lbrtrack.model.params import InternalTorqueGains
 from lbrtrack.simulation.config import JointSimConfig
@@ -32,6 +33,12 @@ from lbrtrack.simulation.errors import SimulationInputError
 from lbrtrack.simulation.position_mode import Interpolator
 
 _INF = math.inf
+_sin = math.sin
+_cos = math.cos
+_exp = math.exp
+_floor = math.floor
+#: Torque-noise samples drawn per block (seeded numpy draws, consumed one per sample).
+_NOISE_BLOCK = 4096
 #: Below this |omega| (rad/s) a Karnopp-stopped body counts as sticking.
 _STICK_VELOCITY = 1e-9
 
@@ -102,6 +109,14 @@ class JointSimulator:
             2.0 * math.pi / sv.period,
             1.0 + lin.Kp,
         )
+        self._fast = (
+            *self._coef_h,
+            *self._nl,
+            lin.K,
+            lin.Kd,
+            1.0 / lin.Jm,
+            self.substeps,
+        )
         self._enc_res = st.encoder_resolution if st.enabled else 0.0
         self._noise = st.torque_noise if st.enabled else 0.0
         self._offset = st.torque_offset if st.enabled else 0.0
@@ -133,9 +148,11 @@ class JointSimulator:
         self._te = 0.0
         self._k = 0
         self.t = 0.0
-        self._rng = random.Random(self.seed)
-        self._gauss = self._rng.gauss
+        self._rng = np.random.default_rng(self.seed)
+        self._refill_noise()
+        self._noise_i = 0
         n = self._delay + 1
+        self._buf_n = n
         self._buf_theta = [theta] * n
         self._buf_tau = [self._offset] * n
         self._buf_i = 0
@@ -184,6 +201,9 @@ class JointSimulator:
     def step(self, tau_d: float, tau_ext: float = 0.0) -> None:
         """Advance one ``dt`` with the commanded torque ``tau_d`` (N m, held) and link torque
         ``tau_ext`` (N m). A NaN/inf input raises :class:`SimulationInputError`, state untouched.
+
+        The body is deliberately one flat function on local floats (the emulator calls it seven
+        times per 1 ms cycle): sub-steps, nonlinear torques and sensing are inlined.
         """
         if not (-_INF < tau_d < _INF) or not (-_INF < tau_ext < _INF):
             raise SimulationInputError(
@@ -191,74 +211,20 @@ class JointSimulator:
                 f"tau_ext={tau_ext!r}; state unchanged"
             )
         self._in_position_mode = False
-        if self._dynamics_on:
-            self._advance(tau_d, tau_ext)
-        else:
-            (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33,
-             b00, _, b02, b10, _, b12, b20, _, b22, b30, _, b32) = self._coef_dt  # fmt: skip
-            tm = self._tm
-            q = self._q
-            tl = self._tl
-            wl = self._wl
-            self._tm = a00 * tm + a01 * q + a02 * tl + a03 * wl + b00 * tau_d + b02 * tau_ext
-            self._q = a10 * tm + a11 * q + a12 * tl + a13 * wl + b10 * tau_d + b12 * tau_ext
-            self._tl = a20 * tm + a21 * q + a22 * tl + a23 * wl + b20 * tau_d + b22 * tau_ext
-            self._wl = a30 * tm + a31 * q + a32 * tl + a33 * wl + b30 * tau_d + b32 * tau_ext
-            self._te = tau_d
-            self.tau_d_applied = tau_d
-        self._k += 1
-        self.t = self._k * self.dt
-        self._publish()
-
-    def _publish(self) -> None:
-        """Sense: encoder quantisation, torque offset/noise, transport delay (whole samples)."""
-        K = self.linear.K
-        tm = self._tm
-        if self.config.nonideal.stiffness.enabled:
-            tau = self._spring_torque()
-        else:
-            tau = K * (tm - self._tl)
-        if not self._sensors_on:
-            self.theta_m = tm
-            self.tau_J = tau
+        if not self._dynamics_on:
+            self._step_linear(tau_d, tau_ext)
             return
-        res = self._enc_res
-        if res > 0.0:
-            tm = math.floor(tm / res + 0.5) * res
-        tau = tau + self._offset
-        if self._noise > 0.0:
-            tau += self._gauss(0.0, self._noise)
-        bt = self._buf_theta
-        bq = self._buf_tau
-        i = self._buf_i
-        bt[i] = tm
-        bq[i] = tau
-        i += 1
-        if i == len(bt):
-            i = 0
-        self._buf_i = i
-        self.theta_m = bt[i]
-        self.tau_J = bq[i]
-
-    def _advance(self, tau_d: float, tau_ext: float) -> None:
-        """One sub-stepped sample in torque mode (module docstring)."""
         (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33,
-         b00, b01, b02, b10, b11, b12, b20, b21, b22, b30, b31, b32) = self._coef_h  # fmt: skip
-        (r_on, r_amp, r_k, r_ph, mf_on, mf_s, mf_c, mf_iv, mf_comp, mf_dz, g_m,
+         b00, b01, b02, b10, b11, b12, b20, b21, b22, b30, b31, b32,
+         r_on, r_amp, r_k, r_ph, mf_on, mf_s, mf_c, mf_iv, mf_comp, mf_dz, g_m,
          lf_on, lf_s, lf_c, lf_iv, lf_visc, g_l, sl_on, sl_step, sv_on, sv_k, sv_w,
-         gain) = self._nl  # fmt: skip
-        lin = self.linear
-        K = lin.K
-        Kd = lin.Kd
-        inv_jm = 1.0 / lin.Jm
-        sin = math.sin
-        exp = math.exp
+         gain, K, Kd, inv_jm, n) = self._fast  # fmt: skip
         tm = self._tm
         q = self._q
         tl = self._tl
         wl = self._wl
         te = self._te
-        for _ in range(self.substeps):
+        for _ in range(n):
             defl = tm - tl
             if sl_on:
                 d = tau_d - te
@@ -271,12 +237,10 @@ class JointSimulator:
             else:
                 te = tau_d
             wm = (q + Kd * (te - K * defl)) * inv_jm
-            tnm = 0.0
             tnl = tau_ext + lf_visc * wl
-            if r_on:
-                tnm += r_amp * sin(r_k * tm + r_ph)
+            tnm = r_amp * _sin(r_k * tm + r_ph) if r_on else 0.0
             if sv_on:
-                dtau = sv_k * math.cos(sv_w * tm) * defl
+                dtau = sv_k * _cos(sv_w * tm) * defl
                 tnm -= gain * dtau
                 tnl += dtau
             if mf_on:
@@ -298,7 +262,7 @@ class JointSimulator:
                         f = -mf_s
                 else:
                     x = wm * mf_iv
-                    fk = mf_c + (mf_s - mf_c) * exp(-x * x)
+                    fk = mf_c + (mf_s - mf_c) * _exp(-x * x)
                     f = -fk if wm > 0.0 else fk
                     if (wp + g_m * f) * wm < 0.0:
                         f = -wp / g_m
@@ -315,7 +279,7 @@ class JointSimulator:
                         f = -lf_s
                 else:
                     x = wl * lf_iv
-                    fk = lf_c + (lf_s - lf_c) * exp(-x * x)
+                    fk = lf_c + (lf_s - lf_c) * _exp(-x * x)
                     f = -fk if wl > 0.0 else fk
                     if (wl1 + g_l * f) * wl < 0.0:
                         f = -wl1 / g_l
@@ -333,6 +297,102 @@ class JointSimulator:
         self._wl = wl
         self._te = te
         self.tau_d_applied = te
+        k = self._k + 1
+        self._k = k
+        self.t = k * self.dt
+        # sensing (as _publish, inlined)
+        tau = K * (tm - tl)
+        if sv_on:
+            tau += sv_k * _cos(sv_w * tm) * (tm - tl)
+        if not self._sensors_on:
+            self.theta_m = tm
+            self.tau_J = tau
+            return
+        res = self._enc_res
+        if res > 0.0:
+            tm = _floor(tm / res + 0.5) * res
+        j = self._noise_i
+        tau += self._offset + self._noise_buf[j]
+        j += 1
+        if j == _NOISE_BLOCK:
+            self._refill_noise()
+            j = 0
+        self._noise_i = j
+        bt = self._buf_theta
+        bq = self._buf_tau
+        i = self._buf_i
+        bt[i] = tm
+        bq[i] = tau
+        i += 1
+        if i == self._buf_n:
+            i = 0
+        self._buf_i = i
+        self.theta_m = bt[i]
+        self.tau_J = bq[i]
+
+    def _step_linear(self, tau_d: float, tau_ext: float) -> None:
+        """Every dynamic non-ideality off: one exact ZOH step of ``dt`` (Table I sampled)."""
+        (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33,
+         b00, _, b02, b10, _, b12, b20, _, b22, b30, _, b32) = self._coef_dt  # fmt: skip
+        tm = self._tm
+        q = self._q
+        tl = self._tl
+        wl = self._wl
+        self._tm = a00 * tm + a01 * q + a02 * tl + a03 * wl + b00 * tau_d + b02 * tau_ext
+        self._q = a10 * tm + a11 * q + a12 * tl + a13 * wl + b10 * tau_d + b12 * tau_ext
+        self._tl = a20 * tm + a21 * q + a22 * tl + a23 * wl + b20 * tau_d + b22 * tau_ext
+        self._wl = a30 * tm + a31 * q + a32 * tl + a33 * wl + b30 * tau_d + b32 * tau_ext
+        self._te = tau_d
+        self.tau_d_applied = tau_d
+        k = self._k + 1
+        self._k = k
+        self.t = k * self.dt
+        if self._sensors_on:
+            self._publish()
+        else:
+            self.theta_m = self._tm
+            self.tau_J = self.linear.K * (self._tm - self._tl)
+
+    def _refill_noise(self) -> None:
+        """Next block of seeded unit-free torque noise samples (N m), deterministic per seed."""
+        if self._noise > 0.0:
+            self._noise_buf = (self._rng.standard_normal(_NOISE_BLOCK) * self._noise).tolist()
+        else:
+            self._noise_buf = [0.0] * _NOISE_BLOCK
+
+    def _publish(self) -> None:
+        """Sense: encoder quantisation, torque offset/noise, transport delay (whole samples)."""
+        K = self.linear.K
+        tm = self._tm
+        if self.config.nonideal.stiffness.enabled:
+            tau = self._spring_torque()
+        else:
+            tau = K * (tm - self._tl)
+        if not self._sensors_on:
+            self.theta_m = tm
+            self.tau_J = tau
+            return
+        res = self._enc_res
+        if res > 0.0:
+            tm = _floor(tm / res + 0.5) * res
+        j = self._noise_i
+        tau += self._offset + self._noise_buf[j]
+        j += 1
+        if j == _NOISE_BLOCK:
+            self._refill_noise()
+            j = 0
+        self._noise_i = j
+        bt = self._buf_theta
+        bq = self._buf_tau
+        i = self._buf_i
+        bt[i] = tm
+        bq[i] = tau
+        i += 1
+        if i == self._buf_n:
+            i = 0
+        self._buf_i = i
+        self.theta_m = bt[i]
+        self.tau_J = bq[i]
 
     # ------------------------------------------------------------------ position mode
     def step_position(self, theta_cmd: float, tau_ext: float = 0.0) -> None:
@@ -371,45 +431,99 @@ class JointSimulator:
     def _advance_position(self, y0: float, refs: list[float], tau_ext: float) -> None:
         """One sub-stepped sample under the position loop; ``refs`` are the sub-step targets."""
         c = self._coef_pos
-        a, b = c[:25], c[25:]
+        (a00, a01, a02, a03, a04, a10, a11, a12, a13, a14, a20, a21, a22, a23, a24, a30, a31,
+         a32, a33, a34, a40, a41, a42, a43, a44) = c[:25]  # fmt: skip
+        (b00, b01, b02, b03, b10, b11, b12, b13, b20, b21, b22, b23, b30, b31, b32, b33, b40,
+         b41, b42, b43) = c[25:]  # fmt: skip
         (r_on, r_amp, r_k, r_ph, mf_on, mf_s, mf_c, mf_iv, mf_comp, mf_dz, _,
          lf_on, lf_s, lf_c, lf_iv, lf_visc, _, _, _, _, _, _, _) = self._nl  # fmt: skip
         g_m, g_l = self._pos_g
         kp, kd, ki = self._pos_gains
         lin = self.linear
-        n = self.substeps
-        x = [self._tm, self.true_omega_m, self._tl, self._wl, self._pos_int]
         inv_h = 1.0 / self.h
+        tm, wm, tl, wl, z = self._tm, self.true_omega_m, self._tl, self._wl, self._pos_int
         yk = y0
         yd = 0.0
-        for k in range(n):
+        for k in range(self.substeps):
             yd = (refs[k] - yk) * inv_h
             yk = refs[k]
-            wm, wl = x[1], x[3]
-            tnm = 0.0
+            tnm = r_amp * _sin(r_k * tm + r_ph) if r_on else 0.0
             tnl = tau_ext + lf_visc * wl
-            if r_on:
-                tnm += r_amp * math.sin(r_k * x[0] + r_ph)
             if mf_on:
                 if wm > mf_dz:
                     tnm += mf_comp
                 elif wm < -mf_dz:
                     tnm -= mf_comp
-            u = (yk, yd, tnm, tnl)
-            x = [
-                sum(a[5 * i + j] * x[j] for j in range(5))
-                + sum(b[4 * i + j] * u[j] for j in range(4))
-                for i in range(5)
-            ]
+            tm1 = (
+                a00 * tm
+                + a01 * wm
+                + a02 * tl
+                + a03 * wl
+                + a04 * z
+                + b00 * yk
+                + b01 * yd
+                + b02 * tnm
+                + b03 * tnl
+            )
+            wm1 = (
+                a10 * tm
+                + a11 * wm
+                + a12 * tl
+                + a13 * wl
+                + a14 * z
+                + b10 * yk
+                + b11 * yd
+                + b12 * tnm
+                + b13 * tnl
+            )
+            tl1 = (
+                a20 * tm
+                + a21 * wm
+                + a22 * tl
+                + a23 * wl
+                + a24 * z
+                + b20 * yk
+                + b21 * yd
+                + b22 * tnm
+                + b23 * tnl
+            )
+            wl1 = (
+                a30 * tm
+                + a31 * wm
+                + a32 * tl
+                + a33 * wl
+                + a34 * z
+                + b30 * yk
+                + b31 * yd
+                + b32 * tnm
+                + b33 * tnl
+            )
+            z1 = (
+                a40 * tm
+                + a41 * wm
+                + a42 * tl
+                + a43 * wl
+                + a44 * z
+                + b40 * yk
+                + b41 * yd
+                + b42 * tnm
+                + b43 * tnl
+            )
             if mf_on:
-                f = _karnopp(wm, x[1], g_m, mf_s, mf_c, mf_iv)
-                for i in range(5):
-                    x[i] += b[4 * i + 2] * f
+                f = _karnopp(wm, wm1, g_m, mf_s, mf_c, mf_iv)
+                tm1 += b02 * f
+                wm1 += b12 * f
+                tl1 += b22 * f
+                wl1 += b32 * f
+                z1 += b42 * f
             if lf_on:
-                f = _karnopp(wl, x[3], g_l, lf_s, lf_c, lf_iv)
-                for i in range(5):
-                    x[i] += b[4 * i + 3] * f
-        tm, wm, tl, wl, z = x
+                f = _karnopp(wl, wl1, g_l, lf_s, lf_c, lf_iv)
+                tm1 += b03 * f
+                wm1 += b13 * f
+                tl1 += b23 * f
+                wl1 += b33 * f
+                z1 += b43 * f
+            tm, wm, tl, wl, z = tm1, wm1, tl1, wl1, z1
         self.tau_d_applied = kp * (yk - tm) + kd * (yd - wm) + ki * z
         self._tm, self._tl, self._wl, self._pos_int = tm, tl, wl, z
         # hand back to the torque-mode state with no command held: q = Jm omega_m + Kd tau_J
