@@ -149,6 +149,22 @@ def test_receive_multiplier_answers_every_nth(pair_factory) -> None:
     assert [a.sequence_counter for a in answers if a] == [0, 1, 2]
 
 
+def test_rate_limit_per_reply_with_receive_multiplier(pair_factory) -> None:
+    limits = GuardLimits(max_torque=100.0, max_torque_rate=2000.0)
+    session, robot = pair_factory("2.5", ControllerClient(RecordingController(50.0)), guard=limits)
+    robot.commanding(SessionState.COMMANDING_ACTIVE, TORQUE)
+    robot.data.receive_multiplier = 2
+    torques = []
+    for _ in range(8):
+        robot.send()
+        assert session.step(1.0)
+        reply = robot.receive(timeout=0.02)
+        if reply is not None:
+            torques.append(reply.joint_torque[0])
+    # a command every 2 ms: 2000 N m/s allows 4 N m per command
+    assert torques == pytest.approx([4.0, 8.0, 12.0, 16.0])
+
+
 def test_foreign_and_bad_datagrams_are_ignored_and_counted(pair_factory) -> None:
     session, robot = pair_factory("2.5")
     intruder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

@@ -466,6 +466,8 @@ class FriSession:
                     self._prefill(st, mode)
             else:
                 stats.mode_mismatch += 1
+            if not reply:
+                return  # the guard follows what is sent: it runs on reply cycles only
             dt = period * rm
             if mode == _TORQUE:
                 self.guard.torque(command.joint_torque, dt)
