@@ -318,3 +318,12 @@ def test_realtime_clock_runs_a_session():
     assert emu.arm.t == pytest.approx(0.5)  # 250 periods of 2 ms simulated
     assert st.replies_on_time + st.late_replies + st.lost_cycles == 250
     assert st.replies_on_time > 150  # timing-tolerant: the machine is shared
+
+
+def test_receive_multiplier_two_expects_every_second_reply():
+    emu, client = _session({"overlay": "torque_sine"}, max_cycles=600, receive_multiplier=2)
+    st = emu.stats
+    assert client.sent == 300  # the client answers every 2nd message (cycles 1, 3, 5, ...)
+    assert st.replies_on_time == 300 and st.lost_cycles == 0 and st.rejected == 0
+    assert S.COMMANDING_ACTIVE in _states(emu) and st.safety_stops == 0
+    assert emu.arm.t == pytest.approx(0.6)  # still one physics period per message
