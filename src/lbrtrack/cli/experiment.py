@@ -46,6 +46,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--frequency", type=float, default=0.5, help="sinusoid frequency, Hz")
     p.add_argument("--csv", type=Path, help="recorded path to replay (--trajectory csv)")
+    p.add_argument(
+        "--design-model",
+        choices=("table1", "paper"),
+        default="table1",
+        help="plant model of the FSF pole placement (paper: reproduces the published gains)",
+    )
     p.add_argument("--ideal", action="store_true", help="simulate without non-idealities")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--plot", type=Path, metavar="PNG", help="write Fig. 8 here")
@@ -84,7 +90,12 @@ def run(args: argparse.Namespace) -> int:
     nonideal = NonIdealities.off() if args.ideal else NonIdealities.paper()
     config = JointSimConfig(params=params, nonideal=nonideal)
     result = run_tracking(
-        names, _trajectory(args), config, seed=args.seed, tracker=OpticalTracker()
+        names,
+        _trajectory(args),
+        config,
+        seed=args.seed,
+        tracker=OpticalTracker(),
+        design_model=args.design_model,
     )
     summary = result.summary()
     if args.plot is not None:
