@@ -30,18 +30,33 @@ def zoh_response(
     env: Environment | str = Environment.FREE,
     delay: int = 0,
 ) -> np.ndarray:
-    """Discrete responses tau_d -> (theta_m rad/N m, tau_J N m/N m) at ``f_hz``, shape (2, n)."""
+    """Discrete responses tau_d -> (theta_m rad/N m, tau_J N m/N m) at ``f_hz``, shape (2, n).
+
+    Evaluated in modal form (eigenvectors of ``A``, exact for a diagonalisable plant); for an
+    ill-conditioned eigenbasis (near-repeated poles) by ``expm`` and a solve per frequency.
+    """
     ss = plant_state_space(params, env)
+    rows = ss.C[[ss.output_index("theta_m"), ss.output_index("tau_J")]]
+    z = np.exp(2j * np.pi * np.asarray(f_hz, dtype=float) * dt)
+    lam, V = np.linalg.eig(ss.A)
+    if np.linalg.cond(V) < 1e8:
+        # modal form: H(z) = sum_i (C v_i)(w_i B) g_i / (z - exp(lam_i dt)), with the hold's
+        # g_i = (exp(lam_i dt) - 1) / lam_i (-> dt at a pole in the origin)
+        mu = np.exp(lam * dt)
+        small = np.abs(lam * dt) < 1e-12
+        gain = np.where(small, dt, (mu - 1.0) / np.where(small, 1.0, lam))
+        wb = np.linalg.solve(V, ss.B[:, 0].astype(complex)) * gain
+        residues = np.einsum("on,n->on", rows @ V, wb)
+        modes = 1.0 / (z[None, :] - mu[:, None])
+        return np.einsum("on,nf->of", residues, modes) * z ** (-delay)
     n = ss.A.shape[0]
     aug = np.zeros((n + 1, n + 1))
     aug[:n, :n] = ss.A * dt
     aug[:n, n] = ss.B[:, 0] * dt
     phi = expm(aug)
     Ad, Bd = phi[:n, :n], phi[:n, n]
-    z = np.exp(2j * np.pi * np.asarray(f_hz, dtype=float) * dt)
     lhs = z[:, None, None] * np.eye(n) - Ad
     x = np.linalg.solve(lhs, np.broadcast_to(Bd, (len(z), n))[..., None])[..., 0]
-    rows = ss.C[[ss.output_index("theta_m"), ss.output_index("tau_J")]]
     # einsum, not matmul: a (n, 4) @ (4, 2) product would wake BLAS threads (slow when shared)
     return np.einsum("fn,on->of", x, rows) * z ** (-delay)
 

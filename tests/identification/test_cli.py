@@ -1,0 +1,93 @@
+"""``lbrtrack excite`` and ``lbrtrack identify`` end to end, and their error paths."""
+
+import json
+
+import pytest
+
+from lbrtrack.cli.main import main
+from lbrtrack.identification.friction import load_friction
+from lbrtrack.model import PAPER_A1, load_params, save_params
+from lbrtrack.recording import read_log
+
+from .conftest import OFF_JOINT
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cli")
+    params = d / "joint.toml"
+    save_params(OFF_JOINT, params)
+    free, fixed, steps = d / "free.csv", d / "fixed.csv", d / "steps.csv"
+    common = ["--params", str(params), "--nonideal", "sensors", "--duration", "24"]
+    assert main(["excite", "chirp", *common, "-o", str(free)]) == 0
+    assert main(["excite", "chirp", *common, "--environment", "fixed", "-o", str(fixed)]) == 0
+    assert main(["excite", "steps", *common, "--levels", "2", "4", "6", "-o", str(steps)]) == 0
+    return d, free, fixed, steps
+
+
+def test_excite_writes_the_log_format_with_metadata(logs):
+    _, free, _, steps = logs
+    log = read_log(free)
+    assert len(log) == 24000 and log.dt == pytest.approx(1e-3)
+    assert log.metadata["excitation_period"] == "8" and log.metadata["environment"] == "free"
+    assert "tau_exc" in log.columns
+    assert read_log(steps).metadata["excitation"] == "torque steps"
+
+
+def test_identify_json_params_file_and_plot(logs, capsys):
+    d, free, fixed, steps = logs
+    out, fig = d / "identified.toml", d / "fig7.png"
+    capsys.readouterr()
+    code = main(
+        ["identify", str(free), "--fixed", str(fixed), "--ke", str(OFF_JOINT.Ke),
+         "--steps", str(steps), "-o", str(out), "--plot", str(fig), "--json"]
+    )  # fmt: skip
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("Jc", "bc", "Jl", "bl", "K", "Jl_fixed", "Ke"):
+        assert key in data
+    for key in ("Jc", "Jl", "K"):
+        assert data[key] == pytest.approx(getattr(OFF_JOINT, key), rel=0.02)
+        low, high = data["ci95"][key]
+        assert low < data[key] < high
+    assert data["Jl_fixed"] == pytest.approx(OFF_JOINT.Jl_fixed, rel=0.05)
+    assert data["Ke"] == OFF_JOINT.Ke and "Ke" not in data["ci95"]
+    assert data["friction"]["viscous"] == pytest.approx(OFF_JOINT.bl, rel=0.05)
+    params = load_params(out)
+    assert params.K == pytest.approx(data["K"]) and params.Jl_fixed == pytest.approx(
+        data["Jl_fixed"]
+    )
+    assert load_friction(out).viscous == pytest.approx(data["friction"]["viscous"])
+    assert fig.stat().st_size > 10_000
+    # the written file is accepted by every other command
+    assert main(["analyze", "--params", str(out), "--json"]) == 0
+
+
+def test_identify_free_only_has_no_clamped_keys(logs, capsys):
+    _, free, _, _ = logs
+    capsys.readouterr()
+    assert main(["identify", str(free), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert "Jl_fixed" not in data and "Ke" not in data
+    assert data["delay_samples"] == 1
+
+
+def test_identify_errors_go_to_stderr(tmp_path, logs, capsys):
+    _, free, _, _ = logs
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,tau_d,theta_m\n0,0,0\n0.001,1,0\n")
+    assert main(["identify", str(bad), "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "bad.csv" in captured.err and "tau_J" in captured.err
+    assert main(["identify", str(free), "--ke", "70000"]) == 2
+    assert "--fixed" in capsys.readouterr().err
+    assert main(["identify", str(free), "--band", "0.01,50"]) == 2
+    assert "band" in capsys.readouterr().err
+
+
+def test_excite_refuses_too_short_a_duration(tmp_path, capsys):
+    out = tmp_path / "x.csv"
+    assert main(["excite", "chirp", "--duration", "8", "-o", str(out)]) == 2
+    assert "at least 2 periods" in capsys.readouterr().err
+    assert not out.exists()
+    assert PAPER_A1.Jl == 5.6  # the preset is untouched by the runs above
