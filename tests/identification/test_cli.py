@@ -54,7 +54,7 @@ def test_identify_json_params_file_and_plot(logs, capsys):
     assert data["Ke"] == OFF_JOINT.Ke and "Ke" not in data["ci95"]
     assert data["friction"]["viscous"] == pytest.approx(OFF_JOINT.bl, rel=0.05)
     params = load_params(out)
-    assert params.K == pytest.approx(data["K"]) and params.Jl_fixed == pytest.approx(
+    assert pytest.approx(data["K"]) == params.K and params.Jl_fixed == pytest.approx(
         data["Jl_fixed"]
     )
     assert load_friction(out).viscous == pytest.approx(data["friction"]["viscous"])
