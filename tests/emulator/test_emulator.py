@@ -327,3 +327,24 @@ def test_receive_multiplier_two_expects_every_second_reply():
     assert st.replies_on_time == 300 and st.lost_cycles == 0 and st.rejected == 0
     assert S.COMMANDING_ACTIVE in _states(emu) and st.safety_stops == 0
     assert emu.arm.t == pytest.approx(0.6)  # still one physics period per message
+
+
+def test_ground_truth_trace_records_every_cycle_and_survives_a_restart(tmp_path):
+    faults = FaultConfig(restart_at_cycles=(200,))
+    emu, _ = _session(
+        {"overlay": "torque_sine", "amplitude": 20.0, "frequency_hz": 2.0},
+        max_cycles=400,
+        faults=faults,
+        trace_joint=0,
+    )
+    cols = emu.trace.columns()
+    assert emu.trace.count == 400 and emu.trace.dropped == 0
+    assert cols["t"][0] == pytest.approx(1e-3) and cols["t"][-1] == pytest.approx(0.4)
+    # what FRI reports is the motor position; the trace also has the link (ideal joint: tau_J/K)
+    k = emu.arm.config.joints[0].params.K
+    deflection = cols["theta_m_true"] - cols["theta_l_true"]
+    assert deflection == pytest.approx(cols["tau_J_true"] / k, abs=1e-12)
+    assert max(abs(cols["tau_d"])) > 1.0  # the sine torque acted
+    assert set(cols["state"][195:205]) >= {float(S.COMMANDING_ACTIVE), float(S.MONITORING_WAIT)}
+    log = emu.trace.save(tmp_path / "truth.csv")
+    assert len(log.columns["t"]) == 400

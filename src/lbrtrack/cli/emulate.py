@@ -83,6 +83,8 @@ def build_config(args: argparse.Namespace) -> EmulatorConfig:
         max_cycles=args.max_cycles,
         duration_s=args.duration,
         faults=faults,
+        trace_joint=None if args.trace is None else args.trace_joint - 1,
+        trace_capacity=args.trace_capacity,
         realtime=RealtimeOptions(
             fifo_priority=args.fifo, cpus=tuple(args.cpu) if args.cpu else None, hold_gc=True
         ),
@@ -162,6 +164,17 @@ def run(args: argparse.Namespace) -> int:
         print("emulating an LBR iiwa on the FRI port; Ctrl-C to stop", flush=True)
     emu.run()
     rep = report(emu)
+    if args.trace is not None and emu.trace is not None:
+        emu.trace.save(
+            args.trace,
+            metadata={
+                "source": "lbrtrack emulate (ground truth)",
+                "joint": f"A{args.trace_joint}",
+                "send_period_s": str(emu.config.period_s),
+                "mode": emu.config.arm.mode,
+            },
+        )
+        rep["trace"] = {"file": args.trace, "rows": emu.trace.count, "dropped": emu.trace.dropped}
     if args.json:
         emit_json(rep)
     else:
@@ -214,6 +227,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--restart-at", type=int, action="append", metavar="CYCLE")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--trace", default=None, metavar="FILE.csv", help="ground-truth log of a joint")
+    p.add_argument("--trace-joint", type=int, default=1, choices=range(1, 8), metavar="1-7")
+    p.add_argument("--trace-capacity", type=int, default=600_000, metavar="ROWS")
     p.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="SCHED_FIFO 1-99")
     p.add_argument("--cpu", type=int, action="append", default=None, help="pin to this CPU")
     add_json_argument(p)

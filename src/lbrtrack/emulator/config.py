@@ -14,6 +14,12 @@ COMMANDING_ACTIVE (None = until the emulator stops) and is queued again afterwar
 ``realtime``: low-latency options (``lbrtrack.fri.rt``: SCHED_FIFO, CPU affinity, garbage
 collector held) applied to the loop's thread for the run, each only where the machine permits;
 None applies nothing (``hold_gc`` is process-wide, so in-process tests leave it off).
+
+``trace_joint`` (0-6, None = off): record that joint's ground truth once per cycle into a
+:class:`lbrtrack.recording.LogBuffer` of ``trace_capacity`` rows (``Emulator.trace``; columns
+``t, tau_d, theta_m, tau_J`` as FRI reports them plus ``theta_l_true``, ``theta_m_true``,
+``omega_l_true``, ``tau_J_true``, ``state``, ``quality``): the link position an external tracker
+would measure on the real robot.
 """
 
 from __future__ import annotations
@@ -67,6 +73,8 @@ class EmulatorConfig:
     faults: FaultConfig = field(default_factory=FaultConfig)
     send_idle_on_stop: bool = True
     realtime: RealtimeOptions | None = None
+    trace_joint: int | None = None
+    trace_capacity: int = 600_000
 
     def __post_init__(self) -> None:
         _int("port", self.port, 0)
@@ -98,6 +106,16 @@ class EmulatorConfig:
         if not isinstance(self.spin_s, int | float) or not 0.0 <= self.spin_s < self.period_s:
             raise ParameterError("EmulatorConfig: 'spin_s' must be in [0, send period)")
         _int("command_delay_cycles", self.command_delay_cycles, 0)
+        _int("trace_capacity", self.trace_capacity, 1)
+        if self.trace_joint is not None and (
+            isinstance(self.trace_joint, bool)
+            or not isinstance(self.trace_joint, int)
+            or not 0 <= self.trace_joint < 7
+        ):
+            raise ParameterError(
+                f"EmulatorConfig: 'trace_joint' must be a joint index 0..6, got"
+                f" {self.trace_joint!r}"
+            )
         if self.motion_cycles is not None:
             _int("motion_cycles", self.motion_cycles, 1)
         if self.max_cycles is not None:

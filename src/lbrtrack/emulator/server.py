@@ -62,6 +62,7 @@ from lbrtrack.fri.schema import (
     OverlayType,
     SafetyState,
 )
+from lbrtrack.recording import LogBuffer
 
 _MASK = 0xFFFFFFFF
 #: Cycles back a reply may reflect and still be matched to its monitoring message.
@@ -72,6 +73,10 @@ _ANSWERED = 1
 _LOST = 2
 _COMMANDING_WAIT = SessionState.COMMANDING_WAIT
 _COMMANDING_ACTIVE = SessionState.COMMANDING_ACTIVE
+
+
+#: Extra columns of the ground-truth trace (after ``t, tau_d, theta_m, tau_J``).
+TRACE_EXTRA = ("theta_l_true", "theta_m_true", "omega_l_true", "tau_J_true", "state", "quality")
 
 
 class EmulatorError(LbrtrackError):
@@ -121,6 +126,11 @@ class Emulator:
         self._first_seen = False
         self._t_wall0 = time.time()
         self.realtime_report: RealtimeReport | None = None
+        self.trace: LogBuffer | None = (
+            LogBuffer(config.trace_capacity, extra=TRACE_EXTRA)
+            if config.trace_joint is not None
+            else None
+        )
         self.address: tuple[str, int] = (config.bind_host, config.port)
 
     # ------------------------------------------------------------------ public API
@@ -501,6 +511,21 @@ class Emulator:
         ):
             session.end_motion()
         self.arm.advance()
+        trace = self.trace
+        if trace is not None:
+            sim = self.arm.joints[cfg.trace_joint]  # type: ignore[index]
+            trace.record(
+                sim.t,
+                sim.tau_d_applied,
+                sim.theta_m,
+                sim.tau_J,
+                sim.true_theta_l,
+                sim.true_theta_m,
+                sim.true_omega_l,
+                sim.true_tau_J,
+                float(session.state),
+                float(quality),
+            )
         self._fill_monitoring(k + 1)
         self._next = self._encoder.encode(self._mon)
 
