@@ -1,1 +1,57 @@
-"""Run-time (1 kHz) controllers of Sec. V: description/state split, safety, limits."""
+"""Run-time (1 kHz) tracking controllers of Sec. V: description/state split, safety, limits.
+
+    ctrl = make_controller("fsf", PAPER_A1)        # immutable description (gains, filters, limits)
+    state = ctrl.new_state()                       # mutable run state (filters, fault flag)
+    ref = Reference()                              # preallocated desired sample
+    trajectory.sample(t, ref)
+    tau_d = ctrl.step(state, t, theta_m, tau_J, ref)
+
+Modules: :mod:`.controller` (the common step, :func:`link_position`), :mod:`.laws` (PD eq. 11,
+PD-stiffness eq. 12-13, FSF eq. 14, model-based), :mod:`.factory` (by name), :mod:`.limits`
+(joint limits, fault codes), :mod:`.friction` (nonlinear link friction), :mod:`.reference`,
+:mod:`.arm` (seven joints behind FRI's ``TorqueController`` shape).
+"""
+
+from lbrtrack.control.runtime.arm import ArmTracking
+from lbrtrack.control.runtime.controller import ControllerState, TrackingController, link_position
+from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
+from lbrtrack.control.runtime.friction import LinkFriction
+from lbrtrack.control.runtime.laws import FullStateFeedback, ModelBased, PDInertial, PDStiffness
+from lbrtrack.control.runtime.limits import (
+    A1_LIMITS,
+    FAULT_MEASUREMENT,
+    FAULT_NONE,
+    FAULT_REF_ACCELERATION,
+    FAULT_REF_NONFINITE,
+    FAULT_REF_POSITION,
+    FAULT_REF_VELOCITY,
+    IIWA14_LIMITS,
+    JointLimits,
+    describe_fault,
+)
+from lbrtrack.control.runtime.reference import Reference
+
+__all__ = [
+    "A1_LIMITS",
+    "CONTROLLER_NAMES",
+    "FAULT_MEASUREMENT",
+    "FAULT_NONE",
+    "FAULT_REF_ACCELERATION",
+    "FAULT_REF_NONFINITE",
+    "FAULT_REF_POSITION",
+    "FAULT_REF_VELOCITY",
+    "IIWA14_LIMITS",
+    "ArmTracking",
+    "ControllerState",
+    "FullStateFeedback",
+    "JointLimits",
+    "LinkFriction",
+    "ModelBased",
+    "PDInertial",
+    "PDStiffness",
+    "Reference",
+    "TrackingController",
+    "describe_fault",
+    "link_position",
+    "make_controller",
+]
