@@ -30,17 +30,15 @@ from lbrtrack.model.params import InternalTorqueGains
 from lbrtrack.simulation.config import JointSimConfig
 from lbrtrack.simulation.discrete import LinearJoint, PositionLoopJoint
 from lbrtrack.simulation.errors import SimulationInputError
+from lbrtrack.simulation.fast_step import STICK_VELOCITY as _STICK_VELOCITY
+from lbrtrack.simulation.fast_step import build_torque_step
 from lbrtrack.simulation.position_mode import Interpolator
 
 _INF = math.inf
 _sin = math.sin
-_cos = math.cos
-_exp = math.exp
 _floor = math.floor
 #: Torque-noise samples drawn per block (seeded numpy draws, consumed one per sample).
 _NOISE_BLOCK = 4096
-#: Below this |omega| (rad/s) a Karnopp-stopped body counts as sticking.
-_STICK_VELOCITY = 1e-9
 
 
 class JointSimulator:
@@ -72,6 +70,9 @@ class JointSimulator:
         self._build_nonlinear_constants()
         self._build_position_constants()
         self.reset()
+        if self._dynamics_on:
+            self._torque_step = build_torque_step(self, _NOISE_BLOCK)
+            self.step = self._torque_step  # type: ignore[method-assign]
 
     # ------------------------------------------------------------------ set-up
     def _build_nonlinear_constants(self) -> None:
@@ -109,14 +110,6 @@ class JointSimulator:
             2.0 * math.pi / sv.period,
             1.0 + lin.Kp,
         )
-        self._fast = (
-            *self._coef_h,
-            *self._nl,
-            lin.K,
-            lin.Kd,
-            1.0 / lin.Jm,
-            self.substeps,
-        )
         self._enc_res = st.encoder_resolution if st.enabled else 0.0
         self._noise = st.torque_noise if st.enabled else 0.0
         self._offset = st.torque_offset if st.enabled else 0.0
@@ -148,13 +141,18 @@ class JointSimulator:
         self._te = 0.0
         self._k = 0
         self.t = 0.0
+        # buffers are refilled in place: the compiled step holds references to them
         self._rng = np.random.default_rng(self.seed)
+        n = self._delay + 1
+        if not hasattr(self, "_noise_buf"):
+            self._noise_buf = [0.0] * _NOISE_BLOCK
+            self._buf_n = n
+            self._buf_theta = [0.0] * n
+            self._buf_tau = [0.0] * n
         self._refill_noise()
         self._noise_i = 0
-        n = self._delay + 1
-        self._buf_n = n
-        self._buf_theta = [theta] * n
-        self._buf_tau = [self._offset] * n
+        self._buf_theta[:] = [theta] * n
+        self._buf_tau[:] = [self._offset] * n
         self._buf_i = 0
         self.interpolator.reset(theta)
         self._pos_int = 0.0
@@ -202,133 +200,22 @@ class JointSimulator:
         """Advance one ``dt`` with the commanded torque ``tau_d`` (N m, held) and link torque
         ``tau_ext`` (N m). A NaN/inf input raises :class:`SimulationInputError`, state untouched.
 
-        The body is deliberately one flat function on local floats (the emulator calls it seven
-        times per 1 ms cycle): sub-steps, nonlinear torques and sensing are inlined.
+        With a dynamic non-ideality on, each instance replaces this method by its specialised
+        compiled step (:mod:`lbrtrack.simulation.fast_step`, same algorithm, same checks).
         """
+        if self._dynamics_on:
+            self._torque_step(tau_d, tau_ext)
+            return
         if not (-_INF < tau_d < _INF) or not (-_INF < tau_ext < _INF):
-            raise SimulationInputError(
-                f"step: tau_d and tau_ext must be finite N m, got tau_d={tau_d!r}, "
-                f"tau_ext={tau_ext!r}; state unchanged"
-            )
+            self._reject(tau_d, tau_ext)
         self._in_position_mode = False
-        if not self._dynamics_on:
-            self._step_linear(tau_d, tau_ext)
-            return
-        (a00, a01, a02, a03, a10, a11, a12, a13, a20, a21, a22, a23, a30, a31, a32, a33,
-         b00, b01, b02, b10, b11, b12, b20, b21, b22, b30, b31, b32,
-         r_on, r_amp, r_k, r_ph, mf_on, mf_s, mf_c, mf_iv, mf_comp, mf_dz, g_m,
-         lf_on, lf_s, lf_c, lf_iv, lf_visc, g_l, sl_on, sl_step, sv_on, sv_k, sv_w,
-         gain, K, Kd, inv_jm, n) = self._fast  # fmt: skip
-        tm = self._tm
-        q = self._q
-        tl = self._tl
-        wl = self._wl
-        te = self._te
-        for _ in range(n):
-            defl = tm - tl
-            if sl_on:
-                d = tau_d - te
-                if d > sl_step:
-                    te += sl_step
-                elif d < -sl_step:
-                    te -= sl_step
-                else:
-                    te = tau_d
-            else:
-                te = tau_d
-            wm = (q + Kd * (te - K * defl)) * inv_jm
-            tnl = tau_ext + lf_visc * wl
-            tnm = r_amp * _sin(r_k * tm + r_ph) if r_on else 0.0
-            if sv_on:
-                dtau = sv_k * _cos(sv_w * tm) * defl
-                tnm -= gain * dtau
-                tnl += dtau
-            if mf_on:
-                if wm > mf_dz:
-                    tnm += mf_comp
-                elif wm < -mf_dz:
-                    tnm -= mf_comp
-            tm1 = a00 * tm + a01 * q + a02 * tl + a03 * wl + b00 * te + b01 * tnm + b02 * tnl
-            q1 = a10 * tm + a11 * q + a12 * tl + a13 * wl + b10 * te + b11 * tnm + b12 * tnl
-            tl1 = a20 * tm + a21 * q + a22 * tl + a23 * wl + b20 * te + b21 * tnm + b22 * tnl
-            wl1 = a30 * tm + a31 * q + a32 * tl + a33 * wl + b30 * te + b31 * tnm + b32 * tnl
-            if mf_on:
-                wp = (q1 + Kd * (te - K * (tm1 - tl1))) * inv_jm
-                if -_STICK_VELOCITY < wm < _STICK_VELOCITY or wm * wp <= 0.0:
-                    f = -wp / g_m
-                    if f > mf_s:
-                        f = mf_s
-                    elif f < -mf_s:
-                        f = -mf_s
-                else:
-                    x = wm * mf_iv
-                    fk = mf_c + (mf_s - mf_c) * _exp(-x * x)
-                    f = -fk if wm > 0.0 else fk
-                    if (wp + g_m * f) * wm < 0.0:
-                        f = -wp / g_m
-                tm1 += b01 * f
-                q1 += b11 * f
-                tl1 += b21 * f
-                wl1 += b31 * f
-            if lf_on:
-                if -_STICK_VELOCITY < wl < _STICK_VELOCITY or wl * wl1 <= 0.0:
-                    f = -wl1 / g_l
-                    if f > lf_s:
-                        f = lf_s
-                    elif f < -lf_s:
-                        f = -lf_s
-                else:
-                    x = wl * lf_iv
-                    fk = lf_c + (lf_s - lf_c) * _exp(-x * x)
-                    f = -fk if wl > 0.0 else fk
-                    if (wl1 + g_l * f) * wl < 0.0:
-                        f = -wl1 / g_l
-                tm1 += b02 * f
-                q1 += b12 * f
-                tl1 += b22 * f
-                wl1 += b32 * f
-            tm = tm1
-            q = q1
-            tl = tl1
-            wl = wl1
-        self._tm = tm
-        self._q = q
-        self._tl = tl
-        self._wl = wl
-        self._te = te
-        self.tau_d_applied = te
-        k = self._k + 1
-        self._k = k
-        self.t = k * self.dt
-        # sensing (as _publish, inlined)
-        tau = K * (tm - tl)
-        if sv_on:
-            tau += sv_k * _cos(sv_w * tm) * (tm - tl)
-        if not self._sensors_on:
-            self.theta_m = tm
-            self.tau_J = tau
-            return
-        res = self._enc_res
-        if res > 0.0:
-            tm = _floor(tm / res + 0.5) * res
-        j = self._noise_i
-        tau += self._offset + self._noise_buf[j]
-        j += 1
-        if j == _NOISE_BLOCK:
-            self._refill_noise()
-            j = 0
-        self._noise_i = j
-        bt = self._buf_theta
-        bq = self._buf_tau
-        i = self._buf_i
-        bt[i] = tm
-        bq[i] = tau
-        i += 1
-        if i == self._buf_n:
-            i = 0
-        self._buf_i = i
-        self.theta_m = bt[i]
-        self.tau_J = bq[i]
+        self._step_linear(tau_d, tau_ext)
+
+    def _reject(self, tau_d: float, tau_ext: float) -> None:
+        raise SimulationInputError(
+            f"step: tau_d and tau_ext must be finite N m, got tau_d={tau_d!r}, "
+            f"tau_ext={tau_ext!r}; state unchanged"
+        )
 
     def _step_linear(self, tau_d: float, tau_ext: float) -> None:
         """Every dynamic non-ideality off: one exact ZOH step of ``dt`` (Table I sampled)."""
@@ -356,9 +243,7 @@ class JointSimulator:
     def _refill_noise(self) -> None:
         """Next block of seeded unit-free torque noise samples (N m), deterministic per seed."""
         if self._noise > 0.0:
-            self._noise_buf = (self._rng.standard_normal(_NOISE_BLOCK) * self._noise).tolist()
-        else:
-            self._noise_buf = [0.0] * _NOISE_BLOCK
+            self._noise_buf[:] = (self._rng.standard_normal(_NOISE_BLOCK) * self._noise).tolist()
 
     def _publish(self) -> None:
         """Sense: encoder quantisation, torque offset/noise, transport delay (whole samples)."""
