@@ -499,7 +499,8 @@ class TargetConditioner:
         hi = min(j_max, (a_max - f.alpha) / dt, self._velocity_guard(f.omega, f.alpha))
         lo = max(-j_max, (-a_max - f.alpha) / dt, -self._velocity_guard(-f.omega, -f.alpha))
         f.jerk = min(max(j, lo), hi) if lo <= hi else (lo if j < lo else hi)
-        if desired is None and abs(f.omega) < 1e-4 and abs(f.alpha) < 1e-3:
+        if desired is None and abs(f.omega) < 2e-3 and abs(f.alpha) < 2e-2:
+            # stopped (to 0.1 deg/s): hold exactly
             f.omega = f.alpha = f.jerk = 0.0
 
     def _stop_distance(self, omega: float, alpha: float, share: float = 1.0) -> float:
