@@ -49,27 +49,35 @@ def main() -> None:
     n = round(SECONDS / DT)
     u = [8.0 * math.sin(2 * math.pi * 0.7 * k * DT) + 2.0 for k in range(n)]
 
+    # simulators are built (expm, compilation) outside the timed runs and reset inside them
     def joint_run(cfg: JointSimConfig):  # type: ignore[no-untyped-def]
+        sim = JointSimulator(cfg)
+
         def run() -> None:
-            sim = JointSimulator(cfg)
+            sim.reset()
             step = sim.step
             for v in u:
                 step(v)
 
         return run
 
+    arm = ArmSimulator(default_arm_configs())
+    cmds = [[v * (1.0 - 0.1 * i) for i in range(7)] for v in u]
+
     def arm_run() -> None:
-        arm = ArmSimulator(default_arm_configs())
+        arm.reset()
         step = arm.step
-        cmds = [[v * (1.0 - 0.1 * i) for i in range(7)] for v in u[:1000]]
-        for k in range(n):
-            step(cmds[k % 1000])
+        for c in cmds:
+            step(c)
+
+    pos_sim = JointSimulator(JointSimConfig())
+    pos_cmd = [0.3 * math.sin(2 * math.pi * 0.5 * k * DT) for k in range(n)]
 
     def position_run() -> None:
-        sim = JointSimulator(JointSimConfig())
-        step = sim.step_position
-        for k in range(n):
-            step(0.3 * math.sin(2 * math.pi * 0.5 * k * DT))
+        pos_sim.reset()
+        step = pos_sim.step_position
+        for c in pos_cmd:
+            step(c)
 
     sys_ss = plant_state_space(PAPER_A1)
     C = sys_ss.C[[0, 2], :]

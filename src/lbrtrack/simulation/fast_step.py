@@ -44,7 +44,6 @@ def make(sim, consts):
     def step(tau_d, tau_ext=0.0):
         if not (-inf < tau_d < inf) or not (-inf < tau_ext < inf):
             sim._reject(tau_d, tau_ext)
-        sim._in_position_mode = False
         tm = sim._tm
         q = sim._q
         tl = sim._tl
@@ -91,6 +90,14 @@ _LINEAR = """
             q1 = a10 * tm + a11 * q + a12 * tl + a13 * wl + b10 * te + b11 * tnm + b12 * tnl
             tl1 = a20 * tm + a21 * q + a22 * tl + a23 * wl + b20 * te + b21 * tnm + b22 * tnl
             wl1 = a30 * tm + a31 * q + a32 * tl + a33 * wl + b30 * te + b31 * tnm + b32 * tnl
+"""
+#: Free space (no environment spring): [1, 0, 1, 0] is in the null space of ``A``, so rows of
+#: ``Ad`` satisfy ``a_i0 + a_i2 = [1, 0, 1, 0]_i``; writing them on the deflection saves 4 products.
+_LINEAR_FREE = """
+            tm1 = tm + a00m * defl + a01 * q + a03 * wl + b00 * te + b01 * tnm + b02 * tnl
+            q1 = a10 * defl + a11 * q + a13 * wl + b10 * te + b11 * tnm + b12 * tnl
+            tl1 = tl + a20 * defl + a21 * q + a23 * wl + b20 * te + b21 * tnm + b22 * tnl
+            wl1 = a30 * defl + a31 * q + a33 * wl + b30 * te + b31 * tnm + b32 * tnl
 """
 _MOTOR_FRICTION = """
             wp = (q1 + Kd * (te - K * (tm1 - tl1))) * inv_jm
@@ -209,6 +216,7 @@ _NAMES = (
         "noise_block",
         "buf_n",
         "STICK",
+        "a00m",
     ]
 )
 
@@ -250,6 +258,7 @@ def _constants(sim: JointSimulator, noise_block: int) -> tuple[Any, ...]:
         noise_block,
         sim._buf_n,
         STICK_VELOCITY,
+        sim._coef_h[0] - 1.0,
     )
 
 
@@ -263,7 +272,7 @@ def source_for(sim: JointSimulator) -> str:
         _RIPPLE if ni.ripple.enabled else _NO_RIPPLE,
         _STIFFNESS if ni.stiffness.enabled else "",
         _COMPENSATION if ni.motor_friction.enabled else "",
-        _LINEAR,
+        _LINEAR_FREE if sim.linear.Ke == 0.0 else _LINEAR,
         _MOTOR_FRICTION if ni.motor_friction.enabled else "",
         _LINK_FRICTION if ni.link_friction.enabled else "",
         _ADVANCE,

@@ -156,7 +156,7 @@ class JointSimulator:
         self._buf_i = 0
         self.interpolator.reset(theta)
         self._pos_int = 0.0
-        self._in_position_mode = False
+        self._pos_k = -1  # sample count after the last position-mode step
         self.tau_d_applied = 0.0
         self._publish()
 
@@ -208,7 +208,6 @@ class JointSimulator:
             return
         if not (-_INF < tau_d < _INF) or not (-_INF < tau_ext < _INF):
             self._reject(tau_d, tau_ext)
-        self._in_position_mode = False
         self._step_linear(tau_d, tau_ext)
 
     def _reject(self, tau_d: float, tau_ext: float) -> None:
@@ -294,12 +293,13 @@ class JointSimulator:
                 f"step_position: theta_cmd and tau_ext must be finite, got theta_cmd="
                 f"{theta_cmd!r}, tau_ext={tau_ext!r}; state unchanged"
             )
-        if not self._in_position_mode:
+        if self._pos_k != self._k:  # the previous sample was torque mode (or a reset)
             self._enter_position_mode()
         y0 = self.interpolator.output
         self.interpolator.update(theta_cmd)
         self._advance_position(y0, self.interpolator.outputs, tau_ext)
         self._k += 1
+        self._pos_k = self._k
         self.t = self._k * self.dt
         self._publish()
 
@@ -311,7 +311,6 @@ class JointSimulator:
         motor_torque = self._te + lin.Kp * (self._te - tau_j)  # eq. 4 without derivative/friction
         ki = self._pos_gains[2]
         self._pos_int = motor_torque / ki if ki > 0.0 else 0.0
-        self._in_position_mode = True
 
     def _advance_position(self, y0: float, refs: list[float], tau_ext: float) -> None:
         """One sub-stepped sample under the position loop; ``refs`` are the sub-step targets."""
