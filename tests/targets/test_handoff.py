@@ -53,3 +53,20 @@ def test_concurrent_publications_are_never_torn():
         stop.set()
         thread.join()
     assert math.isfinite(lt.read(0.0)[0])
+
+
+def test_sample_fills_a_controller_reference_like_read():
+    from lbrtrack.control.runtime.reference import Reference
+
+    lt = LatestTarget(max_age=0.05)
+    lt.publish((2.0, 0.1, 0.2, 0.3, 4.0, "velocity limited"))
+    ref = Reference(snap=9.0)
+    for t in (1.9, 2.003, 2.049, 2.5):
+        assert lt.sample(t, ref) is ref
+        th, om, al, je, st = lt.read(t)
+        assert ref.as_tuple() == (th, om, al, je, 0.0)
+        assert lt.status == st
+    assert lt.status == PUBLISHER_LATE
+    fresh = LatestTarget(theta0=0.4)
+    assert fresh.sample(0.0, ref).as_tuple() == (0.4, 0.0, 0.0, 0.0, 0.0)
+    assert fresh.status == NO_TARGET

@@ -16,6 +16,10 @@ says so in the status.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from lbrtrack.control.runtime.reference import Reference
 
 Segment = tuple[float, float, float, float, float, str]
 
@@ -33,11 +37,12 @@ class LatestTarget:
         max_age: longest extrapolation of one segment before holding, s.
     """
 
-    __slots__ = ("_segment", "max_age")
+    __slots__ = ("_segment", "max_age", "status")
 
     def __init__(self, theta0: float = math.nan, max_age: float = 0.05):
         self.max_age = float(max_age)
         self._segment: Segment = (-math.inf, float(theta0), 0.0, 0.0, 0.0, NO_TARGET)
+        self.status = NO_TARGET
 
     def publish(self, segment: Segment) -> None:
         """Replace the segment (one atomic store)."""
@@ -69,3 +74,29 @@ class LatestTarget:
             je,
             status,
         )
+
+    def sample(self, t: float, ref: Reference) -> Reference:
+        """Fill ``ref`` (``pos, vel, acc, jerk``; ``snap = 0``) at local time ``t``; return it.
+
+        The allocation-free form of :meth:`read` for the 1 kHz loop, with the same signature as
+        a trajectory's ``sample`` (``lbrtrack.control.runtime.reference.Reference``); the status
+        of this read is left in ``self.status``.
+        """
+        t0, th, om, al, je, status = self._segment
+        tau = t - t0
+        if tau <= 0.0:
+            ref.pos, ref.vel, ref.acc, ref.jerk = th, om, al, je
+        elif tau > self.max_age:
+            m = 0.0 if t0 == -math.inf else self.max_age
+            ref.pos = th + m * (om + m * (0.5 * al + m * je / 6.0))
+            ref.vel = ref.acc = ref.jerk = 0.0
+            if t0 != -math.inf:
+                status = PUBLISHER_LATE
+        else:
+            ref.pos = th + tau * (om + tau * (0.5 * al + tau * je / 6.0))
+            ref.vel = om + tau * (al + 0.5 * tau * je)
+            ref.acc = al + tau * je
+            ref.jerk = je
+        ref.snap = 0.0
+        self.status = status
+        return ref
