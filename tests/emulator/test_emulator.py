@@ -348,3 +348,15 @@ def test_ground_truth_trace_records_every_cycle_and_survives_a_restart(tmp_path)
     assert set(cols["state"][195:205]) >= {float(S.COMMANDING_ACTIVE), float(S.MONITORING_WAIT)}
     log = emu.trace.save(tmp_path / "truth.csv")
     assert len(log.columns["t"]) == 400
+
+
+def test_client_bound_to_all_addresses_answering_the_sender_is_accepted():
+    # the vendor client binds 0.0.0.0:port and replies to whoever sent the last message
+    ccfg = ReferenceClientConfig(port=0, bind_host="0.0.0.0", overlay="torque_sine")
+    with ReferenceClient(ccfg) as client:
+        emu = Emulator(_config(client.address[1], max_cycles=200)).start()
+        assert emu.wait(30.0)
+        emu.stop()
+    st = emu.stats
+    assert st.replies_on_time == 200 and st.foreign_datagrams == 0
+    assert S.COMMANDING_ACTIVE in _states(emu)
