@@ -55,6 +55,7 @@ def run_one(
         duration_s=duration_s,
         arm=ArmConfig(joints=default_joint_configs(ideal=ideal)),
         realtime=RealtimeOptions(hold_gc=True),
+        rearm=True,  # after a safety stop the robot program queues the motion again
     )
     emu = Emulator(cfg)
     emu.run()
