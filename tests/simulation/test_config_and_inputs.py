@@ -170,7 +170,8 @@ def test_arm_joints_are_stable_and_plausible() -> None:
     """A2..A7: the torque loop resonance stays a lightly damped pole pair, zero at -K/bc."""
     from lbrtrack.model import plant_tf
 
-    for p in ARM_PARAMS:
+    for p, cfg in zip(ARM_PARAMS, default_arm_configs(), strict=True):
+        assert cfg.nonideal.link_friction.viscous < p.bl
         poles = plant_tf(p, "tau_J").poles()
         assert np.all(poles.real <= 1e-9)
         assert p.K / p.bc == pytest.approx(PAPER_A1.K / PAPER_A1.bc, rel=0.01)

@@ -47,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--max-torque", type=float, default=20.0, help="largest |tau_d|, N m (default 20)"
     )
-    p.add_argument("--points", type=int, default=8, help="torques per sign (default 8)")
+    p.add_argument("--points", type=int, default=12, help="torques per sign (default 12)")
     p.add_argument("--settle", type=float, default=3.0, help="settling time per torque, s")
 
     p = exps.add_parser("ripple", help="slow torque ramp then zero (Fig. 9)")
@@ -107,7 +107,8 @@ def run(args: argparse.Namespace) -> int:
     if args.experiment == "friction":
         if args.points < 1 or not args.max_torque > 0:
             raise ParameterError("--points must be >= 1 and --max-torque > 0")
-        mags = np.linspace(args.max_torque / args.points, args.max_torque, args.points)
+        # geometric spacing resolves the Stribeck region just above the breakaway torque
+        mags = np.geomspace(args.max_torque / 15.0, args.max_torque, args.points)
         torques = np.concatenate([-mags[::-1], mags])
         curve = ex.friction_curve(cfg, torques, settle=args.settle, seed=args.seed)
         figures.plot_friction(curve, args.out)

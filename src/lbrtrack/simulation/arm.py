@@ -55,9 +55,10 @@ def _scaled(index: int, inertia: float, stiffness: float) -> JointParams:
 ARM_PARAMS: tuple[JointParams, ...] = tuple(_scaled(i, a, b) for i, (a, b) in enumerate(_SCALES))
 
 
-def _scaled_nonideal(base: NonIdealities, factor: float) -> NonIdealities:
-    """Scale friction and ripple torques by ``factor`` (smaller drives, smaller torques)."""
-    if factor == 1.0:
+def _scaled_nonideal(base: NonIdealities, factor: float, inertia: float) -> NonIdealities:
+    """Scale ripple, friction and slew torques by the drive ``factor``; the link's viscous
+    friction by ``inertia`` like ``bl``, so that it stays below the linear model's ``bl``."""
+    if factor == 1.0 and inertia == 1.0:
         return base
     return replace(
         base,
@@ -72,7 +73,7 @@ def _scaled_nonideal(base: NonIdealities, factor: float) -> NonIdealities:
             base.link_friction,
             static=base.link_friction.static * factor,
             coulomb=base.link_friction.coulomb * factor,
-            viscous=base.link_friction.viscous * factor,
+            viscous=base.link_friction.viscous * inertia,
         ),
         slew=replace(base.slew, rate=base.slew.rate * factor),
     )
@@ -86,11 +87,11 @@ def default_arm_configs(
     return [
         JointSimConfig(
             params=p,
-            nonideal=_scaled_nonideal(base, s),
+            nonideal=_scaled_nonideal(base, s, a),
             dt=dt,
             substep_rate=substep_rate,
         )
-        for p, (_, s) in zip(ARM_PARAMS, _SCALES, strict=True)
+        for p, (a, s) in zip(ARM_PARAMS, _SCALES, strict=True)
     ]
 
 
