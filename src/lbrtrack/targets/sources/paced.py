@@ -84,7 +84,8 @@ class PathSource:
         if jitter < 0.0 or noise < 0.0:
             raise ParameterError("PathSource: jitter and noise must be >= 0")
         rng = np.random.default_rng(seed)
-        xyz = np.array(path.positions(t), dtype=float)
+        recorded = getattr(path, "xyz", None) if rate_hz is None else None
+        xyz = np.array(recorded if recorded is not None else path.positions(t), dtype=float)
         if noise > 0.0:
             xyz = xyz + rng.normal(0.0, noise, xyz.shape)
         delay = latency + (rng.exponential(jitter, t.size) if jitter > 0.0 else np.zeros(t.size))
