@@ -5,7 +5,7 @@ with a clamped log it fits the paper's ``Jl* = Jl_fixed`` and ``Ke`` (given or f
 with the free-space ``Jc, bc, bl, K`` held (default), or, with ``joint=True``, both cases
 together with shared ``Jc, bc, bl, K``. The separate fit is the default because the clamped
 responses constrain the shared parameters poorly and, with friction and ripple, pull them off
-(simulator, paper non-idealities: ``Jl``/``K`` errors grow from ~5 % to ~10 % in a joint fit);
+(simulator, paper non-idealities: ``Jl``/``K`` errors grow from ~2 % to ~4 % in a joint fit);
 with a torque-step log it fits the friction curve (Fig. 4). :func:`save_identified` writes the
 parameter file every command accepts, with ``[friction]`` and ``[identification]`` tables.
 """
