@@ -21,14 +21,24 @@ Public API (the contract of ``/work/notes/simapi.md``; SI units throughout)::
     sim.t                        # s
     sim.true_theta_m, sim.true_omega_m, sim.true_theta_l, sim.true_omega_l, sim.true_tau_J
     sim.tau_d_applied            # the command after the slew-rate (feasibility) filter, N m
-    sim.step_position(theta_cmd) # built-in position mode: interpolator + stiff position loop
+    sim.step_position(theta_cmd) # built-in position mode: interpolator + stiff position loop;
+                                 # entered/left bumplessly by alternating with step()
     sim.interpolated_position    # the interpolator's output, rad
+    sim.gains                    # InternalTorqueGains (Jm, Kp, Kd) behind Jc, bc (eq. 7-8)
     arm = ArmSimulator(default_arm_configs(), seed=0)   # 7 independent joints A1..A7
     arm.step(tau_d_seq)          # 7 torques; arm.theta_m / arm.tau_J: preallocated 7-lists
     arm.step_position(theta_seq); arm.joints[i]         # per-joint simulators
 
+Experiments (pure functions returning numpy traces, :mod:`.experiments`; figures in
+:mod:`.figures`): ``friction_curve`` (Fig. 4), ``ripple_ramp`` (Fig. 9), ``torque_ramp`` and
+``breakaway_error`` (Fig. 10), ``link_motion`` (Fig. 6), ``square_wave`` and
+``position_mode_tracking_error`` (Sec. V's 0.003 rad), ``oscillation_amplitude``,
+``spatial_period``, ``ripple_frequency_vs_velocity``.
+
 Modules: :mod:`.config` (frozen configuration, TOML), :mod:`.discrete` (the physical linear
-joint and its exact ZOH), :mod:`.joint` (the stepping simulator), :mod:`.arm` (seven joints).
+joint and its exact ZOH), :mod:`.joint` (the stepping simulator), :mod:`.fast_step` (its torque
+step compiled per configuration), :mod:`.position_mode` (interpolator), :mod:`.arm` (seven
+joints), :mod:`.errors`. Details and numbers: ``docs/simulation.md``.
 """
 
 from lbrtrack.simulation.arm import ARM_PARAMS, ArmSimulator, default_arm_configs

@@ -285,8 +285,9 @@ class JointSimulator:
         The interpolator (:mod:`lbrtrack.simulation.position_mode`) filters the command once per
         sample; the stiff motor PID (:class:`~lbrtrack.simulation.discrete.PositionLoopJoint`,
         exact ZOH per sub-step) tracks its sub-step outputs, with the
-        same ripple, friction and sensors as :meth:`step`. ``tau_d_applied`` then holds the
-        position loop's motor torque (N m).
+        same ripple, friction and sensors as :meth:`step` (the optional stiffness variation is
+        not modelled in this mode). ``tau_d_applied`` then holds the position loop's motor
+        torque (N m).
         """
         if not (-_INF < theta_cmd < _INF) or not (-_INF < tau_ext < _INF):
             raise SimulationInputError(
