@@ -21,6 +21,7 @@ import statistics
 import tempfile
 import time
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -46,9 +47,7 @@ def random_joint(rng: np.random.Generator, k: int) -> JointParams:
         n: 1.0 + rng.choice([-1.0, 1.0]) * rng.uniform(0.10, 0.30)
         for n in (*NAMES, "Jl_fixed", "Ke")
     }
-    return PAPER_A1.scaled(**factors).__class__(
-        **{**PAPER_A1.scaled(**factors).to_dict(), "name": f"joint{k}"}
-    )
+    return replace(PAPER_A1.scaled(**factors), name=f"joint{k}")
 
 
 def record(params: JointParams, nonideal: NonIdealities, env: str, seed: int):
@@ -93,7 +92,9 @@ def main() -> None:
             fit = fit_free(free)
             t3 = time.perf_counter()
             for key, value in zip(
-                ("read", "estimate", "fit", "total"), (t1 - t0, t2 - t1, t3 - t2, t3 - t0)
+                ("read", "estimate", "fit", "total"),
+                (t1 - t0, t2 - t1, t3 - t2, t3 - t0),
+                strict=True,
             ):
                 times[key].append(value)
             fixed_log, ok = record(true, sensors, "fixed", seed=k)
