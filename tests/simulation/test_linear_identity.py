@@ -1,5 +1,7 @@
 """With every non-ideality off the simulator is Table I's plant, sampled exactly (ZOH)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scipy.signal as ss
@@ -101,3 +103,23 @@ def test_internal_controller_reproduces_observable_parameters() -> None:
         )
         assert g.controlled_inertia() == pytest.approx(PAPER_A1.Jc)
         assert g.controlled_damping(PAPER_A1.K) == pytest.approx(PAPER_A1.bc)
+
+
+@pytest.mark.parametrize("env", ["free", "fixed"])
+@pytest.mark.parametrize("rate", [2000.0, 8000.0])
+def test_substepped_path_adds_no_phase(env: str, rate: float) -> None:
+    """The sub-stepped (nonlinear) path with an inactive effect is still exactly Table I.
+
+    A slew limit far above any command rate forces the sub-stepped, compiled step; the linear
+    internal controller (P and D) is inside the exact discretisation, so there is nothing to lose.
+    """
+    off = NonIdealities.off()
+    inactive = replace(off, slew=replace(off.slew, enabled=True, rate=1e12))
+    cfg = JointSimConfig(nonideal=inactive, environment=env, substep_rate=rate)
+    assert JointSimulator(cfg).substeps == round(rate * DT)
+    u = np.random.default_rng(5).standard_normal(2000)
+    th, tq = _simulate(cfg, u)
+    for output, y in (("theta_m", th), ("tau_J", tq)):
+        nd, dd = _zoh_table1(PAPER_A1, output, env)
+        ref = ss.lfilter(nd, dd, u)
+        assert np.max(np.abs(y[:-1] - ref[1:])) < 1e-6 * np.max(np.abs(ref)), output
