@@ -7,6 +7,10 @@
 3. Tip error (m, tip radius 0.8 m) of the conditioned target against the voluntary hand
    motion (synthetic hand, seed 0, 20 s, 120 Hz, 0.1 mm noise, 0.3 mm tremor) at several
    tracker latencies, with latency compensation by prediction against without it.
+4. The conditioned hand (12 ms latency of which 4 ms is unobservable network transit) driving
+   the controllers on the simulated joint (``lbrtrack.experiments.run_tracking``): tip error
+   against the conditioned target (issue 7's goal for the best controller: max < 10 mm,
+   RMS < 3 mm) and against the hand itself.
 """
 
 from __future__ import annotations
@@ -111,10 +115,38 @@ def prediction() -> None:
         )
 
 
+def tracking() -> None:
+    from lbrtrack.experiments.runner import run_tracking
+    from lbrtrack.simulation import JointSimConfig
+    from lbrtrack.targets.lockstep import condition_lockstep
+
+    duration = 12.0
+    hand = SyntheticHand(SyntheticHandConfig(seed=0, duration=duration))
+    src = PathSource(hand, latency=0.012, processing=0.008, noise=1e-4, seed=1).start(0.0)
+    theta0 = float(hand.cylindrical(np.array([0.0]))[0, 0])
+    cond = TargetConditioner(
+        A1PointingMapping(tip_radius=RADIUS), ConditioningConfig(), theta0=theta0
+    )
+    run = condition_lockstep(src.pending, cond, duration + 0.6)
+    result = run_tracking(["pd", "fsf", "position-mode"], run.as_trajectory(), JointSimConfig())
+    print()
+    print("| controller | vs target RMS mm | max mm | goal (best) | vs hand RMS mm | max mm |")
+    print("|---|---|---|---|---|---|")
+    for r in result.runs:
+        keep = r.t > 1.0
+        e_t = RADIUS * (r.theta_l_des - r.theta_l_true)[keep]
+        e_h = RADIUS * (hand.cylindrical(r.t)[:, 0] - r.theta_l_true)[keep]
+        print(
+            f"| {r.name} | {1e3 * np.sqrt(np.mean(e_t**2)):.2f} | {1e3 * np.max(np.abs(e_t)):.2f}"
+            f" | 3 / 10 | {1e3 * np.sqrt(np.mean(e_h**2)):.2f} | {1e3 * np.max(np.abs(e_h)):.2f} |"
+        )
+
+
 def main() -> None:
     read_cost()
     conditioner_cost()
     prediction()
+    tracking()
 
 
 if __name__ == "__main__":

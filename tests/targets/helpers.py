@@ -1,4 +1,4 @@
-"""Shared lockstep harness: a source and a conditioner driven by a simulated clock."""
+"""Shared lockstep harness: the package's condition_lockstep, as a dict of arrays."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from collections.abc import Callable
 import numpy as np
 
 from lbrtrack.targets.conditioning import TargetConditioner
+from lbrtrack.targets.lockstep import condition_lockstep
 from lbrtrack.targets.sample import TargetSample
 
 
@@ -14,35 +15,16 @@ def run_lockstep(
     samples_by: Callable[[float], list[TargetSample]],
     cond: TargetConditioner,
     t_end: float,
-    source_status: Callable[[float], str] = lambda t: "ok",
+    source_status: Callable[[float], str] | None = None,
     loop_period: float = 0.001,
-) -> dict[str, np.ndarray]:
-    """Tick the conditioner every ``tick_period`` and read it like the 1 kHz loop would.
-
-    Returns loop-rate arrays ``t, theta, omega, alpha, jerk`` and a list ``status``.
-    """
-    tick = cond.config.tick_period
-    n_loop = round(tick / loop_period)
-    rows = []
-    status = []
-    k = 0
-    while k * tick < t_end:
-        t = k * tick
-        for s in samples_by(t):
-            cond.add_sample(s)
-        cond.tick(t, source_status(t))
-        for i in range(n_loop):
-            tl = t + i * loop_period
-            th, om, al, je, st = cond.output.read(tl)
-            rows.append((tl, th, om, al, je))
-            status.append(st)
-        k += 1
-    a = np.array(rows)
+) -> dict[str, np.ndarray | list[str]]:
+    """Loop-rate ``t, theta, omega, alpha, jerk`` arrays and the ``status`` list."""
+    r = condition_lockstep(samples_by, cond, t_end, source_status, loop_period)
     return {
-        "t": a[:, 0],
-        "theta": a[:, 1],
-        "omega": a[:, 2],
-        "alpha": a[:, 3],
-        "jerk": a[:, 4],
-        "status": status,
+        "t": r.t,
+        "theta": r.theta,
+        "omega": r.omega,
+        "alpha": r.alpha,
+        "jerk": r.jerk,
+        "status": r.status,
     }

@@ -9,7 +9,7 @@ A1 axis (azimuth, distance, height), and is reported in the tracker frame throug
   point to a random target. The duration grows with the reach (a Fitts-like
   ``T = duration_base + duration_per_rad * |d azimuth|``) with a random spread, so peak hand
   speeds land around 0.3-1.5 m/s (``1.875 distance / T`` for a minimum-jerk reach).
-- **Pauses** between reaches of random length.
+- **Pauses** between reaches of random length; the hand is at rest at the end.
 - **Physiological tremor**: per axis a sum of three sinusoids at random frequencies in
   ``tremor_band_hz`` (8-12 Hz), random phases, slowly amplitude-modulated, scaled to
   ``tremor_rms`` metres.
@@ -114,6 +114,8 @@ class SyntheticHand:
             h1 = rng.uniform(*cfg.height_range)
             spread = 1.0 + cfg.duration_spread * rng.uniform(-1.0, 1.0)
             T = (cfg.duration_base + cfg.duration_per_rad * abs(az1 - az)) * spread
+            if t + T > cfg.duration - cfg.pause_range[0]:
+                break  # the hand ends at rest
             rows.append((t, t + T, az, az1, d, d1, h, h1))
             az, d, h = az1, d1, h1
             t += T + rng.uniform(*cfg.pause_range)
