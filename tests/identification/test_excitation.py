@@ -8,6 +8,7 @@ import pytest
 from lbrtrack.errors import ParameterError
 from lbrtrack.identification.excitation import (
     ChirpSpec,
+    ExcitationController,
     SafetyBounds,
     TorqueSteps,
     WeakPositionLoop,
@@ -114,3 +115,28 @@ def test_torque_steps_signal_and_windows():
         np.testing.assert_array_equal(x[a:b], level)
     with pytest.raises(ParameterError, match="level"):
         TorqueSteps(levels=(1.0, -2.0))
+
+
+def test_fri_torque_controller_form_records_the_same_log():
+    exc = ChirpSpec(duration=3.0, amplitude=10.0, f0_hz=1.0).signal(DT)
+    loop = WeakPositionLoop()
+    direct = run_experiment(LinearJoint(PAPER_A1), exc, loop=loop)
+    joint = LinearJoint(PAPER_A1)
+    ctrl = ExcitationController(exc, joint=2, loop=loop)
+    theta, tau = [0.0] * 7, [0.0] * 7
+    tau_d = [9.9] * 7
+    theta[2], tau[2] = joint.measure()
+    ctrl.reset(0.0, theta, tau)
+    k = 0
+    while not ctrl.done:
+        theta[2], tau[2] = joint.measure()
+        ctrl.step(k * DT, theta, tau, tau_d)
+        assert tau_d[:2] == [0.0, 0.0] and tau_d[3:] == [0.0] * 4
+        joint.command(tau_d[2])
+        k += 1
+    result = ctrl.result()
+    assert result.completed
+    for name, values in direct.columns.items():
+        np.testing.assert_allclose(result.columns[name], values, rtol=0, atol=1e-12)
+    with pytest.raises(ParameterError, match="joint"):
+        ExcitationController(exc, joint=7)

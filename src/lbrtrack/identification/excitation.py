@@ -226,6 +226,137 @@ class ExperimentResult:
     metadata: dict[str, str] = field(default_factory=dict)
 
 
+class ExperimentRun:
+    """Mutable run state of one experiment; :meth:`step` is the per-cycle, allocation-free part.
+
+    ``start(theta_m)`` fixes the start position; then once per cycle
+    ``tau_d = run.step(t, theta_m, tau_J)`` returns the command for the measurement and records
+    the row. After the excitation (or a safety stop and its 0.2 s ramp) :attr:`done` is True and
+    :meth:`step` returns the holding torque without recording.
+    """
+
+    def __init__(
+        self,
+        excitation: np.ndarray,
+        dt: float,
+        bounds: SafetyBounds | None = None,
+        loop: WeakPositionLoop | None = None,
+    ) -> None:
+        self.dt = _positive("dt", dt)
+        self.bounds = bounds or SafetyBounds()
+        self.excitation = [float(v) for v in np.asarray(excitation, dtype=float).ravel()]
+        self.n_ramp = max(1, round(0.2 / dt))
+        self.buffer = LogBuffer(len(self.excitation) + self.n_ramp, extra=("tau_exc",))
+        self.kp, self.kd = (loop.Kp, loop.Kd) if loop is not None else (0.0, 0.0)
+        cutoff = (loop or WeakPositionLoop()).velocity_cutoff_hz
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+        self.start(0.0)
+
+    def start(self, theta_m: float) -> None:
+        """Begin (again) at motor position ``theta_m`` (rad); clears the recording."""
+        self.theta0 = self.theta_prev = float(theta_m)
+        self.omega = 0.0
+        self.k = 0
+        self.ramp_i = 0
+        self.ramp_from = 0.0
+        self.tau = 0.0
+        self.reason = ""
+        self.done = False
+        self.buffer.count = self.buffer.dropped = 0
+
+    def _hold(self, theta: float) -> float:
+        limit = self.bounds.max_torque
+        hold = -self.kp * (theta - self.theta0)
+        return limit if hold > limit else (-limit if hold < -limit else hold)
+
+    def step(self, t: float, theta_m: float, tau_J: float) -> float:
+        """Command (N m) for this cycle's measurement; records the row while running."""
+        dt = self.dt
+        self.omega += self.alpha * ((theta_m - self.theta_prev) / dt - self.omega)
+        self.theta_prev = theta_m
+        if self.done:
+            return self._hold(theta_m)
+        if not self.reason:
+            if self.k >= len(self.excitation):
+                self.done = True
+                return self._hold(theta_m)
+            bounds = self.bounds
+            if abs(theta_m - self.theta0) > bounds.max_position:
+                self.reason = (
+                    f"position {theta_m - self.theta0:+.3f} rad from start exceeds"
+                    f" {bounds.max_position} rad at t = {t:.3f} s"
+                )
+            elif abs(self.omega) > bounds.max_velocity:
+                self.reason = (
+                    f"velocity {self.omega:+.3f} rad/s exceeds {bounds.max_velocity} rad/s"
+                    f" at t = {t:.3f} s"
+                )
+            else:
+                ref = self.excitation[self.k]
+                limit = bounds.max_torque
+                tau = ref - self.kp * (theta_m - self.theta0) - self.kd * self.omega
+                tau = limit if tau > limit else (-limit if tau < -limit else tau)
+                self.buffer.record(t, tau, theta_m, tau_J, ref)
+                self.k += 1
+                self.tau = tau
+                return tau
+            self.ramp_from = self.tau
+        self.ramp_i += 1
+        w = self.ramp_i / self.n_ramp
+        cmd = (1.0 - w) * self.ramp_from + w * self._hold(theta_m)
+        self.buffer.record(t, cmd, theta_m, tau_J, 0.0)
+        if self.ramp_i >= self.n_ramp:
+            self.done = True
+        return cmd
+
+    def result(self) -> ExperimentResult:
+        """What was recorded so far."""
+        return ExperimentResult(
+            columns=self.buffer.columns(),
+            completed=self.done and not self.reason,
+            reason=self.reason,
+        )
+
+
+class ExcitationController:
+    """An experiment as an FRI ``TorqueController`` (``lbrtrack.fri.client``): one joint excited.
+
+    ``reset(t, theta_m, tau_J)`` starts at the joint's position; ``step(t, theta_m, tau_J,
+    tau_d)`` writes the command of joint ``joint`` and 0 N m on the others (in torque mode
+    the robot's own gravity compensation stays on). Allocation-free, never raises; read
+    :meth:`result` after the session.
+    """
+
+    def __init__(
+        self,
+        excitation: np.ndarray,
+        joint: int = 0,
+        dt: float = 1e-3,
+        bounds: SafetyBounds | None = None,
+        loop: WeakPositionLoop | None = None,
+    ) -> None:
+        if isinstance(joint, bool) or not isinstance(joint, int) or not 0 <= joint < 7:
+            raise ParameterError(f"joint must be an index 0..6, got {joint!r}")
+        self.joint = joint
+        self.run = ExperimentRun(excitation, dt, bounds, loop)
+
+    def reset(self, t: float, theta_m, tau_J) -> None:
+        self.run.start(theta_m[self.joint])
+
+    def step(self, t: float, theta_m, tau_J, tau_d: list[float]) -> None:
+        for i in range(len(tau_d)):
+            tau_d[i] = 0.0
+        j = self.joint
+        tau_d[j] = self.run.step(t, theta_m[j], tau_J[j])
+
+    @property
+    def done(self) -> bool:
+        return self.run.done
+
+    def result(self) -> ExperimentResult:
+        return self.run.result()
+
+
 def run_experiment(
     connection: RobotConnection,
     excitation: np.ndarray,
@@ -238,49 +369,12 @@ def run_experiment(
     After a safety stop the command ramps from its last value to the weak loop's holding
     torque (or zero) over 0.2 s, and recording ends there.
     """
-    bounds = bounds or SafetyBounds()
     dt = float(connection.dt)
-    exc = [float(v) for v in np.asarray(excitation, dtype=float).ravel()]
-    n_ramp = max(1, round(0.2 / dt))
-    buf = LogBuffer(len(exc) + n_ramp, extra=("tau_exc",))
-    theta0, _ = connection.measure()
-    theta_prev = theta0
-    omega = 0.0
-    kp, kd = (loop.Kp, loop.Kd) if loop is not None else (0.0, 0.0)
-    cutoff = loop.velocity_cutoff_hz if loop is not None else WeakPositionLoop().velocity_cutoff_hz
-    alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
-    limit = bounds.max_torque
-    reason = ""
-    tau = 0.0
+    run = ExperimentRun(excitation, dt, bounds, loop)
+    run.start(connection.measure()[0])
     k = 0
-    for k, ref in enumerate(exc):
+    while not run.done:
         theta, tau_j = connection.measure()
-        omega += alpha * ((theta - theta_prev) / dt - omega)
-        theta_prev = theta
-        if abs(theta - theta0) > bounds.max_position:
-            reason = (
-                f"position {theta - theta0:+.3f} rad from start exceeds"
-                f" {bounds.max_position} rad at t = {t0 + k * dt:.3f} s"
-            )
-            break
-        if abs(omega) > bounds.max_velocity:
-            reason = (
-                f"velocity {omega:+.3f} rad/s exceeds {bounds.max_velocity} rad/s"
-                f" at t = {t0 + k * dt:.3f} s"
-            )
-            break
-        tau = ref - kp * (theta - theta0) - kd * omega
-        tau = limit if tau > limit else (-limit if tau < -limit else tau)
-        buf.record(t0 + k * dt, tau, theta, tau_j, ref)
-        connection.command(tau)
-    if reason:
-        start = tau
-        for i in range(1, n_ramp + 1):
-            theta, tau_j = connection.measure()
-            hold = -kp * (theta - theta0)
-            hold = limit if hold > limit else (-limit if hold < -limit else hold)
-            w = i / n_ramp
-            cmd = (1.0 - w) * start + w * hold
-            buf.record(t0 + (k + i - 1) * dt, cmd, theta, tau_j, 0.0)
-            connection.command(cmd)
-    return ExperimentResult(columns=buf.columns(), completed=not reason, reason=reason)
+        connection.command(run.step(t0 + k * dt, theta, tau_j))
+        k += 1
+    return run.result()
