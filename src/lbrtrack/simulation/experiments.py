@@ -57,9 +57,9 @@ def run_torque(
         a[k] = sim.tau_d_applied
         b[k] = sim.theta_m
         c[k] = sim.tau_J
-        d[k] = sim._tm
-        e[k] = sim._tl
-        f[k] = sim._wl
+        d[k] = sim.true_theta_m
+        e[k] = sim.true_theta_l
+        f[k] = sim.true_omega_l
         g[k] = sim.true_tau_J
     t = (np.arange(n) + 1) * config.dt
     return Trace(t=t, columns=cols)
@@ -207,8 +207,8 @@ def position_mode_run(config: JointSimConfig, command: np.ndarray, seed: int = 0
         ip[k] = sim.interpolated_position
         th[k] = sim.theta_m
         tq[k] = sim.tau_J
-        tm[k] = sim._tm
-        tl[k] = sim._tl
+        tm[k] = sim.true_theta_m
+        tl[k] = sim.true_theta_l
     return Trace(t=(np.arange(n) + 1) * config.dt, columns=cols)
 
 
