@@ -61,3 +61,22 @@ def test_bad_files_name_the_row(tmp_path, text, match):
 def test_missing_file_is_named(tmp_path):
     with pytest.raises(LogError, match=r"nope\.csv: cannot read hand path"):
         load_path_csv(tmp_path / "nope.csv")
+
+
+def test_recorded_stream_replays_and_keeps_the_verdicts(tmp_path):
+    from lbrtrack.targets.sample import TargetSample
+    from lbrtrack.targets.sources.csv_source import SampleRecorder
+
+    rec = SampleRecorder()
+    rec.add(TargetSample(0, 10.0, 10.004, 50.01, 0.8, 0.0, 0.3), "ok")
+    rec.add(TargetSample(1, 10.008, None, 50.02, math.nan, 0.0, 0.3), "nan rejected")
+    rec.add(TargetSample(2, 10.008, None, 50.03, 0.8, 0.0, 0.3), "out-of-order sample")
+    rec.add(TargetSample(3, 10.017, 10.021, 50.04, 0.8, 0.01, 0.3, valid=False), "tracking lost")
+    path = tmp_path / "stream.csv"
+    assert rec.write(path, comment="session 1") == 1
+    text = path.read_text()
+    assert "# 4 samples received, 1 not replayable and left out" in text
+    assert "nan rejected" in text and "tracking lost" in text
+    back = load_path_csv(path)
+    assert np.allclose(back.times, [0.0, 0.008, 0.017])
+    assert np.isnan(back.xyz[1, 0]) and back.valid.tolist() == [True, True, False]

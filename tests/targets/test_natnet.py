@@ -81,6 +81,7 @@ def test_rigid_body_by_name_over_loopback(multicast):
     source = NatNetSource(
         "127.0.0.1",
         "hand",
+        local="127.0.0.1",  # the loopback interface joins the multicast group
         multicast=multicast,
         command_port=sender.command_address[1],
         data_port=group[1],

@@ -20,11 +20,13 @@ from __future__ import annotations
 
 import csv
 import math
+import threading
 from pathlib import Path
 
 import numpy as np
 
 from lbrtrack.errors import LogError
+from lbrtrack.targets.sample import TargetSample
 from lbrtrack.targets.sources.paced import PathSource
 
 COLUMNS = ("t", "x", "y", "z")
@@ -131,3 +133,50 @@ def csv_replay_source(path: str | Path, latency: float = 0.010, **kwargs) -> Pat
     recorded = load_path_csv(path)
     kwargs.setdefault("processing", min(0.004, latency))
     return PathSource(recorded, rate_hz=None, latency=latency, valid=recorded.valid, **kwargs)
+
+
+class SampleRecorder:
+    """Records a target stream as a replayable hand path CSV (for the session log).
+
+    ``add(sample, result)`` has the signature of ``TargetPump.on_sample`` and is thread-safe.
+    The file has the columns ``t,x,y,z,valid`` (``t`` = capture time, sender clock) that
+    :func:`load_path_csv` replays, plus ``t_send, t_receive, result`` (the conditioner's verdict).
+    Rows whose capture time is not finite or does not increase cannot be replayed; they are
+    left out and counted in a header comment.
+    """
+
+    def __init__(self) -> None:
+        self._rows: list[tuple[TargetSample, str]] = []
+        self._lock = threading.Lock()
+
+    def add(self, sample: TargetSample, result: str = "") -> None:
+        """Record one sample and the conditioner's result for it."""
+        with self._lock:
+            self._rows.append((sample, result))
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def write(self, path: str | Path, comment: str = "") -> int:
+        """Write the CSV; return the number of rows left out (see the class doc)."""
+        with self._lock:
+            rows = list(self._rows)
+        kept: list[tuple[TargetSample, str]] = []
+        last = -math.inf
+        for s, result in rows:
+            if math.isfinite(s.t_capture) and s.t_capture > last:
+                kept.append((s, result))
+                last = s.t_capture
+        omitted = len(rows) - len(kept)
+        with Path(path).open("w", encoding="utf-8", newline="") as fh:
+            for line in comment.splitlines():
+                fh.write(f"# {line}\n")
+            fh.write(f"# {len(rows)} samples received, {omitted} not replayable and left out\n")
+            fh.write("t,x,y,z,valid,t_send,t_receive,result\n")
+            for s, result in kept:
+                t_send = "nan" if s.t_send is None else f"{s.t_send:.6f}"
+                fh.write(
+                    f"{s.t_capture:.6f},{s.x:.6f},{s.y:.6f},{s.z:.6f},{int(s.valid)},"
+                    f"{t_send},{s.t_receive:.6f},{result.replace(',', ';')}\n"
+                )
+        return omitted

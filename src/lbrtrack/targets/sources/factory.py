@@ -63,7 +63,7 @@ def open_source(
         return NatNetSource(
             host,
             body,
-            local="127.0.0.1" if local == "0.0.0.0" else local,
+            local=local,
             multicast=multicast,
             command_port=_port(port, spec) if port else 1510,
             clock=clock,

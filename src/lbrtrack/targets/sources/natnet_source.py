@@ -89,7 +89,8 @@ class NatNetSource:
     Args:
         server: the server's address.
         body: rigid-body id (digits) or name.
-        local: this machine's address on the tracker network (for multicast membership).
+        local: this machine's address on the tracker network: the unicast command socket binds
+            it and multicast joins the group on it ("0.0.0.0": the system chooses).
         multicast: use Motive's multicast mode (else unicast).
         multicast_address, command_port, data_port: NatNet network settings (Motive defaults).
         connect_timeout: how long to wait for the server's reply, s.
@@ -100,7 +101,7 @@ class NatNetSource:
         self,
         server: str,
         body: str | int,
-        local: str = "127.0.0.1",
+        local: str = "0.0.0.0",
         multicast: bool = False,
         multicast_address: str = "239.255.42.99",
         command_port: int = 1510,
