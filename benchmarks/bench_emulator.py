@@ -35,7 +35,7 @@ def _free_port() -> int:
 
 
 def run_one(
-    kind: str, duration_s: float, period_ms: int, version: str, ideal: bool
+    kind: str, duration_s: float, period_ms: int, version: str, ideal: bool, spin_s: float
 ) -> dict[str, object]:
     """One emulator run (this process) against one client process; the emulator's figures."""
     client_port, robot_port = _free_port(), _free_port()
@@ -55,7 +55,8 @@ def run_one(
         duration_s=duration_s,
         arm=ArmConfig(joints=default_joint_configs(ideal=ideal)),
         realtime=RealtimeOptions(hold_gc=True),
-        rearm=True,  # after a safety stop the robot program queues the motion again
+        rearm=True,
+        spin_s=spin_s,  # after a safety stop the robot program queues the motion again
     )
     emu = Emulator(cfg)
     emu.run()
@@ -90,10 +91,13 @@ def main() -> int:
     parser.add_argument("--version", default="1.15")
     parser.add_argument("--clients", default="echo,session")
     parser.add_argument("--ideal", action="store_true", help="joints without non-idealities")
+    parser.add_argument(
+        "--spin-us", type=float, default=0.0, help="emulator busy-waits this long before deadlines"
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     rows = [
-        run_one(k, args.duration, args.period_ms, args.version, args.ideal)
+        run_one(k, args.duration, args.period_ms, args.version, args.ideal, args.spin_us * 1e-6)
         for k in args.clients.split(",")
     ]
     if args.json:
@@ -102,7 +106,8 @@ def main() -> int:
     floor = next((r for r in rows if r["client"] == "echo"), None)
     print(
         f"Two processes, {args.period_ms} ms send period, FRI {args.version}, "
-        f"{args.duration:g} s per client (goal: 600 s)"
+        f"{args.duration:g} s per client (goal: 600 s), emulator spin {args.spin_us:g} us,"
+        f" {'ideal' if args.ideal else 'non-ideal'} joints"
     )
     print("goal: late <= 0.01 %, p99 < 200 us")
     print(

@@ -75,6 +75,7 @@ def build_config(args: argparse.Namespace) -> EmulatorConfig:
         receive_multiplier=args.receive_multiplier,
         clock="lockstep" if args.lockstep else "realtime",
         lockstep_timeout_s=args.lockstep_timeout,
+        spin_s=args.spin_us * 1e-6,
         arm=arm,
         auto_command=not args.monitor_only,
         command_delay_cycles=args.command_delay,
@@ -207,6 +208,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--lockstep", action="store_true", help="advance one period per reply (no wall clock)"
     )
     p.add_argument("--lockstep-timeout", type=float, default=0.5, metavar="S")
+    p.add_argument(
+        "--spin-us", type=float, default=0.0, metavar="US", help="busy-wait before each deadline"
+    )
     p.add_argument("--mode", choices=("torque", "position"), default="torque")
     p.add_argument("--ideal", action="store_true", help="joints without non-idealities")
     p.add_argument("--max-position-offset", type=float, default=0.2, metavar="RAD")
