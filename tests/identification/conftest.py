@@ -17,7 +17,9 @@ from lbrtrack.recording import make_log
 OFF_JOINT = PAPER_A1.scaled(Jc=1.2, bc=0.8, Jl=1.25, bl=0.75, K=1.15, Jl_fixed=1.2, Ke=0.85)
 
 
-def simulate(params, nonideal="sensors", env="free", added=0.0, seed=0, chirp=None, loop=True):
+def simulate(
+    params, nonideal="sensors", env="free", added=0.0, seed=0, chirp=None, loop=True, loop_kp=10.0
+):
     """A periodic-chirp log of the real simulator (``nonideal``: sensors | paper | off)."""
     from lbrtrack.simulation import JointSimConfig, JointSimulator, NonIdealities
 
@@ -30,7 +32,7 @@ def simulate(params, nonideal="sensors", env="free", added=0.0, seed=0, chirp=No
     sim = JointSimulator(cfg, seed=seed)
     sim.reset()
     chirp = chirp or ChirpSpec(repeats=5)
-    use_loop = WeakPositionLoop() if (loop and env == "free") else None
+    use_loop = WeakPositionLoop(Kp=loop_kp) if (loop and env == "free") else None
     result = run_experiment(SimulatorConnection(sim), chirp.signal(cfg.dt), loop=use_loop)
     assert result.completed, result.reason
     meta = {"environment": env, "excitation_period": f"{chirp.duration:g}"}

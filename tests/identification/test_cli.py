@@ -18,10 +18,12 @@ def logs(tmp_path_factory):
     params = d / "joint.toml"
     save_params(OFF_JOINT, params)
     free, fixed, steps = d / "free.csv", d / "fixed.csv", d / "steps.csv"
+    added = d / "added.csv"
     common = ["--params", str(params), "--nonideal", "sensors", "--duration", "24"]
     assert main(["excite", "chirp", *common, "-o", str(free)]) == 0
     assert main(["excite", "chirp", *common, "--environment", "fixed", "-o", str(fixed)]) == 0
     assert main(["excite", "steps", *common, "--levels", "2", "4", "6", "-o", str(steps)]) == 0
+    assert main(["excite", "chirp", *common, "--added-inertia", "3.09", "-o", str(added)]) == 0
     return d, free, fixed, steps
 
 
@@ -63,13 +65,16 @@ def test_identify_json_params_file_and_plot(logs, capsys):
     assert main(["analyze", "--params", str(out), "--json"]) == 0
 
 
-def test_identify_free_only_has_no_clamped_keys(logs, capsys):
-    _, free, _, _ = logs
+def test_identify_free_only_has_no_clamped_keys_and_validates(logs, capsys):
+    d, free, _, _ = logs
     capsys.readouterr()
-    assert main(["identify", str(free), "--json"]) == 0
+    assert main(["identify", str(free), "--added", str(d / "added.csv"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert "Jl_fixed" not in data and "Ke" not in data
     assert data["delay_samples"] == 1
+    v = data["validation"]
+    assert v["Jl_predicted"] == pytest.approx(OFF_JOINT.Jl + 3.09, rel=0.01)
+    assert v["relative_error_median"]["tau_J"] < 0.01
 
 
 def test_identify_errors_go_to_stderr(tmp_path, logs, capsys):

@@ -61,6 +61,18 @@ def test_other_joints_from_the_paper_preset(factors):
     _check(fit.params, true, ISSUE_TOLERANCES)
 
 
+def test_a_wrist_sized_joint_from_the_paper_preset():
+    """The simulator's A5 (Jl 17x, K 3.3x smaller than A1): the excitation scaled, not the fit."""
+    from lbrtrack.simulation import ARM_PARAMS
+
+    true = ARM_PARAMS[4]
+    scale = (true.Jc + true.Jl) / (PAPER_A1.Jc + PAPER_A1.Jl)
+    chirp = ChirpSpec(repeats=5, amplitude=30 * scale, max_rate=1500 * scale)
+    log = simulate(true, chirp=chirp, loop_kp=10 * scale)
+    fit = fit_free(estimate_responses(log, BAND), start=PAPER_A1)
+    _check(fit.params, true, ISSUE_TOLERANCES)
+
+
 def test_converges_from_generic_defaults_far_from_the_answer():
     """Noise-free linear joint, start 2x away in K and the inertias: the restarts find it."""
     true = PAPER_A1.scaled(Jc=1.3, Jl=0.7, K=1.3, bc=0.7, bl=1.3)

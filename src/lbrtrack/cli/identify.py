@@ -1,7 +1,7 @@
 """``lbrtrack identify``: fit the joint's parameters to chirp logs (Sec. IV, Fig. 7).
 
 ``lbrtrack identify FREE.csv [--fixed FIXED.csv] [--ke VALUE] [--steps STEPS.csv]
-[-o params.toml] [--plot fig7.png] [--json]``
+[--added ADDED.csv [--added-inertia 3.09]] [-o params.toml] [--plot fig7.png] [--json]``
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ def run(args: argparse.Namespace) -> int:
     free = read_log(args.free, sampling_tolerance=tol)
     fixed = read_log(args.fixed, sampling_tolerance=tol) if args.fixed else None
     steps = read_log(args.steps, sampling_tolerance=tol) if args.steps else None
+    added = read_log(args.added, sampling_tolerance=tol) if args.added else None
     if args.ke is not None and fixed is None:
         raise LogError("--ke needs a clamped log (--fixed FIXED.csv)")
     with warnings.catch_warnings(record=True) as caught:
@@ -45,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
             min_coherence=args.min_coherence,
             start=resolve_params(args.start),
             joint=args.joint,
+            added_log=added,
+            added_inertia=args.added_inertia,
         )
     notes = [str(w.message) for w in caught if issubclass(w.category, LowCoherenceWarning)]
     if args.output:
@@ -80,6 +83,14 @@ def run(args: argparse.Namespace) -> int:
             f"friction: Coulomb {c.coulomb:.3g} N m, viscous {c.viscous:.3g} N m s/rad,"
             f" static {c.static:.3g} N m (rms residual {result.friction.rms_residual:.3g} N m)"
         )
+    if result.validation is not None:
+        v = result.validation
+        for out in ("theta_m", "tau_J"):
+            print(
+                f"validation (Jl + {v.added_inertia:g} kg m^2 predicted) {out:7}:"
+                f" {v.magnitude_db_rms[out]:.2f} dB rms, {v.phase_deg_rms[out]:.2f} deg rms,"
+                f" median relative error {100 * v.relative_error_median[out]:.2f} %"
+            )
     if args.output:
         print(f"wrote {args.output}")
     if args.plot:
@@ -94,6 +105,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fixed", metavar="FIXED.csv", help="clamped-flange chirp log")
     p.add_argument("--ke", type=float, help="clamped environment stiffness, N m/rad (else fitted)")
     p.add_argument("--steps", metavar="STEPS.csv", help="torque-step log for the friction curve")
+    p.add_argument(
+        "--added", metavar="ADDED.csv", help="free-space log with added link inertia (validation)"
+    )
+    p.add_argument(
+        "--added-inertia", type=float, default=3.09, help="kg m^2 added in --added (3.09)"
+    )
     p.add_argument("-o", "--output", metavar="params.toml", help="write the parameter file")
     p.add_argument("--plot", metavar="fig7.png", help="write a Fig. 7 style figure")
     p.add_argument("--band", type=_band, default=(0.5, 50.0), help="F_LO,F_HI Hz (0.5,50)")

@@ -20,6 +20,7 @@ from lbrtrack.errors import LogError
 from lbrtrack.identification.fit import FitResult, fit_fixed, fit_free, fit_joint
 from lbrtrack.identification.friction import FrictionFit, fit_friction, steady_state_points
 from lbrtrack.identification.spectra import ResponseSet, estimate_responses
+from lbrtrack.identification.validate import ValidationReport, validate_added_inertia
 from lbrtrack.model import PAPER_A1, JointParams, save_params
 from lbrtrack.recording import Log
 
@@ -36,12 +37,14 @@ class Identification:
         free: the free-space responses.
         fixed: the clamped responses, or None.
         friction: the friction fit, or None.
+        validation: the added-inertia prediction error, or None.
     """
 
     fit: FitResult
     free: ResponseSet
     fixed: ResponseSet | None = None
     friction: FrictionFit | None = None
+    validation: ValidationReport | None = None
 
     @property
     def params(self) -> JointParams:
@@ -59,6 +62,8 @@ class Identification:
             out["bins"]["fixed"] = [len(self.fixed.theta.f_hz), len(self.fixed.tau.f_hz)]
         if self.friction is not None:
             out["friction"] = self.friction.as_dict()
+        if self.validation is not None:
+            out["validation"] = self.validation.as_dict()
         return out
 
 
@@ -72,8 +77,15 @@ def identify_logs(
     min_coherence: float = 0.8,
     start: JointParams | None = None,
     joint: bool = False,
+    added_log: Log | None = None,
+    added_inertia: float = 3.09,
 ) -> Identification:
-    """Identify the joint from a free-space chirp log and optional clamped / step logs."""
+    """Identify the joint from a free-space chirp log and optional clamped / step logs.
+
+    ``added_log``: a free-space chirp with ``added_inertia`` kg m^2 on the link; the identified
+    parameters predict it (nothing refitted) and :attr:`Identification.validation` reports the
+    error.
+    """
     start = start or PAPER_A1
     free = estimate_responses(free_log, band_hz, min_coherence=min_coherence)
     fit = fit_free(free, start)
@@ -101,7 +113,11 @@ def identify_logs(
             friction = fit_friction(points)
         except LogError as exc:
             raise LogError(f"{steps_log.source}: {exc}") from None
-    return Identification(fit=fit, free=free, fixed=fixed, friction=friction)
+    validation = None
+    if added_log is not None:
+        measured = estimate_responses(added_log, band_hz, min_coherence=min_coherence)
+        validation = validate_added_inertia(fit.params, measured, added_inertia, fit.delay)
+    return Identification(fit=fit, free=free, fixed=fixed, friction=friction, validation=validation)
 
 
 def save_identified(result: Identification, path: str | Path) -> None:
