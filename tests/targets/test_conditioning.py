@@ -289,3 +289,38 @@ def test_stream_returning_after_a_hold_is_reacquired_smoothly():
 def test_bad_config_is_rejected(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         ConditioningConfig(**kwargs)
+
+
+def test_a_falling_delivery_floor_does_not_disturb_the_filter():
+    """The first frames arrive 30 ms late, later ones 2 ms: the clock offset drops by more
+    than a frame interval, which must move only the prediction horizon, not the filter."""
+    az = lambda t: 0.2 + 0.3 * t  # noqa: E731 - a steady 0.3 rad/s turn
+    samples = []
+    for i in range(480):
+        t = i / 120
+        late = 0.030 if i < 24 else 0.002
+        a = az(t)
+        samples.append(
+            TargetSample(
+                i, 500.0 + t, 500.0 + t + 0.001, t + late, 0.9 * math.cos(a), 0.9 * math.sin(a), 0.3
+            )
+        )
+    queue = iter(samples)
+    pending = [next(queue)]
+
+    def samples_by(now):
+        out = []
+        while pending and pending[0].t_receive <= now:
+            out.append(pending.pop())
+            nxt = next(queue, None)
+            if nxt is not None:
+                pending.append(nxt)
+        return out
+
+    cond = conditioner(theta0=0.2)
+    out = run_lockstep(samples_by, cond, 4.0)
+    assert np.all(np.isfinite(out["theta"]))
+    late = out["t"] > 2.5
+    assert np.max(np.abs(out["theta"][late] - az(out["t"][late]))) < 1e-3
+    # 1 ms tracker processing is measured; the 1 ms fastest transit is the unobservable floor
+    assert cond.stats()["latency"]["median"] == pytest.approx(0.001, abs=1e-6)

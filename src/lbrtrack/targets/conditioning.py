@@ -12,8 +12,8 @@ Pipeline, per hand sample (``TargetConditioner.add_sample``):
    rejected samples in a row agree with each other, the new place is accepted
    (``"reacquired after jump"``) and the limits below slew the arm there.
 4. **Estimation**: a Kalman filter on a constant-jerk model of the joint target (state
-   ``theta, omega, alpha, jerk``, white snap noise) on the local capture-time axis, with
-   irregular sample intervals. Its bandwidth ``filter_bandwidth_hz`` sets how much tremor and
+   ``theta, omega, alpha, jerk``, white snap noise) on the capture-time axis (sender clock),
+   with irregular sample intervals. Its bandwidth ``filter_bandwidth_hz`` sets how much tremor and
    tracker noise pass (``q = r (2 pi f)^8``, the corner of a fourth-order chain).
 
 Per tick (``TargetConditioner.tick``, every ``tick_period``):
@@ -290,7 +290,7 @@ class TargetConditioner:
         self._kp = p / 3.0
         self._follower = _Follower(theta=float(theta0))
         self._last_position: tuple[float, float, float] | None = None
-        self._last_t_local = -math.inf
+        self._last_t_sender = -math.inf
         self._last_t_capture = -math.inf
         self._last_accept_receive = -math.inf
         self._last_theta: float | None = None
@@ -323,19 +323,19 @@ class TargetConditioner:
         except UnmappableTargetError as exc:
             c.unmappable += 1
             return self._reject(str(exc), sample.t_receive)
-        t_local, latency = self.latency.update(sample)
-        self._last_t_capture = sample.t_capture
+        _, latency = self.latency.update(sample)
+        self._last_t_capture = t_cap = sample.t_capture
         position = sample.position
-        gap = t_local - self._last_t_local
+        gap = t_cap - self._last_t_sender
         if self._last_position is not None and not self._consistent(
             self._last_position, position, gap
         ):
             if self._rejected is not None and self._consistent(
-                self._rejected.position, position, t_local - self._rejected.t
+                self._rejected.position, position, t_cap - self._rejected.t
             ):
-                self._rejected = _Rejected(position, t_local, self._rejected.count + 1)
+                self._rejected = _Rejected(position, t_cap, self._rejected.count + 1)
             else:
-                self._rejected = _Rejected(position, t_local)
+                self._rejected = _Rejected(position, t_cap)
             if self._rejected.count < self.config.reacquire_samples:
                 c.jump += 1
                 return self._reject(JUMP_REJECTED, sample.t_receive)
@@ -344,11 +344,11 @@ class TargetConditioner:
             self.kalman.initialised = False
         self._rejected = None
         if not self.kalman.initialised or gap > self.config.stale_after:
-            self.kalman.reset(t_local, theta)
+            self.kalman.reset(t_cap, theta)
         else:
-            self.kalman.update(t_local, theta)
+            self.kalman.update(t_cap, theta)
         self._last_position = position
-        self._last_t_local = t_local
+        self._last_t_sender = t_cap
         self._last_theta = theta
         self._last_accept_receive = sample.t_receive
         self.last_latency = latency
@@ -453,7 +453,9 @@ class TargetConditioner:
         cfg = self.config
         k = self.kalman
         if cfg.predict:
-            t_eval = min(now, k.t + cfg.max_prediction)
+            # now on the sender's clock: the filter's time axis is the capture times themselves,
+            # so a changing clock offset moves only the prediction horizon, never the filter
+            t_eval = min(now - self.latency.offset, k.t + cfg.max_prediction)
             return k.predict(t_eval)
         th, om, al, je = (float(v) for v in k.x)
         return th, om, al, je
