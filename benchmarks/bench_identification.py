@@ -77,6 +77,7 @@ def main() -> None:
     start_err: dict[str, list[float]] = {n: [] for n in (*NAMES, "Jl_fixed")}
     paper_err: dict[str, list[float]] = {n: [] for n in ("Jc", "Jl", "K")}
     times = {"read": [], "estimate": [], "fit": [], "total": []}
+    covered = {"sensors": [], "paper": []}
     incomplete = 0
     with tempfile.TemporaryDirectory() as tmp:
         for k, true in enumerate(joints):
@@ -102,6 +103,8 @@ def main() -> None:
             clamped = fit_fixed(estimate_responses(fixed_log, BAND), fit.params, ke=true.Ke)
             for n in NAMES:
                 errors[n].append(rel(getattr(fit.params, n), getattr(true, n)))
+                est = fit.estimates[n]
+                covered["sensors"].append(est.low <= getattr(true, n) <= est.high)
                 start_err[n].append(rel(getattr(PAPER_A1, n), getattr(true, n)))
             errors["Jl_fixed"].append(rel(clamped.params.Jl_fixed, true.Jl_fixed))
             start_err["Jl_fixed"].append(rel(PAPER_A1.Jl_fixed, true.Jl_fixed))
@@ -110,6 +113,8 @@ def main() -> None:
             rough = fit_free(estimate_responses(noisy, BAND, min_coherence=0.5))
             for n in paper_err:
                 paper_err[n].append(rel(getattr(rough.params, n), getattr(true, n)))
+                est = rough.estimates[n]
+                covered["paper"].append(est.low <= getattr(true, n) <= est.high)
     goals = {"Jc": 0.02, "bc": 0.05, "Jl": 0.02, "bl": 0.15, "K": 0.02, "Jl_fixed": 0.05}
     print(f"Identification, {args.joints} joints 10-30 % off the paper, 40 s logs at 1 kHz")
     print(f"{'figure':34} {'median':>8} {'worst':>8} {'goal':>8} {'start':>8} {'ratio':>7}")
@@ -128,6 +133,11 @@ def main() -> None:
     for n in paper_err:
         row(f"{n} error, ripple + friction", paper_err[n], 0.10, start_err[n])
     print("(start = error of the paper preset the fit starts from; ratio = median / start)")
+    for case, hits in covered.items():
+        print(
+            f"95 % intervals containing the truth, {case}: {sum(hits)}/{len(hits)}"
+            f" ({100 * sum(hits) / len(hits):.0f} %)"
+        )
     print()
     print(f"{'time (40 s log)':34} {'median':>8} {'worst':>8} {'goal':>8} {'read':>8} {'ratio':>7}")
     base = statistics.median(times["read"])

@@ -17,9 +17,11 @@ robust refinement (``soft_l1`` loss, scale 1.48 median ``|r|``) lowers the weigh
 nonlinear effects distort (ripple and friction on the simulator: worst Jc/Jl/K error 10 % -> 4 %).
 
 Confidence intervals (95 %) come from the Jacobian at the optimum: ``cov = s^2 (J^T J)^-1``
-in log-parameter space with ``s`` the robust residual scale (inflated by 1.5 for Hann-windowed
-Welch bins, whose neighbours are correlated), mapped to ``value * exp(+-1.96 sigma)``. They
-reflect noise, not model error: with friction and ripple the true error exceeds them.
+in log-parameter space with ``s^2`` the residual variance (RMS, not the robust scale, so that
+distorted bins widen the intervals; inflated by 1.5 for Hann-windowed Welch bins, whose
+neighbours are correlated), mapped to ``value * exp(+-1.96 sigma)``. On the simulator they
+contained the true value for every parameter of six joints, with and without the paper's
+non-idealities (``benchmarks/bench_identification.py``): conservative rather than tight.
 """
 
 from __future__ import annotations
@@ -229,7 +231,8 @@ def _fit(
         problem.residuals, sol.x, method="trf", loss="soft_l1", f_scale=scale, max_nfev=100
     )
     params = problem.params(sol.x)
-    s2 = (_ROBUST * float(np.median(np.abs(sol.fun)))) ** 2 * (1.5 if problem.hann else 1.0)
+    dof = max(problem.m - len(names), 1)
+    s2 = float(np.sum(sol.fun**2)) / dof * (1.5 if problem.hann else 1.0)
     try:
         cov = s2 * np.linalg.inv(sol.jac.T @ sol.jac)
         sigma = np.sqrt(np.maximum(np.diag(cov), 0.0))
