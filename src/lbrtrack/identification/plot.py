@@ -18,8 +18,12 @@ def _bode(ax_mag, ax_phase, rs: ResponseSet, params, env: str, delay: int) -> No
         model = zoh_response(params, f, rs.dt, env, delay)[row]
         ax_mag.semilogx(fr.f_hz, 20 * np.log10(np.abs(fr.H)), ".", ms=2, label=f"{label} measured")
         ax_mag.semilogx(f, 20 * np.log10(np.abs(model)), "-", lw=1, label=f"{label} fit")
-        ax_phase.semilogx(fr.f_hz, np.degrees(np.unwrap(np.angle(fr.H))), ".", ms=2)
-        ax_phase.semilogx(f, np.degrees(np.unwrap(np.angle(model))), "-", lw=1)
+        # the model's phase unwrapped; each measured bin drawn on the model's branch
+        phase = np.unwrap(np.angle(model))
+        at_bins = np.interp(fr.f_hz, f, phase)
+        measured = at_bins + np.angle(fr.H * np.exp(-1j * at_bins))
+        ax_phase.semilogx(fr.f_hz, np.degrees(measured), ".", ms=2)
+        ax_phase.semilogx(f, np.degrees(phase), "-", lw=1)
     ax_mag.set_ylabel("magnitude, dB")
     ax_mag.set_title(f"{env}: measured (dots) and fitted (lines)")
     ax_mag.legend(fontsize=6)
