@@ -113,3 +113,26 @@ def test_added_inertia_prediction(off_free_log):
     bad = validate_added_inertia(PAPER_A1, measured, added=3.09, delay=fit.delay)
     for out in ("theta_m", "tau_J"):
         assert bad.relative_error_median[out] > 5 * good.relative_error_median[out]
+
+
+def test_simulator_link_friction_recovered_from_steps():
+    """With every paper non-ideality on, the steps recover the simulator's link friction curve."""
+    from lbrtrack.identification.excitation import SimulatorConnection, run_experiment
+    from lbrtrack.recording import make_log
+    from lbrtrack.simulation import JointSimConfig, JointSimulator, NonIdealities
+
+    ni = NonIdealities.paper()
+    sim = JointSimulator(JointSimConfig(params=PAPER_A1, nonideal=ni), seed=0)
+    sim.reset()
+    steps = TorqueSteps()
+    result = run_experiment(
+        SimulatorConnection(sim), steps.signal(1e-3), bounds=SafetyBounds(max_position=2.5)
+    )
+    assert result.completed, result.reason
+    points = steady_state_points(make_log(result.columns), link_inertia=PAPER_A1.Jl)
+    fit = fit_friction(points)
+    true = ni.link_friction
+    assert fit.curve.coulomb == pytest.approx(true.coulomb, rel=0.10)
+    assert fit.curve.viscous == pytest.approx(true.viscous, rel=0.05)
+    assert true.coulomb <= fit.curve.static <= 1.5 * true.static
+    assert fit.torque_offset == pytest.approx(ni.sensors.torque_offset, abs=0.05)
