@@ -117,7 +117,7 @@ def test_target_is_smooth_and_consistent_while_tracking():
     mismatch = np.abs(moved - integral)[8:]
     assert mismatch.sum() < 0.08 * np.abs(moved[8:]).sum()
     assert mismatch.max() < 8e-3
-    # jerk stays at human-reach levels: tremor (8-12 Hz) is filtered out of the target
+    # jerk stays at human-reach levels despite the tremor that passes (docs/targets.md)
     assert np.max(np.abs(je[1:][keep])) < 60.0
 
 
@@ -324,3 +324,26 @@ def test_a_falling_delivery_floor_does_not_disturb_the_filter():
     assert np.max(np.abs(out["theta"][late] - az(out["t"][late]))) < 1e-3
     # 1 ms tracker processing is measured; the 1 ms fastest transit is the unobservable floor
     assert cond.stats()["latency"]["median"] == pytest.approx(0.001, abs=1e-6)
+
+
+def _sine_response(f, predict, latency=0.02, amplitude=1e-3):
+    path = ArcPath(lambda t: 0.3 + amplitude * np.sin(2 * np.pi * f * t), duration=6.0)
+    out = run_lockstep(
+        hand_source(path, latency=latency).pending, conditioner(0.3, predict=predict), 6.0
+    )
+    t = out["t"]
+    keep = t > 2.0
+    M = np.column_stack(
+        (np.sin(2 * np.pi * f * t[keep]), np.cos(2 * np.pi * f * t[keep]), np.ones(keep.sum()))
+    )
+    c, *_ = np.linalg.lstsq(M, out["theta"][keep], rcond=None)
+    return np.hypot(c[0], c[1]) / amplitude, np.degrees(np.arctan2(c[1], c[0]))
+
+
+@pytest.mark.parametrize("f", [0.5, 1.0])
+def test_voluntary_frequencies_pass_without_lag_after_prediction(f):
+    gain, phase = _sine_response(f, predict=True)
+    assert gain == pytest.approx(1.0, abs=0.03)
+    assert abs(phase) < 3.0
+    _, lag = _sine_response(f, predict=False)
+    assert lag < -360 * f * 0.02 * 0.8  # without prediction: at least most of the 20 ms delay

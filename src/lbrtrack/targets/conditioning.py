@@ -13,8 +13,11 @@ Pipeline, per hand sample (``TargetConditioner.add_sample``):
    (``"reacquired after jump"``) and the limits below slew the arm there.
 4. **Estimation**: a Kalman filter on a constant-jerk model of the joint target (state
    ``theta, omega, alpha, jerk``, white snap noise) on the capture-time axis (sender clock),
-   with irregular sample intervals. Its bandwidth ``filter_bandwidth_hz`` sets how much tremor and
-   tracker noise pass (``q = r (2 pi f)^8``, the corner of a fourth-order chain).
+   with irregular sample intervals; the snap noise density is ``q = r (2 pi f)^8`` with
+   ``f = filter_bandwidth_hz``. Measured through prediction (12 ms latency), the target's gain
+   to the hand is 1.00 (+-1 %, phase < 1 deg) at 1 Hz, 1.01 at 2 Hz, then peaks at 2.6 near
+   4 Hz and is 1.3 at 10 Hz: a polynomial predictor cannot both lead at 1-2 Hz and cut 8-12 Hz,
+   so physiological tremor is *not* removed (0.3 mm of tremor leaves ~0.4 mm at the tip).
 
 Per tick (``TargetConditioner.tick``, every ``tick_period``):
 
@@ -98,8 +101,8 @@ class ConditioningConfig:
         tick_period: follower/publication period, s.
         stale_after: watchdog timeout since the last accepted sample, s.
         measurement_noise: standard deviation of a mapped joint target sample, rad.
-        filter_bandwidth_hz: Kalman filter bandwidth, Hz (2 Hz passes voluntary reaching and
-            attenuates 8-12 Hz tremor ~(10/2)^4-fold).
+        filter_bandwidth_hz: Kalman filter bandwidth parameter, Hz (2 Hz: voluntary reaching
+            passes without lag after prediction; see the module doc for the response above).
         predict: compensate latency by prediction (False: use the last estimate as is).
         max_prediction: longest extrapolation of the estimate, s.
         max_hand_speed: faster apparent hand motion is a jump, m/s.
