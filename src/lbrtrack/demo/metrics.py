@@ -1,0 +1,78 @@
+"""Figures of merit of a hand-tracking session (issue 7): endpoint error and latency.
+
+Pure functions on sampled arrays (uniform sampling ``dt``, SI units).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lbrtrack.errors import ParameterError
+
+
+@dataclass(frozen=True, slots=True)
+class EndpointError:
+    """Tip error of the arm against the hand, m (chord at the tip radius, Fig. 2)."""
+
+    max: float
+    rms: float
+    p95: float
+
+    def as_dict(self) -> dict[str, float]:
+        """JSON-friendly form, m."""
+        return {"max": self.max, "rms": self.rms, "p95": self.p95}
+
+
+def endpoint_error(
+    theta_hand: np.ndarray, theta_link: np.ndarray, tip_radius: float
+) -> tuple[np.ndarray, EndpointError]:
+    """Per-sample tip error ``2 r |sin((theta_hand - theta_link)/2)|`` (m) and its summary.
+
+    ``theta_hand`` is the A1 angle that points the tip at the hand (rad), ``theta_link`` the
+    arm's true (externally measured) link angle (rad), ``tip_radius`` m.
+    """
+    a = np.asarray(theta_hand, dtype=float)
+    b = np.asarray(theta_link, dtype=float)
+    if a.shape != b.shape or a.ndim != 1 or a.size == 0:
+        raise ParameterError(f"endpoint_error: need two equal 1-D arrays, got {a.shape}, {b.shape}")
+    if not tip_radius > 0.0:
+        raise ParameterError(f"endpoint_error: tip_radius must be > 0 m, got {tip_radius!r}")
+    e = 2.0 * tip_radius * np.abs(np.sin(0.5 * (a - b)))
+    return e, EndpointError(
+        max=float(e.max()), rms=float(np.sqrt(np.mean(e * e))), p95=float(np.quantile(e, 0.95))
+    )
+
+
+def response_latency(
+    reference: np.ndarray, response: np.ndarray, dt: float, max_lag: float = 0.2
+) -> float:
+    """Delay (s) of ``response`` behind ``reference`` by cross-correlating their velocities.
+
+    Velocities (first differences) weight the motion rather than the slowly varying position;
+    the peak of the cross-correlation (a fixed window of the reference against the shifted
+    response, lags ``-max_lag..max_lag``) is refined by a
+    parabola through its neighbours (resolution about half a sample). A negative
+    result means the response leads (a predictor overshooting the tracker latency).
+    """
+    x = np.diff(np.asarray(reference, dtype=float))
+    y = np.diff(np.asarray(response, dtype=float))
+    if x.shape != y.shape or x.size < 10:
+        raise ParameterError("response_latency: need two equal arrays of at least 11 samples")
+    if not dt > 0.0:
+        raise ParameterError(f"response_latency: dt must be > 0 s, got {dt!r}")
+    n_lag = min(int(round(max_lag / dt)), x.size // 2)
+    x = x - x.mean()
+    y = y - y.mean()
+    lags = np.arange(-n_lag, n_lag + 1)
+    window = x[n_lag : x.size - n_lag]
+    corr = np.array([np.dot(window, y[n_lag + k : y.size - n_lag + k]) for k in lags])
+    i = int(np.argmax(corr))
+    shift = 0.0
+    if 0 < i < corr.size - 1:
+        c0, c1, c2 = corr[i - 1], corr[i], corr[i + 1]
+        denom = c0 - 2.0 * c1 + c2
+        if denom != 0.0:
+            shift = 0.5 * (c0 - c2) / denom
+    return float((lags[i] + shift) * dt)
