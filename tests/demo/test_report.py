@@ -17,5 +17,5 @@ def test_report_contains_tables_and_figures(tmp_path):
 
 
 def test_missing_figure_is_an_error(tmp_path):
-    with pytest.raises(FileNotFoundError, match="nope.png"):
+    with pytest.raises(FileNotFoundError, match=r"nope\.png"):
         write_report(tmp_path, "Demo", "", [Section("S", figures=[Figure("F", "nope.png")])])

@@ -62,7 +62,7 @@ def response_latency(
         raise ParameterError("response_latency: need two equal arrays of at least 11 samples")
     if not dt > 0.0:
         raise ParameterError(f"response_latency: dt must be > 0 s, got {dt!r}")
-    n_lag = min(int(round(max_lag / dt)), x.size // 2)
+    n_lag = min(round(max_lag / dt), x.size // 2)
     x = x - x.mean()
     y = y - y.mean()
     lags = np.arange(-n_lag, n_lag + 1)
