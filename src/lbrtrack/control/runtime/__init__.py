@@ -7,14 +7,21 @@
     tau_d = ctrl.step(state, t, theta_m, tau_J, ref)
 
 Modules: :mod:`.controller` (the common step, :func:`link_position`), :mod:`.laws` (PD eq. 11,
-PD-stiffness eq. 12-13, FSF eq. 14, model-based), :mod:`.factory` (by name), :mod:`.limits`
-(joint limits, fault codes), :mod:`.friction` (nonlinear link friction), :mod:`.reference`,
-:mod:`.arm` (seven joints behind FRI's ``TorqueController`` shape).
+PD-stiffness eq. 12-13, FSF eq. 14, model-based), :mod:`.factory` (by name; FSF pole sets
+checked against a stuck link, :func:`fsf_poles_for`), :mod:`.limits` (joint limits, fault
+codes), :mod:`.friction` (nonlinear link friction), :mod:`.reference`, :mod:`.arm` (seven joints
+behind FRI's ``TorqueController`` shape).
 """
 
 from lbrtrack.control.runtime.arm import ArmTracking
 from lbrtrack.control.runtime.controller import ControllerState, TrackingController, link_position
-from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
+from lbrtrack.control.runtime.factory import (
+    CONTROLLER_NAMES,
+    STUCK_LINK_STIFFNESS_FRACTION,
+    fsf_poles_for,
+    make_controller,
+    stuck_link_stiffness,
+)
 from lbrtrack.control.runtime.friction import LinkFriction
 from lbrtrack.control.runtime.laws import FullStateFeedback, ModelBased, PDInertial, PDStiffness
 from lbrtrack.control.runtime.limits import (
@@ -41,6 +48,7 @@ __all__ = [
     "FAULT_REF_POSITION",
     "FAULT_REF_VELOCITY",
     "IIWA14_LIMITS",
+    "STUCK_LINK_STIFFNESS_FRACTION",
     "ArmTracking",
     "ControllerState",
     "FullStateFeedback",
@@ -52,6 +60,8 @@ __all__ = [
     "Reference",
     "TrackingController",
     "describe_fault",
+    "fsf_poles_for",
     "link_position",
     "make_controller",
+    "stuck_link_stiffness",
 ]
