@@ -8,6 +8,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from lbrtrack.control.design import (
+    MIN_FEEDTHROUGH_RATIO,
     characteristic_polynomial,
     design_fsf,
     place_fsf_poles,
@@ -156,7 +157,9 @@ def _well_separated(poles_s, rel=0.05):
     )
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(params=plants, poles=targets, model=st.sampled_from(["table1", "paper"]))
 def test_property_random_plants_hit_random_targets(params, poles, model):
     s = poles_hz_to_s(poles)
@@ -164,11 +167,12 @@ def test_property_random_plants_hit_random_targets(params, poles, model):
     zero = -params.K / params.bc
     assume(all(abs(p - zero) > 0.05 * abs(zero) for p in s))
     plant = loop_plant(params, model)
-    # admissible iff the high-frequency return difference a4 / (Jc Jl) is positive
-    a4_sign = 1.0
+    # admissible iff the high-frequency return difference a4 / (Jc Jl) is not below 1 %:
+    # at s = -K/bc both numerators vanish, so char(zero) = den(zero) = a4 prod(zero - p)
+    ratio = 1.0
     if model == "table1":
-        a4_sign = np.polyval(plant.den, zero) / np.real(np.prod(zero - s))
-    if a4_sign <= 0:
+        ratio = np.polyval(plant.den, zero) / np.real(np.prod(zero - s)) / plant.den[0]
+    if ratio <= MIN_FEEDTHROUGH_RATIO:
         with pytest.raises(DesignError, match=r"1 \+ L"):
             place_fsf_poles(params, poles, model=model)
         return
@@ -181,7 +185,7 @@ def test_property_random_plants_hit_random_targets(params, poles, model):
         assert _max_rel_error(_state_space_poles(params, design.gains), s) < 1e-6
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30, deadline=None, derandomize=True)
 @given(
     params=plants,
     good=st.lists(st.floats(0.3, 40.0), min_size=3, max_size=3),

@@ -51,8 +51,11 @@ from lbrtrack.model.transfer import Environment
 #: Number of poles a full-state-feedback design places (the joint is 4th order).
 FSF_ORDER = 4
 
-#: Smallest admissible high-frequency return difference ``a4 / (Jc Jl)``.
-MIN_FEEDTHROUGH_RATIO = 1e-6
+#: Smallest admissible high-frequency return difference ``1 + L(inf) = a4 / (Jc Jl)``. Below
+#: 1 % the leading coefficient nearly vanishes: one closed-loop pole is then only held by the
+#: parasitic dynamics the model leaves out (a 1 % change of Cd or Cu moves it to infinity), and
+#: the placed poles themselves become numerically ill-determined.
+MIN_FEEDTHROUGH_RATIO = 1e-2
 
 _TWO_PI = 2.0 * math.pi
 
@@ -239,8 +242,9 @@ def design_fsf(
     ratio = float(factor[0] / base[0])
     if not ratio > MIN_FEEDTHROUGH_RATIO:
         raise DesignError(
-            f"these poles need a high-frequency return difference 1 + L(inf) = {ratio:.3g} <= 0:"
-            " the leading coefficient of the characteristic polynomial would vanish or change"
+            f"these poles need a high-frequency return difference 1 + L(inf) = {ratio:.3g}"
+            f" <= {MIN_FEEDTHROUGH_RATIO:g}: the leading coefficient of the characteristic"
+            " polynomial would (nearly) vanish or change"
             " sign (an infinitely fast or unstable pole once the derivatives are filtered)"
         )
     extra = None
