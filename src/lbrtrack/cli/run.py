@@ -1,0 +1,223 @@
+"""``lbrtrack run``: a step-4 controller on the robot's A1 through FRI, one trajectory.
+
+``lbrtrack run --robot HOST[:PORT] --controller fsf --trajectory accel-square|sinusoid|
+minimum-jerk|csv:PATH [--amplitude A] [--half-period T] [--fri-version V] [--duration S]
+[--log FILE] [--json]``; ``--emulate`` (or ``--robot emulator``) runs against an in-process
+lockstep emulator and also reports the true link error from its ground truth
+(``docs/live.md``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.control.runtime import CONTROLLER_NAMES
+from lbrtrack.errors import ParameterError
+from lbrtrack.fri.rt import RealtimeOptions
+from lbrtrack.live.session import LinkSettings, default_emulator, is_emulator, parse_robot
+from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Sinusoid, load_csv_trajectory
+
+TRAJECTORIES = ("accel-square", "sinusoid", "minimum-jerk", "csv:PATH")
+_DEFAULT_AMPLITUDE = {"accel-square": 1.2, "sinusoid": 0.2, "minimum-jerk": 0.5}
+
+
+def add_link_arguments(p: argparse.ArgumentParser) -> None:
+    """``--robot``, ``--emulate``, ``--fri-version``, ports, real-time options."""
+    p.add_argument(
+        "--robot",
+        metavar="HOST[:PORT]",
+        help="the robot controller's address (FRI port 30200 by default); 'emulator' = --emulate",
+    )
+    p.add_argument(
+        "--emulate",
+        action="store_true",
+        help="run against an in-process lockstep emulator on 127.0.0.1 (ground truth reported)",
+    )
+    p.add_argument("--fri-version", default="1.15", help="FRI wire version (1.15)")
+    p.add_argument(
+        "--port", type=int, default=None, help="local UDP port (default: the robot's FRI port)"
+    )
+    p.add_argument("--bind", default="0.0.0.0", metavar="HOST", help="local address (0.0.0.0)")
+    p.add_argument(
+        "--connect-timeout", type=float, default=30.0, help="s to reach COMMANDING_ACTIVE (30)"
+    )
+    p.add_argument("--fifo", type=int, metavar="PRIO", help="SCHED_FIFO priority for the loop")
+    p.add_argument("--cpu", type=int, action="append", help="pin the loop to this CPU")
+    p.add_argument("--ideal", action="store_true", help="--emulate: joints without non-idealities")
+    p.add_argument("--seed", type=int, default=0, help="--emulate: simulator seed")
+
+
+def link_from_args(args: argparse.Namespace) -> LinkSettings:
+    """The :class:`LinkSettings` of the command line (robot or in-process emulator)."""
+    robot = args.robot
+    if args.emulate:
+        if robot is not None and not is_emulator(robot):
+            raise ParameterError("--emulate and --robot HOST exclude each other")
+        robot = None
+    elif robot is None:
+        raise ParameterError("give --robot HOST[:PORT] or --emulate")
+    if robot is not None and not is_emulator(robot):
+        parse_robot(robot)
+    if args.connect_timeout <= 0 or not math.isfinite(args.connect_timeout):
+        raise ParameterError("--connect-timeout must be > 0 s")
+    emulated = is_emulator(robot)
+    return LinkSettings(
+        robot=robot,
+        emulator=default_emulator(ideal=args.ideal, seed=args.seed) if emulated else None,
+        local_port=args.port,
+        bind_host=args.bind,
+        fri_version=args.fri_version,
+        realtime=RealtimeOptions(
+            fifo_priority=args.fifo, cpus=tuple(args.cpu) if args.cpu else None
+        ),
+        connect_timeout=args.connect_timeout,
+    )
+
+
+def build_trajectory(args: argparse.Namespace):
+    """The A1 trajectory of ``--trajectory`` (relative: it starts where A1 is)."""
+    kind = args.trajectory
+    if kind.startswith("csv:"):
+        path = kind[4:]
+        if not path:
+            raise ParameterError("--trajectory csv:PATH needs a file")
+        return load_csv_trajectory(Path(path))
+    if kind not in _DEFAULT_AMPLITUDE:
+        raise ParameterError(f"--trajectory {kind!r}: expected one of {list(TRAJECTORIES)}")
+    amplitude = _DEFAULT_AMPLITUDE[kind] if args.amplitude is None else args.amplitude
+    if kind == "accel-square":
+        return AccelSquareWave(
+            amplitude,
+            args.half_period,
+            cycles=args.cycles,
+            start=args.start,
+            rise_time=args.rise_time,
+        )
+    if kind == "sinusoid":
+        return Sinusoid(
+            amplitude,
+            args.frequency,
+            phase=-0.5 * math.pi,
+            offset=amplitude,
+            start=args.start,
+            duration=args.cycles / args.frequency,
+        )
+    return MinimumJerk(0.0, amplitude, args.move_time, start=args.start)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="run a controller on the robot (or emulator) through FRI")
+    p.add_argument("--controller", choices=CONTROLLER_NAMES, default="fsf")
+    p.add_argument(
+        "--trajectory",
+        default="accel-square",
+        metavar="|".join(TRAJECTORIES),
+        help="A1's desired motion, relative to where it is at the start (accel-square)",
+    )
+    p.add_argument(
+        "--amplitude",
+        type=float,
+        default=None,
+        help="accel-square rad/s^2 (1.2); sinusoid rad (0.2); minimum-jerk move rad (0.5)",
+    )
+    p.add_argument("--half-period", type=float, default=0.5, help="accel-square, s (0.5)")
+    p.add_argument("--cycles", type=int, default=1, help="accel-square / sinusoid periods (1)")
+    p.add_argument("--rise-time", type=float, default=0.0, help="accel-square corner ramp, s")
+    p.add_argument("--frequency", type=float, default=0.5, help="sinusoid, Hz (0.5)")
+    p.add_argument("--move-time", type=float, default=2.0, help="minimum-jerk, s (2)")
+    p.add_argument("--start", type=float, default=0.2, help="s of rest before the motion (0.2)")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="s of COMMANDING_ACTIVE (default: the trajectory + 0.5 s)",
+    )
+    p.add_argument("--log", type=Path, metavar="FILE", help="write the session log (CSV)")
+    p.add_argument("--quiet", action="store_true", help="no status line on stderr")
+    add_link_arguments(p)
+    add_params_argument(p)
+    add_json_argument(p)
+    p.set_defaults(func=run)
+
+
+def print_summary(summary: dict, out=sys.stdout) -> None:
+    """The human-readable summary of a session."""
+
+    def err(key: str, scale: float = 1e3, unit: str = "mrad") -> str:
+        e = summary.get(key)
+        if not e or e["max"] is None:
+            return "-"
+        return f"max {e['max'] * scale:.3f} {unit}, RMS {e['rms'] * scale:.3f} {unit}"
+
+    print(f"ended: {summary['ended']} after {summary['wall_s']:.1f} s wall", file=out)
+    print(
+        f"cycles {summary['cycles']} (active {summary['active_cycles']},"
+        f" {summary['active_s']:.2f} s), late {summary['late']}"
+        f" ({summary['late_fraction'] * 100:.3f} %), missed {summary['missed']},"
+        f" resyncs {summary['resyncs']}, re-anchors {summary['anchors']}",
+        file=out,
+    )
+    quality = ", ".join(f"{k} {v}" for k, v in summary["quality_seen"].items())
+    print(f"quality seen: {quality}", file=out)
+    p50, p99 = summary["response_p50_s"], summary["response_p99_s"]
+    if p50 is not None:
+        print(f"response: p50 {p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms", file=out)
+    print(f"link error (des - estimate, eq. 3): {err('tracking_error_est')}", file=out)
+    if "tracking_error_true" in summary:
+        print(f"link error (des - TRUE, emulator): {err('tracking_error_true')}", file=out)
+    if "tip_error_true_m" in summary:
+        print(f"tip error (TRUE): {err('tip_error_true_m', 1e3, 'mm')}", file=out)
+    print(f"peak tau_d: {summary['peak_tau_d']:.2f} N m", file=out)
+    faults = summary["faults"] + [f"A2-A7: {f}" for f in summary["faults_other_joints"]]
+    print(f"faults: {', '.join(faults) if faults else 'none'}", file=out)
+    if "emulator" in summary:
+        e = summary["emulator"]
+        print(
+            f"emulator: commands applied {e['commands_applied']}, lost {e['lost_cycles']},"
+            f" rejected {e['rejected']}, safety stops {e['safety_stops']}",
+            file=out,
+        )
+    if "target" in summary:
+        t = summary["target"]
+        share = ", ".join(f"{k} {v * 100:.1f} %" for k, v in summary["target_status_share"].items())
+        print(f"target: last status {t['status']!r}; active time by status: {share}", file=out)
+        lat = t["latency"]
+        if lat.get("median") is not None:
+            print(f"target latency: median {lat['median'] * 1e3:.1f} ms", file=out)
+    for key in ("log", "target_stream"):
+        if key in summary:
+            print(f"{key.replace('_', ' ')}: {summary[key]}", file=out)
+
+
+def run(args: argparse.Namespace) -> int:
+    from lbrtrack.live.session import run_tracking_session
+    from lbrtrack.live.status import StatusPrinter
+
+    link = link_from_args(args)
+    trajectory = build_trajectory(args)
+    printer = None if (args.quiet or link.emulated) else StatusPrinter()
+    try:
+        result = run_tracking_session(
+            args.controller,
+            trajectory,
+            link=link,
+            params=args.params,
+            duration=args.duration,
+            log_path=args.log,
+            status=printer,
+        )
+    finally:
+        if printer is not None:
+            printer.close()
+    summary = result.summary
+    summary["trajectory"] = trajectory.describe()
+    summary["controller"] = args.controller
+    if args.json:
+        emit_json(summary)
+    else:
+        print_summary(summary)
+    return 0 if summary["ended"] == "done" and not summary["faults"] else 1

@@ -1,0 +1,328 @@
+"""The 1 kHz tracking client: seven step-4 controllers behind the FRI session's hooks.
+
+:class:`TrackingClient` is an :class:`lbrtrack.fri.client.LBRClient`. In COMMANDING_ACTIVE
+(torque mode) every cycle it
+
+1. (after a resync) re-anchors: the controllers' run states restart, their slew limiters start
+   from the torque the robot reports it applies (``commandedTorque``), every joint's hold
+   position is the measured link estimate ``theta_l = theta_m - tau_J/K`` (eq. 3), and joint
+   A1's desired motion is moved onto that estimate (:mod:`lbrtrack.live.desired`: the first
+   time by anchoring a relative trajectory, later by a decaying quintic blend);
+2. samples A1's desired motion (a trajectory in robot time or the latest conditioned target)
+   and runs ``controller.step`` for A1 and for A2-A7, which hold where they were;
+3. writes seven torques into the command and one row into a preallocated
+   :class:`lbrtrack.recording.LogBuffer`.
+
+Every accepted cycle (monitoring and waiting included) is logged, with the session state, so
+the log keeps everything up to the last cycle; rows outside COMMANDING_ACTIVE carry
+``tau_d = 0`` (nothing commanded) and ``theta_l_des = theta_l_est``.
+
+Log columns: ``t, tau_d, theta_m, tau_J`` of A1 (robot time s, N m, rad, N m) and
+:data:`LOG_EXTRA`: ``theta_l_est`` (eq. 3), ``theta_l_des``, ``omega_l_des``, ``fault``
+(A1 controller's fault bits, :func:`lbrtrack.control.runtime.describe_fault`), ``faults_other``
+(OR of A2-A7's), ``state`` (FRI session state number), ``quality`` (connection quality
+number), ``active`` (1 in COMMANDING_ACTIVE), ``target`` (:data:`TARGET_CODES` of the desired
+motion's status), ``blend`` (re-anchoring offset in effect, rad), ``t_local`` (local
+monotonic clock, s, for matching the target stream).
+
+The controllers' torque and slew limits are tightened to the FRI guard's
+(:class:`lbrtrack.fri.guard.GuardLimits`), so the guard passes the command unchanged and the
+logged ``tau_d`` is what was sent. Real-time path: no allocation beyond CPython floats, no
+I/O, never raises (an internal error is counted, the last command repeated and the next cycle
+re-anchors).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+
+from lbrtrack.control.runtime import (
+    IIWA14_LIMITS,
+    Reference,
+    TrackingController,
+    make_controller,
+)
+from lbrtrack.errors import ParameterError
+from lbrtrack.fri.client import LBRClient, RobotCommand, RobotState
+from lbrtrack.fri.guard import GuardLimits
+from lbrtrack.fri.schema import ClientCommandMode, SessionState
+from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
+from lbrtrack.model.params import JointParams
+from lbrtrack.recording import LogBuffer
+
+N_JOINTS = 7
+_ACTIVE = SessionState.COMMANDING_ACTIVE
+_TORQUE = ClientCommandMode.TORQUE
+
+#: Extra log columns after ``t, tau_d, theta_m, tau_J`` (module doc).
+LOG_EXTRA = (
+    "theta_l_est",
+    "theta_l_des",
+    "omega_l_des",
+    "fault",
+    "faults_other",
+    "state",
+    "quality",
+    "active",
+    "target",
+    "blend",
+    "t_local",
+)
+
+#: Numeric codes of the desired motion's status in the log's ``target`` column.
+TARGET_CODES = {
+    "ok": 0,
+    "done": 0,
+    "not started": 1,
+    "no target yet": 1,
+    "stale": 2,
+    "rejected": 3,
+    "reacquiring": 4,
+    "limited": 5,
+    "publisher": 6,
+}
+_LIMITED = ("velocity limited", "acceleration limited", "at joint limit")
+_REJECTED = ("nan rejected", "jump rejected", "tracking lost", "out-of-order sample")
+
+
+def target_code(status: str) -> int:
+    """The :data:`TARGET_CODES` number of a desired-motion status string."""
+    if status in TARGET_CODES:
+        return TARGET_CODES[status]
+    if status.startswith("stale: target"):
+        return TARGET_CODES["publisher"]
+    if status.startswith("stale"):
+        return TARGET_CODES["stale"]
+    if status in _REJECTED:
+        return TARGET_CODES["rejected"]
+    if status.startswith("reacquir"):
+        return TARGET_CODES["reacquiring"]
+    if status in _LIMITED:
+        return TARGET_CODES["limited"]
+    return TARGET_CODES["stale"]
+
+
+def guarded_limits(guard: GuardLimits) -> tuple:
+    """Per-joint controller limits (iiwa data sheet) tightened to the FRI guard's torque and
+    torque-rate limits, so the guard never alters a controller's command."""
+    rate = guard.max_torque_rate
+    rates = rate if isinstance(rate, tuple) else (float(rate),) * N_JOINTS
+    return tuple(
+        replace(lim, torque=min(lim.torque, tmax), torque_rate=min(lim.torque_rate, r))
+        for lim, tmax, r in zip(IIWA14_LIMITS, guard.max_torque, rates, strict=True)
+    )
+
+
+def build_controllers(
+    name: str,
+    params: Sequence[JointParams],
+    guard: GuardLimits | None = None,
+    **kwargs: object,
+) -> tuple[TrackingController, ...]:
+    """``make_controller(name, params[i])`` for the seven joints, limits from the guard."""
+    if len(params) != N_JOINTS:
+        raise ParameterError(f"need {N_JOINTS} joint parameter sets, got {len(params)}")
+    limits = guarded_limits(guard or GuardLimits())
+    return tuple(
+        make_controller(name, p, limits=lim, **kwargs)  # type: ignore[arg-type]
+        for p, lim in zip(params, limits, strict=True)
+    )
+
+
+class TrackingClient(LBRClient):
+    """A1 follows ``desired``, A2-A7 hold; bumpless re-anchoring on resync (module doc).
+
+    Args:
+        controllers: seven controller descriptions (``controllers[0]`` drives A1).
+        desired: :class:`AnchoredTrajectory` or :class:`LiveTarget` for A1.
+        log_capacity: rows preallocated (beyond it rows are dropped and counted).
+        blend: the re-anchoring blend (default :class:`ReanchorBlend`).
+        clock: the local monotonic clock (``t_local`` column, live targets).
+    """
+
+    def __init__(
+        self,
+        controllers: Sequence[TrackingController],
+        desired: AnchoredTrajectory | LiveTarget,
+        *,
+        log_capacity: int = 600_000,
+        blend: ReanchorBlend | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if len(controllers) != N_JOINTS:
+            raise ParameterError(f"TrackingClient: need {N_JOINTS} controllers")
+        self.controllers = tuple(controllers)
+        self.states = tuple(c.new_state() for c in self.controllers)
+        self.desired = desired
+        self.blend = blend or ReanchorBlend()
+        self.clock = clock
+        self.log = LogBuffer(log_capacity, extra=LOG_EXTRA)
+        self._ref = Reference()
+        self._holds = tuple(Reference() for _ in range(N_JOINTS))
+        self._inv_K = tuple(1.0 / c.params.K for c in self.controllers)
+        self._need_anchor = True
+        self.anchors = 0
+        self.active_cycles = 0
+        self.errors = 0
+        self.t_active: float | None = None
+        self.last_error_repr = ""
+        # live snapshot for the status line (plain floats, written once per cycle)
+        self.t = 0.0
+        self.theta_l_est = 0.0
+        self.theta_l_des = 0.0
+        self.tau_d = 0.0
+        self.state = 0
+        self.quality = 0
+        self.fault = 0
+        self.target_status = desired.status
+
+    # --- hooks ---------------------------------------------------------------------------
+    def resync(self, state: RobotState) -> None:
+        """Session start, gap, entry into COMMANDING_*: re-anchor at the next active cycle."""
+        self._need_anchor = True
+
+    def on_state_change(self, old: SessionState, new: SessionState, state: RobotState) -> None:
+        if new == _ACTIVE:
+            self._need_anchor = True
+
+    def monitor(self, state: RobotState, command: RobotCommand) -> None:
+        self._record_idle(state)
+
+    def wait_for_command(self, state: RobotState, command: RobotCommand) -> None:
+        self._record_idle(state)
+
+    def command(self, state: RobotState, command: RobotCommand) -> None:
+        if state.client_command_mode != _TORQUE:
+            self._record_idle(state)
+            return
+        tau = command.joint_torque
+        try:
+            self._command(state, tau)
+        except Exception as exc:  # the loop must never raise: repeat, re-anchor next cycle
+            self.errors += 1
+            self.last_error_repr = repr(exc)
+            self._need_anchor = True
+            for i in range(N_JOINTS):
+                tau[i] = self.states[i].tau_d
+
+    # --- the cycle -----------------------------------------------------------------------
+    def _anchor(self, st: RobotState) -> None:
+        t = st.t
+        q = st.theta_m
+        tj = st.tau_J
+        applied = st.commanded_torque
+        inv_K = self._inv_K
+        for i in range(N_JOINTS):
+            s = self.states[i]
+            s.reset()
+            s.tau_d = applied[i] if applied is not None else 0.0
+            self._holds[i].set(q[i] - tj[i] * inv_K[i])
+        theta_l = q[0] - tj[0] * inv_K[0]
+        desired = self.desired
+        if desired.relative and not desired.started:
+            desired.anchor(t, theta_l)
+            self.blend.active = False
+        else:
+            if not desired.started:
+                desired.anchor(t, theta_l)
+            ref = self._ref
+            desired.sample(t, ref)
+            self.blend.start(t, theta_l - ref.pos)
+        if self.t_active is None:
+            self.t_active = t
+        self.anchors += 1
+        self._need_anchor = False
+
+    def _command(self, st: RobotState, tau: list[float]) -> None:
+        if self._need_anchor:
+            self._anchor(st)
+        t = st.t
+        q = st.theta_m
+        tj = st.tau_J
+        ref = self._ref
+        desired = self.desired
+        desired.sample(t, ref)
+        base = ref.pos
+        self.blend.apply(t, ref)
+        ctrls = self.controllers
+        states = self.states
+        holds = self._holds
+        u = t - self.t_active  # type: ignore[operator]
+        s0 = states[0]
+        tau[0] = ctrls[0].step(s0, u, q[0], tj[0], ref)
+        other = 0
+        for i in range(1, N_JOINTS):
+            s = states[i]
+            tau[i] = ctrls[i].step(s, u, q[i], tj[i], holds[i])
+            other |= s.fault
+        self.active_cycles += 1
+        status = desired.status
+        offset = ref.pos - base
+        des = s0.hold.pos if s0.fault else ref.pos
+        self._snapshot(st, tau[0], s0.theta_l_est, des, s0.fault, status)
+        self.log.record(
+            t,
+            tau[0],
+            q[0],
+            tj[0],
+            s0.theta_l_est,
+            des,
+            0.0 if s0.fault else ref.vel,
+            float(s0.fault),
+            float(other),
+            float(st.session_state),
+            float(st.quality),
+            1.0,
+            float(target_code(status)),
+            offset if offset == offset else 0.0,
+            self.clock(),
+        )
+
+    def _record_idle(self, st: RobotState) -> None:
+        q0 = st.theta_m[0]
+        tj0 = st.tau_J[0]
+        est = q0 - tj0 * self._inv_K[0]
+        status = self.desired.status
+        self._snapshot(st, 0.0, est, est, self.states[0].fault, status)
+        self.log.record(
+            st.t,
+            0.0,
+            q0,
+            tj0,
+            est,
+            est,
+            0.0,
+            float(self.states[0].fault),
+            0.0,
+            float(st.session_state),
+            float(st.quality),
+            0.0,
+            float(target_code(status)),
+            0.0,
+            self.clock(),
+        )
+
+    def _snapshot(
+        self, st: RobotState, tau: float, est: float, des: float, fault: int, status: str
+    ) -> None:
+        self.t = st.t
+        self.tau_d = tau
+        self.theta_l_est = est
+        self.theta_l_des = des
+        self.state = st.session_state
+        self.quality = st.quality
+        self.fault = fault
+        self.target_status = status
+
+    # --- after the run -------------------------------------------------------------------
+    @property
+    def faults(self) -> list[int]:
+        """Each joint's latched fault bits (0 = none)."""
+        return [s.fault for s in self.states]
+
+    @property
+    def elapsed(self) -> float:
+        """Robot time since the first COMMANDING_ACTIVE cycle, s (0 before)."""
+        return 0.0 if self.t_active is None else self.t - self.t_active
