@@ -75,3 +75,49 @@ def test_torque_session_with_emulator(version: str) -> None:
     assert stats.rejected_total == 0 and stats.hook_errors == 0 and stats.mode_mismatch == 0
     # resyncs: the session start and the entry into COMMANDING_*
     assert stats.resyncs == controller.resets == 2
+
+
+def test_faults_and_restart_keep_commands_consistent() -> None:
+    from lbrtrack.emulator.config import FaultConfig
+    from lbrtrack.emulator.faults import FaultSpec
+
+    client_port, robot_port = free_port(), free_port()
+    controller = HoldJoint1()
+    spec = FaultSpec(drop=0.01, delay=0.01, duplicate=0.01, reorder=0.01, delay_cycles=2)
+    emulator = Emulator(
+        EmulatorConfig(
+            port=robot_port,
+            bind_host="127.0.0.1",
+            client_port=client_port,
+            fri_version="2.7",
+            clock="lockstep",
+            lockstep_timeout_s=0.05,
+            max_cycles=1500,
+            arm=arm_config("torque"),
+            command_delay_cycles=50,
+            rearm=True,
+            faults=FaultConfig(to_client=spec, from_client=spec, restart_at_cycles=(700,), seed=5),
+        )
+    )
+    config = ClientConfig(
+        robot_host="127.0.0.1",
+        robot_port=robot_port,
+        port=client_port,
+        bind_host="127.0.0.1",
+        version="2.7",
+    )
+    with FriSession(config, ControllerClient(controller)) as session:
+        emulator.start()
+        threading.Thread(target=lambda: (emulator.wait(60.0), session.stop()), daemon=True).start()
+        stats = session.run(duration_s=60.0, handle_sigint=False)
+    robot = emulator.stop().as_dict()
+    assert robot["restarts"] == 1
+    assert sum(robot["faults"].values()) > 40
+    # every command the client sent was well formed and consistent with the measured state
+    assert robot["malformed"] == 0 and robot["rejected"] == 0
+    assert robot["state_cycles"]["COMMANDING_ACTIVE"] > 200
+    assert robot["commands_applied"] > 200
+    assert stats.rejected_total == 0 and stats.hook_errors == 0
+    # duplicated/reordered monitoring was not answered twice; gaps and the restart resynced
+    assert stats.skipped_stale > 0 and stats.missed > 0
+    assert stats.resyncs >= 3 and controller.resets == stats.resyncs
