@@ -2,6 +2,10 @@
 
 ``lbrtrack excite chirp|steps [--params P] [--environment free|fixed] [--duration S] -o LOG.csv``
 
+With ``--robot HOST[:PORT]`` the same experiment runs through FRI on a robot (A1, torque mode,
+``lbrtrack.identification.ExcitationController``); ``--robot emulator`` runs it on the
+in-process lockstep emulator whose A1 is the simulated joint described by the other options.
+
 The chirp is periodic (``--period`` s, repeated to fill ``--duration``) and, in free space, runs
 with the weak position loop unless ``--no-weak-loop``. Steps run without the loop (a position
 spring would spoil the steady states). The log's metadata records what was run, including the
@@ -11,6 +15,7 @@ spring would spoil the steady states). The log's metadata records what was run, 
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 
 from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
 from lbrtrack.errors import ParameterError
@@ -96,24 +101,63 @@ def run(args: argparse.Namespace) -> int:
             "excitation": "torque steps",
             "levels": " ".join(f"{v:g}" for v in args.levels),
         }
-    result = run_experiment(SimulatorConnection(sim), excitation, bounds=bounds, loop=loop)
-    metadata["completed"] = "yes" if result.completed else f"no: {result.reason}"
-    log = write_log(args.output, result.columns, metadata)
+    if args.robot is not None:
+        log = _excite_through_fri(args, config, excitation, bounds, loop, metadata)
+        completed = log.metadata["completed"] == "yes"
+        reason = "" if completed else log.metadata["completed"].removeprefix("no: ")
+        log = write_log(args.output, log)
+    else:
+        result = run_experiment(SimulatorConnection(sim), excitation, bounds=bounds, loop=loop)
+        metadata["completed"] = "yes" if result.completed else f"no: {result.reason}"
+        completed, reason = result.completed, result.reason
+        log = write_log(args.output, result.columns, metadata)
     summary = {
         "output": args.output,
         "rows": len(log),
         "duration": log.duration,
-        "completed": result.completed,
-        "reason": result.reason,
+        "completed": completed,
+        "reason": reason,
         "theta_m_range": [float(log.theta_m.min()), float(log.theta_m.max())],
         "tau_J_range": [float(log.tau_J.min()), float(log.tau_J.max())],
     }
     if args.json:
         emit_json(summary)
     else:
-        state = "completed" if result.completed else f"STOPPED ({result.reason})"
+        state = "completed" if completed else f"STOPPED ({reason})"
         print(f"wrote {args.output}: {len(log)} rows, {log.duration:.1f} s, {state}")
-    return 0 if result.completed else 1
+    return 0 if completed else 1
+
+
+def _excite_through_fri(args, config, excitation, bounds, loop, metadata):
+    """``--robot HOST[:PORT]|emulator``: the experiment through FRI (``lbrtrack.live``).
+
+    With ``emulator`` the in-process lockstep emulator's A1 is the simulator joint of the
+    other options (``--params``, ``--environment``, ``--nonideal``, ``--added-inertia``,
+    ``--seed``); A2-A7 are its default joints.
+    """
+    from lbrtrack.emulator import ArmConfig, default_joint_configs
+    from lbrtrack.live.session import (
+        LinkSettings,
+        default_emulator,
+        is_emulator,
+        parse_robot,
+        run_excitation_session,
+    )
+
+    emulator = None
+    if is_emulator(args.robot):
+        joints = (config, *default_joint_configs()[1:])
+        emulator = replace(
+            default_emulator(), arm=ArmConfig(joints=joints, mode="torque", seed=args.seed)
+        )
+        metadata["robot"] = "emulator"
+    else:
+        parse_robot(args.robot)
+        metadata["robot"] = args.robot
+    link = LinkSettings(robot=args.robot, emulator=emulator, fri_version=args.fri_version)
+    return run_excitation_session(
+        excitation, link=link, bounds=bounds, loop=loop, joint=0, metadata=metadata
+    )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -139,5 +183,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-position", type=float, default=SafetyBounds().max_position, help="rad")
     p.add_argument("--max-torque", type=float, default=SafetyBounds().max_torque, help="N m")
     p.add_argument("-o", "--output", required=True, metavar="LOG.csv")
+    p.add_argument(
+        "--robot",
+        metavar="HOST[:PORT]",
+        help="record through FRI on this robot ('emulator': the in-process lockstep emulator"
+        " with the joint described above); without it the simulator is used",
+    )
+    p.add_argument("--fri-version", default="1.15", help="FRI wire version with --robot")
     add_json_argument(p)
     p.set_defaults(func=run)

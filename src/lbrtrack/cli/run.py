@@ -51,8 +51,9 @@ def add_link_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="--emulate: simulator seed")
 
 
-def link_from_args(args: argparse.Namespace) -> LinkSettings:
-    """The :class:`LinkSettings` of the command line (robot or in-process emulator)."""
+def link_from_args(args: argparse.Namespace, command_delay_cycles: int = 50) -> LinkSettings:
+    """The :class:`LinkSettings` of the command line (robot or in-process emulator, whose robot
+    program starts commanding ``command_delay_cycles`` after MONITORING_READY)."""
     robot = args.robot
     if args.emulate:
         if robot is not None and not is_emulator(robot):
@@ -67,7 +68,13 @@ def link_from_args(args: argparse.Namespace) -> LinkSettings:
     emulated = is_emulator(robot)
     return LinkSettings(
         robot=robot,
-        emulator=default_emulator(ideal=args.ideal, seed=args.seed) if emulated else None,
+        emulator=(
+            default_emulator(
+                ideal=args.ideal, seed=args.seed, command_delay_cycles=command_delay_cycles
+            )
+            if emulated
+            else None
+        ),
         local_port=args.port,
         bind_host=args.bind,
         fri_version=args.fri_version,

@@ -4,10 +4,16 @@
 (torque mode) every cycle it
 
 1. (after a resync) re-anchors: the controllers' run states restart, their slew limiters start
-   from the torque the robot reports it applies (``commandedTorque``), every joint's hold
+   from the torque the robot reports it applies (``commandedTorque``), their motor-velocity
+   and torque-rate filters from the mean rates across the gap (a filter restarted at zero
+   velocity on a moving joint would demand ``Cd omega`` at once), every joint's hold
    position is the measured link estimate ``theta_l = theta_m - tau_J/K`` (eq. 3), and joint
    A1's desired motion is moved onto that estimate (:mod:`lbrtrack.live.desired`: the first
-   time by anchoring a relative trajectory, later by a decaying quintic blend);
+   time by anchoring a relative trajectory, later by a decaying quintic blend). Across a gap
+   of at most :data:`MAX_BRIDGE_S` inside COMMANDING_ACTIVE the anchor is the estimate plus
+   the tracking error of the last cycle before the gap, so the feedback torque continues
+   instead of stepping by ``Cp x error``; after longer gaps and on entry into
+   COMMANDING_ACTIVE it is the estimate itself;
 2. samples A1's desired motion (a trajectory in robot time or the latest conditioned target)
    and runs ``controller.step`` for A1 and for A2-A7, which hold where they were;
 3. writes seven torques into the command and one row into a preallocated
@@ -53,6 +59,9 @@ from lbrtrack.model.params import JointParams
 from lbrtrack.recording import LogBuffer
 
 N_JOINTS = 7
+#: Longest gap (s) across which the rate filters are primed with the mean rates over the gap
+#: at a re-anchor; after longer ones they restart from rest.
+MAX_BRIDGE_S = 0.25
 _ACTIVE = SessionState.COMMANDING_ACTIVE
 _TORQUE = ClientCommandMode.TORQUE
 
@@ -163,6 +172,10 @@ class TrackingClient(LBRClient):
         self._holds = tuple(Reference() for _ in range(N_JOINTS))
         self._inv_K = tuple(1.0 / c.params.K for c in self.controllers)
         self._need_anchor = True
+        self._last_t = -1.0
+        self._last_q = [0.0] * N_JOINTS
+        self._last_tau_J = [0.0] * N_JOINTS
+        self._last_error = 0.0
         self.anchors = 0
         self.active_cycles = 0
         self.errors = 0
@@ -214,12 +227,28 @@ class TrackingClient(LBRClient):
         tj = st.tau_J
         applied = st.commanded_torque
         inv_K = self._inv_K
+        span = t - self._last_t
+        dt = st.send_period_s
+        bridge = self._last_t >= 0.0 and 0.0 < span <= MAX_BRIDGE_S
         for i in range(N_JOINTS):
             s = self.states[i]
             s.reset()
             s.tau_d = applied[i] if applied is not None else 0.0
+            if bridge:  # prime the rate filters with the mean rates across the gap
+                omega = (q[i] - self._last_q[i]) / span
+                rate = (tj[i] - self._last_tau_J[i]) / span
+                s.primed = True
+                s.omega_m = omega
+                s.tau_J_dot = rate
+                # the previous samples one period back on those rates, so that the first
+                # backward difference continues them
+                s.theta_m_prev = q[i] - omega * dt
+                s.tau_J_prev = tj[i] - rate * dt
             self._holds[i].set(q[i] - tj[i] * inv_K[i])
         theta_l = q[0] - tj[0] * inv_K[0]
+        # across a short gap in COMMANDING_ACTIVE keep the tracking error the controller was
+        # correcting (its Cp term continues; a step of Cp * error otherwise), else none
+        carried = self._last_error if bridge else 0.0
         desired = self.desired
         if desired.relative and not desired.started:
             desired.anchor(t, theta_l)
@@ -229,15 +258,21 @@ class TrackingClient(LBRClient):
                 desired.anchor(t, theta_l)
             ref = self._ref
             desired.sample(t, ref)
-            self.blend.start(t, theta_l - ref.pos)
+            self.blend.start(t, theta_l + carried - ref.pos)
         if self.t_active is None:
             self.t_active = t
         self.anchors += 1
         self._need_anchor = False
 
+    def _remember(self, st: RobotState) -> None:
+        self._last_t = st.t
+        self._last_q[:] = st.theta_m
+        self._last_tau_J[:] = st.tau_J
+
     def _command(self, st: RobotState, tau: list[float]) -> None:
         if self._need_anchor:
             self._anchor(st)
+        self._remember(st)
         t = st.t
         q = st.theta_m
         tj = st.tau_J
@@ -261,6 +296,7 @@ class TrackingClient(LBRClient):
         status = desired.status
         offset = ref.pos - base
         des = s0.hold.pos if s0.fault else ref.pos
+        self._last_error = des - s0.theta_l_est
         self._snapshot(st, tau[0], s0.theta_l_est, des, s0.fault, status)
         self.log.record(
             t,
@@ -281,6 +317,8 @@ class TrackingClient(LBRClient):
         )
 
     def _record_idle(self, st: RobotState) -> None:
+        self._remember(st)
+        self._last_error = 0.0
         q0 = st.theta_m[0]
         tj0 = st.tau_J[0]
         est = q0 - tj0 * self._inv_K[0]

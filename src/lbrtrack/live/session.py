@@ -53,6 +53,10 @@ EMULATOR_NAMES = ("emulator", "emulate")
 #: Ground-truth columns added to an emulated session's log (aligned to the log's rows).
 TRUTH_COLUMNS = ("theta_l_true", "omega_l_true", "theta_m_true", "tau_J_true")
 DEFAULT_PORT = 30200
+#: With a live target the emulated robot program starts commanding this many cycles after
+#: MONITORING_READY: the conditioner's Kalman filter has converged by then (at 120 Hz about
+#: 50 frames; its first few predictions jump by tenths of a mrad per cycle).
+LIVE_COMMAND_DELAY_CYCLES = 400
 
 
 class SessionError(LbrtrackError):
@@ -504,6 +508,10 @@ def run_tracking_session(
     if not (run_s > 0.0 and math.isfinite(run_s)):
         raise ParameterError(f"session duration must be > 0 s, got {run_s!r}")
     pace = live if pace is None else pace
+    if live and link.emulated and link.emulator is None:
+        link = replace(
+            link, emulator=default_emulator(command_delay_cycles=LIVE_COMMAND_DELAY_CYCLES)
+        )
     client = TrackingClient(
         controllers,
         feed,

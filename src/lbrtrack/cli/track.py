@@ -1,0 +1,90 @@
+"""``lbrtrack track``: A1 follows a tracked hand through FRI (issue 7, item 4).
+
+``lbrtrack track --robot HOST[:PORT] --source natnet:SERVER|udp:PORT|csv:PATH|synthetic[:SEED]
+[--body NAME] --controller fsf [--duration S] [--log FILE]``: source -> A1 pointing map ->
+conditioner in a background thread -> latest target read by the 1 kHz loop without waiting.
+A status line on stderr (about 5 per second) shows cycle timing, connection quality, tracking
+error and the target's status; the log (CSV) and the target stream (``FILE.targets.csv``)
+keep the whole session. ``--emulate`` runs against an in-process emulator (lockstep, paced to
+the wall clock) and adds the true link and tip errors (``docs/live.md``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary
+from lbrtrack.control.runtime import CONTROLLER_NAMES
+from lbrtrack.errors import ParameterError
+from lbrtrack.live.session import LIVE_COMMAND_DELAY_CYCLES
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("track", help="make A1 follow a tracked hand through FRI")
+    p.add_argument(
+        "--source",
+        default="synthetic:0",
+        metavar="natnet:SERVER|udp:PORT|csv:PATH|synthetic[:SEED]",
+        help="the tracker (docs/targets.md); default synthetic:0",
+    )
+    p.add_argument("--body", help="NatNet rigid body name or id (UDP: body id)")
+    p.add_argument("--controller", choices=CONTROLLER_NAMES, default="fsf")
+    p.add_argument("--duration", type=float, default=20.0, help="s of tracking (20)")
+    p.add_argument("--log", type=Path, metavar="FILE", help="write the session log (CSV)")
+    p.add_argument(
+        "--targets",
+        type=Path,
+        metavar="FILE",
+        help="write the target stream here (default: FILE.targets.csv next to --log)",
+    )
+    p.add_argument("--tip-radius", type=float, default=0.8, help="tip distance from A1, m (0.8)")
+    p.add_argument(
+        "--latency", type=float, default=0.012, help="synthetic/CSV source latency, s (0.012)"
+    )
+    p.add_argument(
+        "--local", default="0.0.0.0", help="this machine's address on the tracker network"
+    )
+    p.add_argument("--quiet", action="store_true", help="no status line")
+    add_link_arguments(p)
+    add_params_argument(p)
+    add_json_argument(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from lbrtrack.live.session import TargetSettings, run_tracking_session
+    from lbrtrack.live.status import StatusPrinter
+    from lbrtrack.targets import A1PointingMapping
+
+    if not args.duration > 0:
+        raise ParameterError("--duration must be > 0 s")
+    link = link_from_args(args, command_delay_cycles=LIVE_COMMAND_DELAY_CYCLES)
+    mapping = A1PointingMapping(tip_radius=args.tip_radius)
+    settings = TargetSettings(
+        source=args.source, body=args.body, mapping=mapping, latency=args.latency, local=args.local
+    )
+    printer = None if args.quiet else StatusPrinter(tip_radius=args.tip_radius)
+    try:
+        result = run_tracking_session(
+            args.controller,
+            settings,
+            link=link,
+            params=args.params,
+            duration=args.duration,
+            log_path=args.log,
+            stream_path=args.targets,
+            status=printer,
+        )
+    finally:
+        if printer is not None:
+            printer.close()
+    summary = result.summary
+    summary["controller"] = args.controller
+    summary["source"] = args.source
+    if args.json:
+        emit_json(summary)
+    else:
+        print_summary(summary)
+    return 0 if summary["ended"] == "done" and not summary["faults"] else 1

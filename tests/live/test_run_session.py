@@ -1,0 +1,202 @@
+"""Live ``run`` sessions against the lockstep emulator (real UDP on 127.0.0.1)."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from lbrtrack.cli.main import main
+from lbrtrack.control.runtime import Reference
+from lbrtrack.emulator import default_joint_configs
+from lbrtrack.experiments.runner import run_controller
+from lbrtrack.fri.guard import GuardLimits
+from lbrtrack.live import (
+    LinkSettings,
+    build_controllers,
+    default_emulator,
+    run_excitation_session,
+    run_tracking_session,
+)
+from lbrtrack.recording import read_log
+from lbrtrack.simulation import ARM_PARAMS
+from lbrtrack.trajectories import MinimumJerk, Trajectory
+
+MOVE = MinimumJerk(0.0, 0.5, 1.5, start=0.2)
+
+
+def test_fsf_tracks_minimum_jerk_on_the_emulated_a1() -> None:
+    result = run_tracking_session("fsf", MOVE, handle_sigint=False)
+    s = result.summary
+    assert s["ended"] == "done" and s["faults"] == [] and s["faults_other_joints"] == []
+    assert s["emulator"]["rejected"] == 0 and s["emulator"]["safety_stops"] == 0
+    assert s["truth_alignment"] == 1.0  # every row's theta_m is the emulator's sensed value
+    active = result.active
+    assert abs(result.log.t[active][-1] - result.log.t[active][0] - (MOVE.duration + 0.5)) < 2e-3
+    # The emulator's A1 is the simulator's joint and FRI adds no dynamics (message k carries
+    # the state after k periods, the reply acts over the next one: the offline loop's timing),
+    # so the TRUE link error must be the offline simulation's of the same controller ...
+    ctrl = build_controllers("fsf", ARM_PARAMS)[0]
+    offline = run_controller(ctrl, MOVE, default_joint_configs()[0], seed=0)
+    e_off = np.max(np.abs(offline.theta_l_des - offline.theta_l_true))
+    e_live = s["tracking_error_true"]["max"]
+    assert e_live == pytest.approx(e_off, rel=0.02)
+    # ... and stay below the built-in position mode's 3 mrad (paper, Sec. V).
+    assert e_live < 3e-3
+    # The whole move happened on the link: the truth ends 0.5 rad from where it started.
+    theta = result.log.column("theta_l_true")[active]
+    assert theta[-1] - theta[0] == pytest.approx(0.5, abs=3e-3)
+    # A2-A7 held where they were: their true link angles are not logged, but their faults are
+    # none and A1's command stayed within the guard (what was logged is what was sent).
+    assert np.max(np.abs(np.diff(result.log.tau_d[active]))) <= 2000.0 * 1e-3 + 1e-9
+
+
+def test_reanchoring_after_a_gap_does_not_jump() -> None:
+    """The client stalls 150 ms mid-move; the emulator misses cycles (holding the last
+    command), the client resyncs on the silence and re-anchors at the eq. 3 estimate."""
+    stalled = []
+
+    def stall(client) -> None:
+        if not stalled and client.elapsed > 0.9:
+            stalled.append(client.t)
+            time.sleep(0.15)
+
+    template = replace(default_emulator(), lockstep_timeout_s=0.02)
+    link = LinkSettings(emulator=template)
+    result = run_tracking_session("fsf", MOVE, link=link, on_cycle=stall, handle_sigint=False)
+    s = result.summary
+    assert stalled and s["ended"] == "done" and s["faults"] == []
+    assert s["emulator"]["lost_cycles"] >= 3 and s["emulator"]["safety_stops"] == 0
+    assert s["resyncs"] == 3 and s["anchors"] == 2  # start, COMMANDING, the gap
+    log = result.log
+    t = log.t
+    k = int(np.flatnonzero(np.diff(t) > 2.5e-3)[0]) + 1  # first row after the gap
+    missed = round((t[k] - t[k - 1]) / 1e-3) - 1
+    assert missed >= 3
+    des, est = log.column("theta_l_des"), log.column("theta_l_est")
+    # the desired position is re-anchored at the measured link estimate plus the tracking
+    # error the controller was correcting before the gap (its Cp term continues) ...
+    e_prev = des[k - 1] - est[k - 1]
+    assert des[k] - est[k] == pytest.approx(e_prev, abs=1e-12)
+    assert abs(log.column("blend")[k]) > 0.0
+    # ... and the blend back onto the trajectory has decayed 0.6 s later
+    assert np.all(log.column("blend")[k + 600 :] == 0.0)
+    # no jump in tau_d: the command continues from the torque the robot held during the gap.
+    # Over the next 20 ms it stays closer to it than the step a re-anchor without the carried
+    # error would cause (Cp |e_prev|), and far below what restarting the velocity filter at
+    # zero on the moving joint would demand (Cd |omega|).
+    ctrl = build_controllers("fsf", ARM_PARAMS)[0]
+    omega = (est[k] - est[k - 1]) / (t[k] - t[k - 1])
+    deviation = np.max(np.abs(log.tau_d[k : k + 20] - log.tau_d[k - 1]))
+    assert deviation < ctrl.Cp * abs(e_prev)
+    assert deviation < 0.1 * ctrl.Cd * abs(omega)
+    rate = GuardLimits().max_torque_rate[0]
+    assert np.max(np.abs(np.diff(log.tau_d[k - 1 : k + 200]))) <= rate * 1e-3 + 1e-9
+    # the move still ends where it should (the blend rejoined the trajectory)
+    theta = log.column("theta_l_true")[result.active]
+    assert theta[-1] - theta[0] == pytest.approx(0.5, abs=3e-3)
+    assert s["tracking_error_true"]["max"] < 5e-3
+
+
+class _BreaksAt(Trajectory):
+    """A minimum-jerk move whose reference turns NaN at ``t_bad`` (a corrupt trajectory)."""
+
+    def __init__(self, t_bad: float) -> None:
+        self.inner = MOVE
+        self.t_bad = t_bad
+        self.duration = MOVE.duration
+
+    def sample(self, t: float, ref: Reference) -> Reference:
+        self.inner.sample(t, ref)
+        if t >= self.t_bad:
+            ref.pos = math.nan
+        return ref
+
+    def describe(self) -> dict[str, object]:
+        return {"kind": "breaks"}
+
+
+def test_nan_reference_latches_a_fault_and_holds() -> None:
+    result = run_tracking_session("fsf", _BreaksAt(0.8), handle_sigint=False)
+    s = result.summary
+    assert s["faults"] == ["reference-nonfinite"] and s["client_errors"] == 0
+    log = result.log
+    active = result.active
+    fault = log.column("fault")[active]
+    first = int(np.flatnonzero(fault)[0])
+    des = log.column("theta_l_des")[active]
+    # holding: the desired position is frozen at the estimate at the fault ...
+    assert np.all(des[first:] == des[first])
+    assert des[first] == pytest.approx(log.column("theta_l_est")[active][first], abs=1e-12)
+    # ... and the link comes to rest near it (true velocity at the end below 5 mrad/s)
+    assert abs(log.column("omega_l_true")[active][-1]) < 5e-3
+    assert np.all(np.isfinite(log.tau_d))
+
+
+def test_run_cli_writes_a_readable_log(tmp_path, capsys) -> None:
+    path = tmp_path / "run.csv"
+    code = main(
+        [
+            "run",
+            "--emulate",
+            "--controller",
+            "pd",
+            "--trajectory",
+            "minimum-jerk",
+            "--amplitude",
+            "0.3",
+            "--move-time",
+            "1.0",
+            "--log",
+            str(path),
+            "--json",
+        ]
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["ended"] == "done" and out["controller"] == "pd"
+    log = read_log(path)  # uniform robot time: the default tolerance passes
+    assert {"theta_l_true", "theta_l_des", "theta_l_est", "fault", "state"} <= set(log.columns)
+    assert log.metadata["controller"] == "pd"
+    assert out["tracking_error_true"]["max"] < 6e-3  # PD: the paper's 5.5 mrad class
+
+
+def test_run_cli_rejects_bad_arguments(capsys) -> None:
+    assert main(["run", "--trajectory", "sinusoid"]) == 2  # neither --robot nor --emulate
+    assert "--robot" in capsys.readouterr().err
+    assert main(["run", "--emulate", "--trajectory", "zigzag"]) == 2
+    assert "zigzag" in capsys.readouterr().err
+    assert main(["run", "--robot", "host:notaport", "--trajectory", "sinusoid"]) == 2
+
+
+def test_excitation_through_fri_matches_the_simulator_experiment(tmp_path) -> None:
+    """The same chirp on the emulator (FRI) and on the simulator gives the same motion."""
+    from lbrtrack.identification.excitation import (
+        ChirpSpec,
+        SafetyBounds,
+        SimulatorConnection,
+        WeakPositionLoop,
+        run_experiment,
+    )
+    from lbrtrack.simulation import JointSimulator
+
+    chirp = ChirpSpec(f0_hz=1.0, f1_hz=40.0, duration=1.0, amplitude=20.0, repeats=2)
+    excitation = chirp.signal(1e-3)
+    loop, bounds = WeakPositionLoop(), SafetyBounds()
+    log = run_excitation_session(excitation, bounds=bounds, loop=loop, handle_sigint=False)
+    assert log.metadata["completed"] == "yes" and len(log) == excitation.size
+    sim = JointSimulator(default_joint_configs()[0], seed=0)
+    sim.reset()
+    offline = run_experiment(SimulatorConnection(sim), excitation, bounds=bounds, loop=loop)
+    ref = offline.columns
+    assert np.array_equal(log.columns["tau_exc"], ref["tau_exc"])
+    # same physics: the motor motion agrees to the sensor's resolution, the torque to its noise
+    assert np.max(np.abs(log.theta_m - ref["theta_m"])) < 1e-4
+    assert np.corrcoef(log.tau_J, ref["tau_J"])[0, 1] > 0.999
+    path = tmp_path / "chirp.csv"
+    args = ["excite", "chirp", "--robot", "emulator", "--duration", "2", "--period", "1"]
+    code = main([*args, "-o", str(path)])
+    assert code == 0 and read_log(path).metadata["robot"].startswith("emulator")

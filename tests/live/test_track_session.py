@@ -1,0 +1,108 @@
+"""Live ``track`` sessions: the target pipeline in a thread, a lockstep emulator paced to the
+wall clock."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+
+import numpy as np
+
+from lbrtrack.cli.main import main
+from lbrtrack.live import TARGET_CODES, TargetSettings, run_tracking_session
+from lbrtrack.live.status import StatusPrinter
+from lbrtrack.recording import read_log
+from lbrtrack.targets import A1PointingMapping
+from lbrtrack.targets.sources.csv_source import load_path_csv
+from lbrtrack.targets.sources.paced import PathSource
+
+RADIUS = 0.8
+
+
+class ReachThenNaN:
+    """A hand 0.9 m from the A1 axis that reaches 0.3 rad in azimuth (minimum jerk, 0.2-1.0 s),
+    rests, and from ``t_nan`` on is reported as NaN (the tracker lost it)."""
+
+    duration = 4.0
+
+    def __init__(self, t_nan: float) -> None:
+        self.t_nan = t_nan
+
+    def positions(self, times: np.ndarray) -> np.ndarray:
+        u = np.clip((times - 0.2) / 0.8, 0.0, 1.0)
+        az = 0.3 * (10 * u**3 - 15 * u**4 + 6 * u**5)
+        xyz = np.column_stack([0.9 * np.cos(az), 0.9 * np.sin(az), np.full(times.size, 0.3)])
+        xyz[times >= self.t_nan] = np.nan
+        return xyz
+
+
+def test_track_cli_synthetic_hand_on_the_emulator(tmp_path, capsys) -> None:
+    path = tmp_path / "track.csv"
+    code = main(
+        [
+            "track",
+            "--emulate",
+            "--source",
+            "synthetic:0",
+            "--duration",
+            "2.5",
+            "--log",
+            str(path),
+            "--json",
+        ]
+    )
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert code == 0 and summary["ended"] == "done" and summary["faults"] == []
+    # the status line: about 5 per second, with timing, quality, error and target status
+    lines = [ln for ln in captured.err.splitlines() if ln.startswith("t ")]
+    assert len(lines) >= 8
+    assert all("resp" in ln and "err" in ln and "target" in ln for ln in lines)
+    assert any("ACTIVE" in ln and "EXCELLENT" in ln for ln in lines)
+    log = read_log(path)  # paced lockstep: uniform robot time
+    assert {"theta_l_true", "target", "t_local"} <= set(log.columns)
+    stream = load_path_csv(tmp_path / "track.targets.csv")  # replayable target stream
+    assert stream.times.size > 100  # 120 Hz hand for ~2.7 s
+    # the conditioned target was tracked: issue 7's goal for the best controller at the tip is
+    # max < 1 cm; this short run includes the start-up slew onto the hand
+    assert summary["tip_error_true_m"]["max"] < 0.01
+    assert summary["emulator"]["rejected"] == 0 and summary["emulator"]["safety_stops"] == 0
+
+
+def test_nan_target_holds_and_the_status_says_why() -> None:
+    t_nan = 1.4
+    source = PathSource(ReachThenNaN(t_nan), rate_hz=120.0, latency=0.012)
+    settings = TargetSettings(source=source, mapping=A1PointingMapping(tip_radius=RADIUS))
+    out = io.StringIO()
+    printer = StatusPrinter(out, tip_radius=RADIUS)
+    result = run_tracking_session(
+        "fsf", settings, duration=2.6, status=printer, handle_sigint=False
+    )
+    s = result.summary
+    assert s["ended"] == "done" and s["faults"] == []  # the NaN never reached the controller
+    log = result.log
+    active = result.active
+    code = log.column("target")[active]
+    des = log.column("theta_l_des")[active]
+    t_local = log.column("t_local")[active]
+    t_hand = t_local - source.t_start  # hand-path time of each row
+    stale = code == TARGET_CODES["stale"]
+    # tracking before the dropout, holding after the watchdog's 0.1 s (+ latency)
+    assert not np.any(stale[t_hand < t_nan])
+    assert np.all(stale[t_hand > t_nan + 0.2])
+    held = des[t_hand > t_nan + 0.2]
+    # the watchdog brings the target's residual rate to zero within the limits (a few tens of
+    # urad here), then freezes it ...
+    assert np.ptp(held) < 1e-4
+    assert np.ptp(des[t_hand > t_nan + 0.6]) < 1e-12
+    assert abs(held[0] - 0.3) < 2e-3  # ... where the hand was (it had come to rest at 0.3 rad)
+    assert abs(log.column("omega_l_true")[active][-1]) < 5e-3  # the link is at rest
+    assert abs(log.column("theta_l_true")[active][-1] - held[0]) < 2e-3
+    assert "stale: nan rejected" in out.getvalue()
+    assert s["target"]["counters"]["nan"] > 100  # every NaN sample was seen and rejected
+    # the session log keeps everything up to the end; the stream keeps the NaN samples' verdicts
+    assert result.log.column("state")[-1] == 4.0  # COMMANDING_ACTIVE to the last row
+    results = [r for _, r in result.target_stream._rows]
+    assert results.count("nan rejected") == s["target"]["counters"]["nan"]
+    assert math.isfinite(s["tracking_error_true"]["max"])
