@@ -24,7 +24,7 @@ from lbrtrack.live import (
 )
 from lbrtrack.recording import read_log
 from lbrtrack.simulation import ARM_PARAMS
-from lbrtrack.trajectories import MinimumJerk, Trajectory
+from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Trajectory
 
 MOVE = MinimumJerk(0.0, 0.5, 1.5, start=0.2)
 
@@ -53,6 +53,21 @@ def test_fsf_tracks_minimum_jerk_on_the_emulated_a1() -> None:
     # A2-A7 held where they were: their true link angles are not logged, but their faults are
     # none and A1's command stayed within the guard (what was logged is what was sent).
     assert np.max(np.abs(np.diff(result.log.tau_d[active]))) <= 2000.0 * 1e-3 + 1e-9
+
+
+def test_position_mode_through_fri_is_the_baseline_fsf_beats() -> None:
+    """The built-in position mode on the paper's square wave (Sec. V: 0.003 rad)."""
+    square = AccelSquareWave(1.2, 0.5, start=0.2)
+    pos = run_tracking_session("position-mode", square, handle_sigint=False).summary
+    assert pos["ended"] == "done" and pos["emulator"]["rejected"] == 0
+    offline = run_controller("position-mode", square, default_joint_configs()[0], seed=0)
+    e_off = np.max(np.abs(offline.theta_l_des - offline.theta_l_true))
+    assert pos["tracking_error_true"]["max"] == pytest.approx(e_off, rel=0.02)
+    assert 2e-3 < pos["tracking_error_true"]["max"] < 5e-3  # the paper's 0.003 rad, in order
+    assert pos["peak_tau_d"] == 0.0  # nothing commanded in torque
+    fsf = run_tracking_session("fsf", square, handle_sigint=False).summary
+    # FSF's link error is below the position mode's (paper Sec. V-C; docs/controllers.md: -55 %)
+    assert fsf["tracking_error_true"]["max"] < 0.6 * pos["tracking_error_true"]["max"]
 
 
 def test_reanchoring_after_a_gap_does_not_jump() -> None:

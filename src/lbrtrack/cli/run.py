@@ -18,7 +18,13 @@ from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_jso
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.rt import RealtimeOptions
-from lbrtrack.live.session import LinkSettings, default_emulator, is_emulator, parse_robot
+from lbrtrack.live.session import (
+    POSITION_MODE,
+    LinkSettings,
+    default_emulator,
+    is_emulator,
+    parse_robot,
+)
 from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Sinusoid, load_csv_trajectory
 
 TRAJECTORIES = ("accel-square", "sinusoid", "minimum-jerk", "csv:PATH")
@@ -118,7 +124,12 @@ def build_trajectory(args: argparse.Namespace):
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a controller on the robot (or emulator) through FRI")
-    p.add_argument("--controller", choices=CONTROLLER_NAMES, default="fsf")
+    p.add_argument(
+        "--controller",
+        choices=(*CONTROLLER_NAMES, POSITION_MODE),
+        default="fsf",
+        help="a step-4 controller (torque mode) or the built-in position mode (fsf)",
+    )
     p.add_argument(
         "--trajectory",
         default="accel-square",

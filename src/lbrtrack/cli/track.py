@@ -18,7 +18,7 @@ from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_jso
 from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.errors import ParameterError
-from lbrtrack.live.session import LIVE_COMMAND_DELAY_CYCLES
+from lbrtrack.live.session import LIVE_COMMAND_DELAY_CYCLES, POSITION_MODE
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -30,7 +30,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the tracker (docs/targets.md); default synthetic:0",
     )
     p.add_argument("--body", help="NatNet rigid body name or id (UDP: body id)")
-    p.add_argument("--controller", choices=CONTROLLER_NAMES, default="fsf")
+    p.add_argument(
+        "--controller",
+        choices=(*CONTROLLER_NAMES, POSITION_MODE),
+        default="fsf",
+        help="a step-4 controller (torque mode) or the built-in position mode (fsf)",
+    )
     p.add_argument("--duration", type=float, default=20.0, help="s of tracking (20)")
     p.add_argument("--log", type=Path, metavar="FILE", help="write the session log (CSV)")
     p.add_argument(

@@ -3,7 +3,8 @@ identification experiments and the emulator (issue 6 item 4, issue 7 item 4).
 
 - :mod:`~lbrtrack.live.client`: :class:`TrackingClient`, the 1 kHz ``LBRClient``: A1 follows
   the desired motion with a step-4 controller, A2-A7 hold, bumpless re-anchoring at the
-  measured link estimate on every resync, a preallocated log.
+  measured link estimate on every resync, a preallocated log; :class:`PositionClient`, the
+  built-in position mode through FRI (the baseline).
 - :mod:`~lbrtrack.live.desired`: :class:`AnchoredTrajectory` (relative trajectory),
   :class:`LiveTarget` (conditioned target, read without waiting), :class:`ReanchorBlend`.
 - :mod:`~lbrtrack.live.session`: :func:`run_tracking_session` -> :class:`SessionResult`,
@@ -17,6 +18,7 @@ See ``docs/live.md``.
 from lbrtrack.live.client import (
     LOG_EXTRA,
     TARGET_CODES,
+    PositionClient,
     TrackingClient,
     build_controllers,
     guarded_limits,
@@ -24,6 +26,7 @@ from lbrtrack.live.client import (
 )
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
 from lbrtrack.live.session import (
+    POSITION_MODE,
     TRUTH_COLUMNS,
     LinkSettings,
     LoopOutcome,
@@ -41,12 +44,14 @@ from lbrtrack.live.session import (
 
 __all__ = [
     "LOG_EXTRA",
+    "POSITION_MODE",
     "TARGET_CODES",
     "TRUTH_COLUMNS",
     "AnchoredTrajectory",
     "LinkSettings",
     "LiveTarget",
     "LoopOutcome",
+    "PositionClient",
     "ReanchorBlend",
     "SessionError",
     "SessionResult",

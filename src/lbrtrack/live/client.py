@@ -40,12 +40,15 @@ re-anchors).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 from lbrtrack.control.runtime import (
+    FAULT_REF_NONFINITE,
     IIWA14_LIMITS,
+    ControllerState,
     Reference,
     TrackingController,
     make_controller,
@@ -64,6 +67,8 @@ N_JOINTS = 7
 MAX_BRIDGE_S = 0.25
 _ACTIVE = SessionState.COMMANDING_ACTIVE
 _TORQUE = ClientCommandMode.TORQUE
+_POSITION = ClientCommandMode.POSITION
+isfinite = math.isfinite
 
 #: Extra log columns after ``t, tau_d, theta_m, tau_J`` (module doc).
 LOG_EXTRA = (
@@ -164,13 +169,25 @@ class TrackingClient(LBRClient):
             raise ParameterError(f"TrackingClient: need {N_JOINTS} controllers")
         self.controllers = tuple(controllers)
         self.states = tuple(c.new_state() for c in self.controllers)
+        self._setup(
+            [1.0 / c.params.K for c in self.controllers], desired, log_capacity, blend, clock
+        )
+
+    def _setup(
+        self,
+        inv_K: Sequence[float],
+        desired: AnchoredTrajectory | LiveTarget,
+        log_capacity: int,
+        blend: ReanchorBlend | None,
+        clock: Callable[[], float],
+    ) -> None:
         self.desired = desired
         self.blend = blend or ReanchorBlend()
         self.clock = clock
         self.log = LogBuffer(log_capacity, extra=LOG_EXTRA)
         self._ref = Reference()
         self._holds = tuple(Reference() for _ in range(N_JOINTS))
-        self._inv_K = tuple(1.0 / c.params.K for c in self.controllers)
+        self._inv_K = tuple(inv_K)
         self._need_anchor = True
         self._last_t = -1.0
         self._last_q = [0.0] * N_JOINTS
@@ -364,3 +381,106 @@ class TrackingClient(LBRClient):
     def elapsed(self) -> float:
         """Robot time since the first COMMANDING_ACTIVE cycle, s (0 before)."""
         return 0.0 if self.t_active is None else self.t - self.t_active
+
+
+class PositionClient(TrackingClient):
+    """The built-in position mode through FRI (the paper's baseline, Fig. 2 and Sec. V).
+
+    In COMMANDING_ACTIVE with the robot in position mode, A1's commanded joint position is the
+    desired link position (as a user of FRI's position mode would send it; the robot's
+    interpolator and stiff motor loop do the rest), A2-A7 keep the robot's interpolated
+    position (their hold). Anchoring as :class:`TrackingClient`, at the robot's interpolated
+    (commanded) position so that the command never steps; a non-finite desired position holds
+    the last command and latches ``FAULT_REF_NONFINITE``. The log is the same (``tau_d`` is 0:
+    nothing is commanded in torque).
+
+    Args:
+        params: seven joints' parameters (only ``K``, for the eq. 3 estimate).
+        desired, log_capacity, blend, clock: as :class:`TrackingClient`.
+    """
+
+    def __init__(
+        self,
+        params: Sequence[JointParams],
+        desired: AnchoredTrajectory | LiveTarget,
+        *,
+        log_capacity: int = 600_000,
+        blend: ReanchorBlend | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if len(params) != N_JOINTS:
+            raise ParameterError(f"PositionClient: need {N_JOINTS} joint parameter sets")
+        self.controllers = ()
+        self.states = tuple(ControllerState() for _ in range(N_JOINTS))
+        self._setup([1.0 / p.K for p in params], desired, log_capacity, blend, clock)
+        self._q_last = 0.0
+
+    def command(self, state: RobotState, command: RobotCommand) -> None:
+        if state.client_command_mode != _POSITION:
+            self._record_idle(state)
+            return
+        try:
+            self._command_position(state, command.joint_position)
+        except Exception as exc:  # never raise: the pre-filled hold command is sent
+            self.errors += 1
+            self.last_error_repr = repr(exc)
+            self._need_anchor = True
+
+    def _command_position(self, st: RobotState, q_cmd: list[float]) -> None:
+        t = st.t
+        desired = self.desired
+        ref = self._ref
+        if self._need_anchor:
+            ipo = st.ipo_joint_position
+            anchor = ipo[0] if ipo is not None else st.theta_m[0]
+            if desired.relative and not desired.started:
+                desired.anchor(t, anchor)
+                self.blend.active = False
+            else:
+                if not desired.started:
+                    desired.anchor(t, anchor)
+                desired.sample(t, ref)
+                self.blend.start(t, anchor - ref.pos)
+            self._q_last = anchor
+            if self.t_active is None:
+                self.t_active = t
+            self.anchors += 1
+            self._need_anchor = False
+        self._remember(st)
+        desired.sample(t, ref)
+        base = ref.pos
+        self.blend.apply(t, ref)
+        s0 = self.states[0]
+        pos = ref.pos
+        if not (isfinite(pos) and isfinite(ref.vel)):
+            s0.fault |= FAULT_REF_NONFINITE
+        if s0.fault:  # latched: hold the last command
+            pos = self._q_last
+            vel = 0.0
+        else:
+            vel = ref.vel
+        q_cmd[0] = pos
+        self._q_last = pos
+        self.active_cycles += 1
+        est = st.theta_m[0] - st.tau_J[0] * self._inv_K[0]
+        self._last_error = pos - est
+        status = desired.status
+        offset = pos - base
+        self._snapshot(st, 0.0, est, pos, s0.fault, status)
+        self.log.record(
+            t,
+            0.0,
+            st.theta_m[0],
+            st.tau_J[0],
+            est,
+            pos,
+            vel,
+            float(s0.fault),
+            0.0,
+            float(st.session_state),
+            float(st.quality),
+            1.0,
+            float(target_code(status)),
+            offset if isfinite(offset) else 0.0,
+            self.clock(),
+        )

@@ -34,14 +34,14 @@ from typing import Any
 
 import numpy as np
 
-from lbrtrack.control.runtime import describe_fault
+from lbrtrack.control.runtime import IIWA14_LIMITS, describe_fault
 from lbrtrack.emulator import Emulator, EmulatorConfig, EmulatorError, arm_config
 from lbrtrack.errors import LbrtrackError, ParameterError
 from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession, LBRClient
 from lbrtrack.fri.guard import GuardLimits
 from lbrtrack.fri.rt import RealtimeOptions, realtime
 from lbrtrack.fri.schema import ConnectionQuality, SessionState
-from lbrtrack.live.client import TARGET_CODES, TrackingClient, build_controllers
+from lbrtrack.live.client import TARGET_CODES, PositionClient, TrackingClient, build_controllers
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
 from lbrtrack.model.params import JointParams, resolve_params
 from lbrtrack.recording import Log, make_log, write_log
@@ -53,6 +53,8 @@ EMULATOR_NAMES = ("emulator", "emulate")
 #: Ground-truth columns added to an emulated session's log (aligned to the log's rows).
 TRUTH_COLUMNS = ("theta_l_true", "omega_l_true", "theta_m_true", "tau_J_true")
 DEFAULT_PORT = 30200
+#: The ``controller`` name of the built-in position mode (:class:`PositionClient`).
+POSITION_MODE = "position-mode"
 #: With a live target the emulated robot program starts commanding this many cycles after
 #: MONITORING_READY: the conditioner's Kalman filter has converged by then (at 120 Hz about
 #: 50 frames; its first few predictions jump by tenths of a mrad per cycle).
@@ -148,8 +150,17 @@ class _Link:
             self.session.close()
 
 
-def _open_link(link: LinkSettings, client: LBRClient, *, trace_seconds: float) -> _Link:
-    """Bind the client (and start the emulator); the session is open on return."""
+def _open_link(
+    link: LinkSettings,
+    client: LBRClient,
+    *,
+    trace_seconds: float,
+    mode: str = "torque",
+    guard: GuardLimits | None = None,
+) -> _Link:
+    """Bind the client (and start the emulator, its arm in ``mode``); the session is open on
+    return."""
+    guard = link.guard if guard is None else guard
     if not link.emulated:
         host, port = parse_robot(link.robot)  # type: ignore[arg-type]
         cfg = ClientConfig(
@@ -158,13 +169,16 @@ def _open_link(link: LinkSettings, client: LBRClient, *, trace_seconds: float) -
             port=port if link.local_port is None else link.local_port,
             bind_host=link.bind_host,
             version=link.fri_version,
-            guard=link.guard,
+            mode=mode,
+            guard=guard,
             realtime=link.realtime,
             gap_timeout_s=link.gap_timeout_s,
         )
         session = FriSession(cfg, client).open()
         return _Link(session, None)
     template = link.emulator or default_emulator()
+    if template.arm.mode != mode:
+        template = replace(template, arm=replace(template.arm, mode=mode))
     last: Exception | None = None
     for _ in range(3):  # the robot port is picked free, then bound by the emulator: retry a race
         robot_port = _free_port()
@@ -174,7 +188,8 @@ def _open_link(link: LinkSettings, client: LBRClient, *, trace_seconds: float) -
             port=0 if link.local_port is None else link.local_port,
             bind_host="127.0.0.1",
             version=link.fri_version,
-            guard=link.guard,
+            mode=mode,
+            guard=guard,
             realtime=link.realtime,
             gap_timeout_s=link.gap_timeout_s,
         )
@@ -474,6 +489,9 @@ def run_tracking_session(
 ) -> SessionResult:
     """Run ``controller`` on A1 through FRI; A2-A7 hold (their params default to
     :data:`lbrtrack.simulation.ARM_PARAMS`, replace them by identified values on a real robot).
+    ``controller`` is a step-4 name (torque mode) or ``"position-mode"`` (the robot's built-in
+    position mode, :class:`~lbrtrack.live.client.PositionClient`; the emulator's arm then runs
+    in position mode, the guard allows the data sheet's joint velocities).
 
     ``desired``: a :class:`~lbrtrack.trajectories.Trajectory` (played relative to where A1 is
     when commanding starts, for ``duration`` = its duration + ``settle`` s by default) or
@@ -485,7 +503,17 @@ def run_tracking_session(
     """
     link = link or LinkSettings()
     params7 = _joint_params(params, other_params)
-    controllers = build_controllers(controller, params7, link.guard, **(controller_options or {}))
+    position = controller == POSITION_MODE
+    if position:
+        controllers = ()
+        guard = link.guard
+        if guard == GuardLimits():  # the default 1 rad/s would clip A1's 85 deg/s
+            guard = replace(guard, max_joint_velocity=tuple(v.velocity for v in IIWA14_LIMITS))
+    else:
+        controllers = build_controllers(
+            controller, params7, link.guard, **(controller_options or {})
+        )
+        guard = link.guard
     live = isinstance(desired, TargetSettings)
     pump = None
     recorder = None
@@ -512,13 +540,18 @@ def run_tracking_session(
         link = replace(
             link, emulator=default_emulator(command_delay_cycles=LIVE_COMMAND_DELAY_CYCLES)
         )
-    client = TrackingClient(
-        controllers,
-        feed,
-        log_capacity=round((run_s + link.connect_timeout + 5.0) / 1e-3) + 1000,
-        blend=blend,
+    capacity = round((run_s + link.connect_timeout + 5.0) / 1e-3) + 1000
+    if position:
+        client: TrackingClient = PositionClient(params7, feed, log_capacity=capacity, blend=blend)
+    else:
+        client = TrackingClient(controllers, feed, log_capacity=capacity, blend=blend)
+    opened = _open_link(
+        link,
+        client,
+        trace_seconds=run_s + link.connect_timeout + 5.0,
+        mode="position" if position else "torque",
+        guard=guard,
     )
-    opened = _open_link(link, client, trace_seconds=run_s + link.connect_timeout + 5.0)
     session = opened.session
 
     def start_pump() -> None:
