@@ -237,19 +237,37 @@ class StiffnessVariation(_Validated):
 
 @dataclass(frozen=True)
 class PositionModeConfig(_Validated):
-    """The built-in position mode (Sec. II, Fig. 3): interpolator and stiff motor position loop.
+    """The built-in position mode (Sec. II, Figs. 2, 3): interpolator and stiff motor position loop.
 
-    Interpolator (per sample): ``y = (1 - reversal s) / (1 + smoothing s)^2`` applied to the
-    commanded motor position; it smooths a velocity step, dips backwards first by the non-minimum
-    phase zero ``reversal`` (s), and lags a constant-velocity command by ``2 smoothing + reversal``
-    seconds for as long as it moves. Position loop (continuous, exact per sub-step): the motor
-    torque ``stiffness (y - theta_m) + damping (y' - omega_m) + integral_gain int(y - theta_m)``
-    with friction compensated as in torque mode. Defaults: motor loop poles at 32 Hz (zeta 0.65)
-    and 1.7 Hz (integral); the link then rings at 8.7 Hz (zeta 0.04) against the spring.
+    Interpolator, two stages run at the sub-step rate (:mod:`lbrtrack.simulation.position_mode`):
+
+    1. the linear filter ``(1 - reversal s) / (1 + smoothing s)^2`` on the commanded motor
+       position: smooths a velocity step, dips backwards first by the non-minimum-phase zero
+       ``reversal`` (s), lags a constant-velocity command by ``2 smoothing + reversal`` s;
+    2. when ``feasibility`` is true, a trajectory-feasibility filter (a jerk-limited tracking
+       filter in the style of an online trajectory generator) that follows stage 1 with its
+       velocity fed forward, never exceeding ``max_velocity`` (rad/s), ``max_acceleration``
+       (rad/s^2) or ``max_jerk`` (rad/s^3). Its acceleration loop has the gain
+       ``max_jerk / max_acceleration`` (1/s), its position loop a quarter of that (critically
+       damped) with a square-root braking law that uses ``braking_share`` of
+       ``max_acceleration``; a constant command acceleration ``a`` adds the lag
+       ``a / (gain_v gain_a)``, and a command beyond the limits is followed late by centimetres
+       (Fig. 2). ``feasibility = false`` leaves the linear filter alone (the model before).
+
+    Position loop (continuous, exact per sub-step): the motor torque
+    ``stiffness (y - theta_m) + damping (y' - omega_m) + integral_gain int(y - theta_m)`` with
+    friction compensated as in torque mode. Defaults: motor loop poles at 32 Hz (zeta 0.65) and
+    1.7 Hz (integral); the link then rings at 8.7 Hz (zeta 0.04) against the spring.
     """
 
     smoothing: float = 0.0015  # s
     reversal: float = 0.001  # s
+    feasibility: bool = True
+    max_velocity: float = 1.48  # rad/s (the iiwa's A1 rating, 85 deg/s)
+    max_acceleration: float = 2.0  # rad/s^2
+    max_jerk: float = 1000.0  # rad/s^3
+    braking_share: float = 0.25  # of max_acceleration, position-correction braking law
+    feedforward_smoothing: float = 0.004  # s, low-pass of the fed-forward velocity
     stiffness: float = 200000.0  # N m/rad
     damping: float = 1400.0  # N m s/rad
     integral_gain: float = 2000000.0  # N m/(rad s)
@@ -257,10 +275,24 @@ class PositionModeConfig(_Validated):
     _BOUNDS: ClassVar[_Bounds] = {
         "smoothing": (0.0, True),
         "reversal": (0.0, False),
+        "max_velocity": (0.0, True),
+        "max_acceleration": (0.0, True),
+        "max_jerk": (0.0, True),
+        "braking_share": (0.0, True),
+        "feedforward_smoothing": (0.0, True),
         "stiffness": (0.0, True),
         "damping": (0.0, False),
         "integral_gain": (0.0, False),
     }
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _flag("PositionModeConfig", "feasibility", self.feasibility)
+        if self.braking_share > 1.0:
+            raise ParameterError(
+                f"PositionModeConfig: key 'braking_share' must be <= 1 (a share of "
+                f"max_acceleration), got {self.braking_share!r}"
+            )
 
 
 _EFFECTS = ("ripple", "motor_friction", "link_friction", "slew", "sensors", "stiffness")
