@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "experiment",
     "run",
     "track",
+    "demo",
 )
 
 

@@ -48,31 +48,30 @@ def endpoint_error(
 def response_latency(
     reference: np.ndarray, response: np.ndarray, dt: float, max_lag: float = 0.2
 ) -> float:
-    """Delay (s) of ``response`` behind ``reference`` by cross-correlating their velocities.
+    """Delay (s) of ``response`` behind ``reference``: the shift that best aligns them.
 
-    Velocities (first differences) weight the motion rather than the slowly varying position;
-    the peak of the cross-correlation (a fixed window of the reference against the shifted
-    response, lags ``-max_lag..max_lag``) is refined by a
-    parabola through its neighbours (resolution about half a sample). A negative
-    result means the response leads (a predictor overshooting the tracker latency).
+    The mean squared difference between a fixed central window of ``reference`` and the
+    ``response`` shifted by ``-max_lag..max_lag`` is minimised over whole samples and refined by
+    a parabola through the minimum and its neighbours (resolution a fraction of ``dt``).
+    Positions, not velocities, are compared, so the figure is the lag of the motion itself
+    (reaches) and not of tremor or tracker-frame steps. A negative result means the response
+    leads (a predictor running ahead of the motion).
     """
-    x = np.diff(np.asarray(reference, dtype=float))
-    y = np.diff(np.asarray(response, dtype=float))
-    if x.shape != y.shape or x.size < 10:
-        raise ParameterError("response_latency: need two equal arrays of at least 11 samples")
+    x = np.asarray(reference, dtype=float)
+    y = np.asarray(response, dtype=float)
+    if x.shape != y.shape or x.ndim != 1 or x.size < 11:
+        raise ParameterError("response_latency: need two equal 1-D arrays of at least 11 samples")
     if not dt > 0.0:
         raise ParameterError(f"response_latency: dt must be > 0 s, got {dt!r}")
-    n_lag = min(round(max_lag / dt), x.size // 2)
-    x = x - x.mean()
-    y = y - y.mean()
-    lags = np.arange(-n_lag, n_lag + 1)
+    n_lag = min(round(max_lag / dt), x.size // 4)
     window = x[n_lag : x.size - n_lag]
-    corr = np.array([np.dot(window, y[n_lag + k : y.size - n_lag + k]) for k in lags])
-    i = int(np.argmax(corr))
+    lags = np.arange(-n_lag, n_lag + 1)
+    cost = np.array([np.mean((window - y[n_lag + k : y.size - n_lag + k]) ** 2) for k in lags])
+    i = int(np.argmin(cost))
     shift = 0.0
-    if 0 < i < corr.size - 1:
-        c0, c1, c2 = corr[i - 1], corr[i], corr[i + 1]
+    if 0 < i < cost.size - 1:
+        c0, c1, c2 = cost[i - 1], cost[i], cost[i + 1]
         denom = c0 - 2.0 * c1 + c2
-        if denom != 0.0:
+        if denom > 0.0:
             shift = 0.5 * (c0 - c2) / denom
     return float((lags[i] + shift) * dt)

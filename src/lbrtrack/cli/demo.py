@@ -1,0 +1,60 @@
+"""``lbrtrack demo``: the whole system on the built-in emulated robot, with an HTML report."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from lbrtrack.cli.common import add_json_argument, emit_json
+from lbrtrack.demo.pipeline import DEMO_CONTROLLERS, DemoConfig, run_demo
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo; progress on stderr, the summary on stdout (text or JSON)."""
+    config = DemoConfig(
+        out_dir=Path(args.output),
+        quick=args.quick,
+        seed=args.seed,
+        controllers=tuple(c.strip() for c in args.controllers.split(",") if c.strip()),
+        chirp_s=args.chirp_seconds,
+        hand_s=args.hand_seconds,
+    )
+    result = run_demo(config)
+    summary = result.summary()
+    if args.json:
+        emit_json(summary)
+        return 0
+    identified = ", ".join(f"{k}={v:.4g}" for k, v in summary["identified"].items() if k != "name")
+    print(f"identified A1: {identified}")
+    print(
+        f"{'controller':<16}{'max tip [mm]':>14}{'RMS tip [mm]':>14}{'band vel':>12}"
+        f"{'peak tau':>10}{'latency [ms]':>14}"
+    )
+    for name, f in summary["controllers"].items():
+        print(
+            f"{name:<16}{1e3 * f['max_endpoint_m']:>14.2f}{1e3 * f['rms_endpoint_m']:>14.2f}"
+            f"{f['band_velocity_rad_s']:>12.4f}{f['peak_torque_Nm']:>10.1f}"
+            f"{1e3 * f['latency_s']:>14.1f}"
+        )
+    print(f"best: {summary['best']}; report: {summary['report']}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``demo`` subcommand."""
+    p = sub.add_parser(
+        "demo",
+        help="emulator -> chirp -> identification -> FSF design -> hand tracking -> report",
+    )
+    p.add_argument("--quick", action="store_true", help="lockstep emulator, short runs (seconds)")
+    p.add_argument("-o", "--output", default="lbrtrack-report", help="report folder")
+    p.add_argument("--seed", type=int, default=0, help="emulator and synthetic-hand seed")
+    p.add_argument(
+        "--controllers",
+        default=",".join(DEMO_CONTROLLERS),
+        help=f"comma-separated (default: {','.join(DEMO_CONTROLLERS)})",
+    )
+    p.add_argument("--chirp-seconds", type=float, default=None, help="chirp length, s")
+    p.add_argument("--hand-seconds", type=float, default=None, help="hand motion length, s")
+    add_json_argument(p)
+    p.set_defaults(func=run)

@@ -1,0 +1,328 @@
+"""The demo: the whole system on the built-in emulated robot, end to end (issue 7, item 5).
+
+1. Start the emulated LBR iiwa (A1 the paper's joint with every non-ideality of the simulator):
+   lockstep clock for ``--quick``, the 1 kHz wall clock otherwise.
+2. Play a periodic exponential chirp on A1 through FRI (torque mode) and record it.
+3. Identify ``Jc, bc, Jl, bl, K`` from the log (Sec. IV) and draw Fig. 7.
+4. Design the full-state-feedback gains for the identified joint (Sec. V.C).
+5. Condition a synthetic hand (human-like reaches, pauses, tremor, seen by a tracker with
+   latency and noise) into the A1 target, and have the arm follow it through FRI with every
+   controller and with the built-in position mode (the paper's Fig. 2 baseline).
+6. Measure the endpoint error at the tip against the hand, the 22 Hz band oscillation, peak
+   torques and the end-to-end latency, and write ``index.html`` with the figures.
+
+The hand is conditioned on the simulated clock by the same :class:`TargetConditioner` the live
+``lbrtrack track`` runs in its background thread (``lbrtrack.targets.lockstep``), so every
+controller sees the identical target; tracker latency is compensated by its prediction.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lbrtrack.control.design import design_fsf
+from lbrtrack.control.gains import PAPER_FSF_POLES_HZ
+from lbrtrack.demo.metrics import EndpointError, endpoint_error, response_latency
+from lbrtrack.errors import ParameterError
+from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, band_rms
+from lbrtrack.model.params import PAPER_A1, JointParams
+from lbrtrack.recording import Log, write_log
+
+#: Controllers of the demo, in the order of Fig. 8, and the built-in position mode.
+DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", "position-mode")
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    """What the demo runs (immutable).
+
+    ``quick``: lockstep emulator and short runs (seconds, for tests); otherwise the emulator runs
+    on the 1 kHz wall clock. ``chirp_s``/``hand_s``: chirp log and hand motion lengths (s; None:
+    16/6 quick, 40/20 otherwise). ``tip_radius``: m (A1 to the tip). ``tracker_latency``,
+    ``tracker_processing``, ``tracker_noise``: the emulated optical tracker (s, s, m).
+    """
+
+    out_dir: Path = Path("lbrtrack-report")
+    quick: bool = False
+    seed: int = 0
+    controllers: tuple[str, ...] = DEMO_CONTROLLERS
+    chirp_s: float | None = None
+    hand_s: float | None = None
+    tip_radius: float = 0.8
+    tracker_latency: float = 0.012
+    tracker_processing: float = 0.008
+    tracker_noise: float = 1e-4
+    fri_version: str = "1.15"
+    band_hz: tuple[float, float] = DEFAULT_BAND_HZ
+
+    @property
+    def chirp_seconds(self) -> float:
+        return self.chirp_s if self.chirp_s is not None else (16.0 if self.quick else 40.0)
+
+    @property
+    def hand_seconds(self) -> float:
+        return self.hand_s if self.hand_s is not None else (6.0 if self.quick else 20.0)
+
+    def __post_init__(self) -> None:
+        unknown = [c for c in self.controllers if c not in DEMO_CONTROLLERS]
+        if unknown or not self.controllers:
+            raise ParameterError(
+                f"demo: unknown controller(s) {unknown}; expected some of {list(DEMO_CONTROLLERS)}"
+            )
+        if self.chirp_seconds < 16.0:
+            raise ParameterError("demo: the chirp needs at least 16 s (two 8 s periods)")
+        if self.hand_seconds < 3.0:
+            raise ParameterError("demo: the hand motion needs at least 3 s")
+
+
+@dataclass(frozen=True)
+class HandRun:
+    """One controller following the hand (signals on the log's active rows, SI units)."""
+
+    name: str
+    t: np.ndarray
+    theta_hand: np.ndarray
+    theta_des: np.ndarray
+    theta_link: np.ndarray
+    omega_m: np.ndarray
+    tau_d: np.ndarray
+    endpoint: EndpointError
+    endpoint_vs_target: EndpointError
+    band_velocity: float
+    band_velocity_target: float
+    band_torque: float
+    peak_torque: float
+    latency: float
+    session: dict[str, Any]
+
+    def endpoint_series(self, tip_radius: float) -> np.ndarray:
+        """Tip error against the hand per sample, m."""
+        return endpoint_error(self.theta_hand, self.theta_link, tip_radius)[0]
+
+    def figures(self) -> dict[str, float]:
+        """The table row of this controller (SI units)."""
+        return {
+            "max_endpoint_m": self.endpoint.max,
+            "rms_endpoint_m": self.endpoint.rms,
+            "max_vs_target_m": self.endpoint_vs_target.max,
+            "rms_vs_target_m": self.endpoint_vs_target.rms,
+            "band_velocity_rad_s": self.band_velocity,
+            "band_velocity_target_rad_s": self.band_velocity_target,
+            "band_torque_Nm": self.band_torque,
+            "peak_torque_Nm": self.peak_torque,
+            "latency_s": self.latency,
+            "late_fraction": self.session.get("late_fraction"),
+        }
+
+
+@dataclass
+class DemoResult:
+    """Everything the demo measured; :meth:`summary` is JSON-ready."""
+
+    config: DemoConfig
+    identified: JointParams
+    identification: Any
+    fsf: Any
+    runs: list[HandRun] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+    report: Path | None = None
+
+    def run(self, name: str) -> HandRun:
+        for r in self.runs:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    @property
+    def best(self) -> HandRun:
+        """The torque-mode controller with the smallest maximum endpoint error."""
+        torque = [r for r in self.runs if r.name != "position-mode"]
+        if not torque:
+            raise ParameterError("demo: no torque-mode controller was run")
+        return min(torque, key=lambda r: r.endpoint.max)
+
+    def summary(self) -> dict[str, Any]:
+        truth = PAPER_A1.to_dict()
+        ident = self.identified.to_dict()
+        return {
+            "mode": "quick (lockstep)" if self.config.quick else "real time (1 kHz wall clock)",
+            "identified": ident,
+            "identification_error": {
+                k: ident[k] / truth[k] - 1.0 for k in ("Jc", "bc", "Jl", "bl", "K")
+            },
+            "fsf_gains": self.fsf.gains.as_dict(),
+            "fsf_poles_hz": list(PAPER_FSF_POLES_HZ),
+            "controllers": {r.name: r.figures() for r in self.runs},
+            "best": self.best.name,
+            "timings_s": self.timings,
+            "report": str(self.report) if self.report else None,
+        }
+
+
+def _emulator_link(config: DemoConfig) -> Any:
+    from lbrtrack.live.session import LinkSettings, default_emulator
+
+    template = default_emulator(seed=config.seed)
+    if not config.quick:
+        template = replace(template, clock="realtime")
+    return LinkSettings(emulator=template, fri_version=config.fri_version)
+
+
+def record_chirp(config: DemoConfig, link: Any) -> Log:
+    """Play the periodic chirp on A1 through FRI and write ``chirp.csv`` (project format)."""
+    from lbrtrack.identification.excitation import ChirpSpec, SafetyBounds, WeakPositionLoop
+    from lbrtrack.live.session import run_excitation_session
+
+    spec = ChirpSpec(repeats=round(config.chirp_seconds / ChirpSpec().duration))
+    log = run_excitation_session(
+        spec.signal(1e-3),
+        link=link,
+        bounds=SafetyBounds(),
+        loop=WeakPositionLoop(),
+        metadata={"source": "lbrtrack demo", "excitation": "periodic exponential chirp"},
+        handle_sigint=False,
+    )
+    if log.metadata.get("completed") != "yes":
+        raise ParameterError(f"demo: the chirp did not complete ({log.metadata.get('completed')})")
+    return write_log(config.out_dir / "chirp.csv", log)
+
+
+def hand_target(config: DemoConfig) -> tuple[Any, Callable[[np.ndarray], np.ndarray]]:
+    """The conditioned hand target (a trajectory) and the hand's true A1 angle ``f(t)`` (rad)."""
+    from lbrtrack.targets import A1PointingMapping, ConditioningConfig, TargetConditioner
+    from lbrtrack.targets.lockstep import condition_lockstep
+    from lbrtrack.targets.sources.paced import PathSource
+    from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
+
+    duration = config.hand_seconds
+    hand = SyntheticHand(SyntheticHandConfig(seed=config.seed, duration=duration))
+    mapping = A1PointingMapping(tip_radius=config.tip_radius)
+    source = PathSource(
+        hand,
+        latency=config.tracker_latency,
+        processing=config.tracker_processing,
+        noise=config.tracker_noise,
+        seed=config.seed + 1,
+    ).start(0.0)
+    theta0 = float(hand.cylindrical(np.array([0.0]))[0, 0])
+    conditioner = TargetConditioner(mapping, ConditioningConfig(), theta0=theta0)
+    run = condition_lockstep(source.pending, conditioner, duration + 0.6)
+
+    def true_angle(times: np.ndarray) -> np.ndarray:
+        positions = hand.positions(np.asarray(times, dtype=float))
+        out = np.empty(len(positions))
+        previous = theta0
+        for i, p in enumerate(positions):
+            previous = mapping.angle(p, previous)
+            out[i] = previous
+        return out
+
+    return run.as_trajectory(), true_angle
+
+
+def follow_hand(
+    name: str,
+    config: DemoConfig,
+    link: Any,
+    params: JointParams,
+    target: Any,
+    true_angle: Callable[[np.ndarray], np.ndarray],
+) -> HandRun:
+    """Run controller ``name`` on the hand target through FRI and measure it against the hand."""
+    from lbrtrack.live.session import run_tracking_session
+
+    result = run_tracking_session(
+        name,
+        target,
+        link=link,
+        params=params,
+        log_path=config.out_dir / f"hand-{name}.csv",
+        handle_sigint=False,
+    )
+    active = result.active
+    t = result.log.t[active]
+    des = result.column("theta_l_des")[active]
+    link_true = result.truth["theta_l_true"][active]
+    theta_m_true = result.truth["theta_m_true"][active]
+    tau_d = result.log.tau_d[active]
+    # the trajectory is played relative to where A1 was when commanding started
+    u = t - t[0]
+    target_start = target.evaluate(np.array([0.0]))[0, 0]
+    offset = des[0] - target_start
+    hand = true_angle(u) + offset
+    keep = u >= 0.5  # the first half second: the arm settles onto the target
+    dt = 1e-3
+    omega_m = np.gradient(theta_m_true, dt)
+    _, vs_hand = endpoint_error(hand[keep], link_true[keep], config.tip_radius)
+    _, vs_target = endpoint_error(des[keep], link_true[keep], config.tip_radius)
+    return HandRun(
+        name=name,
+        t=u,
+        theta_hand=hand,
+        theta_des=des,
+        theta_link=link_true,
+        omega_m=omega_m,
+        tau_d=tau_d,
+        endpoint=vs_hand,
+        endpoint_vs_target=vs_target,
+        band_velocity=band_rms(omega_m, 1.0 / dt, config.band_hz, keep),
+        band_velocity_target=band_rms(np.gradient(des, dt), 1.0 / dt, config.band_hz, keep),
+        band_torque=band_rms(tau_d, 1.0 / dt, config.band_hz, keep),
+        peak_torque=float(np.max(np.abs(tau_d))),
+        latency=response_latency(hand[keep], link_true[keep], dt),
+        session=result.summary,
+    )
+
+
+def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) -> DemoResult:
+    """Run every step of the demo (module docstring) and write the report."""
+    from lbrtrack.demo.figures import write_demo_report
+    from lbrtrack.identification.pipeline import identify_logs, save_identified
+
+    say = progress or (lambda text: print(text, file=sys.stderr, flush=True))
+    config.out_dir.mkdir(parents=True, exist_ok=True)
+    link = _emulator_link(config)
+    steps = 4 + len(config.controllers)
+    timings: dict[str, float] = {}
+    clock = "lockstep" if config.quick else "real-time 1 kHz"
+    say(f"[1/{steps}] chirp on A1 through FRI ({config.chirp_seconds:g} s, {clock} emulator)")
+    t0 = time.monotonic()
+    chirp = record_chirp(config, link)
+    timings["chirp"] = time.monotonic() - t0
+    say(f"[2/{steps}] identifying the joint from {len(chirp)} samples")
+    t0 = time.monotonic()
+    ident = identify_logs(chirp)
+    save_identified(ident, config.out_dir / "identified.toml")
+    params = replace(ident.params, name="identified-A1")
+    timings["identify"] = time.monotonic() - t0
+    say(
+        f"        Jc={params.Jc:.3g} bc={params.bc:.3g} Jl={params.Jl:.3g} bl={params.bl:.3g}"
+        f" K={params.K:.4g}"
+    )
+    say(f"[3/{steps}] full-state-feedback design at {list(PAPER_FSF_POLES_HZ)} Hz")
+    fsf = design_fsf(params, PAPER_FSF_POLES_HZ)
+    g = fsf.gains
+    say(f"        Cp={g.Cp:.4g} Cd={g.Cd:.4g} Ct={g.Ct:.4g} Cu={g.Cu:.4g}")
+    result = DemoResult(config=config, identified=params, identification=ident, fsf=fsf)
+    target, true_angle = hand_target(config)
+    for k, name in enumerate(config.controllers):
+        say(f"[{4 + k}/{steps}] {name} following the hand ({config.hand_seconds:g} s)")
+        t0 = time.monotonic()
+        run = follow_hand(name, config, link, params, target, true_angle)
+        timings[name] = time.monotonic() - t0
+        say(
+            f"        tip error max {run.endpoint.max * 1e3:.1f} mm, RMS"
+            f" {run.endpoint.rms * 1e3:.1f} mm, latency {run.latency * 1e3:.1f} ms"
+        )
+        result.runs.append(run)
+    say(f"[{steps}/{steps}] writing the report to {config.out_dir}")
+    result.timings = timings
+    result.report = write_demo_report(result)
+    return result

@@ -1,0 +1,58 @@
+"""``lbrtrack demo --quick`` end to end: emulator, chirp, identification, design, hand, report.
+
+One run (module-scoped, ~25 s) checked against the issue's figures: identification close to the
+emulated joint, the best controller's endpoint error below 1 cm max and 3 mm RMS, the built-in
+position mode several times worse, and a complete report.
+"""
+
+import contextlib
+import io
+import json
+import warnings
+
+import pytest
+
+from lbrtrack.cli.main import main
+from lbrtrack.identification.spectra import LowCoherenceWarning
+from lbrtrack.model.params import PAPER_A1
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer), warnings.catch_warnings():
+        warnings.simplefilter("ignore", LowCoherenceWarning)  # the chirp's edges (~50 Hz)
+        code = main(["demo", "--quick", "--json", "-o", str(out)])
+    assert code == 0
+    return out, json.loads(buffer.getvalue())
+
+
+def test_identification_through_fri_finds_the_emulated_joint(demo):
+    _, summary = demo
+    for key in ("Jc", "Jl", "K"):
+        assert summary["identified"][key] == pytest.approx(getattr(PAPER_A1, key), rel=0.05)
+
+
+def test_best_controller_meets_the_issue_goals_and_position_mode_does_not(demo):
+    _, summary = demo
+    runs = summary["controllers"]
+    best = runs[summary["best"]]
+    assert summary["best"] != "position-mode"
+    assert best["max_endpoint_m"] < 0.01 and best["rms_endpoint_m"] < 0.003
+    assert runs["position-mode"]["max_endpoint_m"] > 3.0 * best["max_endpoint_m"]
+    # end-to-end latency: the predictor compensates most of the 12 ms tracker latency
+    assert abs(best["latency_s"]) < 0.010
+    assert runs["position-mode"]["latency_s"] > 0.03
+    # no 22 Hz oscillation beyond what the target itself asks for
+    assert best["band_velocity_rad_s"] < 3.0 * best["band_velocity_target_rad_s"] + 1e-3
+
+
+def test_report_is_complete(demo):
+    out, _ = demo
+    html = (out / "index.html").read_text()
+    for name in ("fig2-endpoint.png", "fig7-identification.png", "fig8-comparison.png"):
+        assert (out / name).stat().st_size > 10_000
+        assert name in html
+    assert "fsf" in html and "position-mode" in html
+    assert (out / "identified.toml").is_file() and (out / "chirp.csv").is_file()
