@@ -248,11 +248,14 @@ class PositionModeConfig(_Validated):
        filter in the style of an online trajectory generator) that follows stage 1 with its
        velocity fed forward, never exceeding ``max_velocity`` (rad/s), ``max_acceleration``
        (rad/s^2) or ``max_jerk`` (rad/s^3). Its acceleration loop has the gain
-       ``max_jerk / max_acceleration`` (1/s), its position loop a quarter of that (critically
-       damped) with a square-root braking law that uses ``braking_share`` of
-       ``max_acceleration``; a constant command acceleration ``a`` adds the lag
-       ``a / (gain_v gain_a)``, and a command beyond the limits is followed late by centimetres
-       (Fig. 2). ``feasibility = false`` leaves the linear filter alone (the model before).
+       ``g_a = max_jerk / max_acceleration`` (1/s), its position loop ``g_v = g_a / 4``
+       (critically damped) with a square-root braking law that uses ``braking_share`` of
+       ``max_acceleration``; the fed-forward velocity is low-passed by
+       ``feedforward_smoothing`` (s). A constant command acceleration ``a`` adds the lag
+       ``a (1/g_a + feedforward_smoothing) / g_v``; a command beyond the limits is followed
+       centimetres late (Fig. 2). ``feasibility = false`` leaves the linear filter alone (the
+       model before). The output's acceleration exceeds ``max_acceleration`` by at most
+       ``reversal * max_jerk`` (the zero acts after the limits).
 
     Position loop (continuous, exact per sub-step): the motor torque
     ``stiffness (y - theta_m) + damping (y' - omega_m) + integral_gain int(y - theta_m)`` with

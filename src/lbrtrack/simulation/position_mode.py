@@ -11,11 +11,12 @@ model runs at the sub-step rate ``h`` on the held 1 kHz command ``u``:
    ``x1, x2``; ``x2' = (x1 - x2)/T``).
 2. **Feasibility** (:attr:`PositionModeConfig.feasibility`): a jerk-limited tracking filter in
    the style of an online trajectory generator follows ``x2`` with position ``p``, velocity
-   ``w`` and acceleration ``a``. Per sub-step, with ``f`` the sub-step secant velocity of ``x2``
-   low-passed by ``feedforward_smoothing`` (so the held command's 1 kHz steps do not reach it,
-   and its mean is the true one)::
+   ``w`` and acceleration ``a``. Its target ``x2_lin`` joins the sample-end values of ``x2``
+   linearly (a held ramp gives an exact ramp, free of the staircase's sub-sample ripple) and
+   ``f`` is its slope low-passed by ``feedforward_smoothing`` ``T_f``. Per sub-step, from the
+   values at its start::
 
-       w_t = clamp(f + sqrtlaw(x2 - p; g_v, s A), +-V)       velocity target
+       w_t = clamp(f + sqrtlaw(x2_lin - p; g_v, s A), +-V)  velocity target
        a_t = clamp(sqrtlaw(w_t - w; g_a, J), +-A)             acceleration target
        a  <- a + clamp(a_t - a, +-J h)                        jerk limit
 
@@ -24,10 +25,9 @@ model runs at the sub-step rate ``h`` on the held 1 kHz command ``u``:
    bound ``L`` (never more than ``e/h``). The gains follow from the limits: ``g_a = J/A``,
    ``g_v = g_a/4`` (critically damped), braking share ``s``. So ``|a| <= A`` and
    ``|a'| <= J`` always and ``|w_t| <= V``. A feasible smooth command passes with the extra lag
-   ``x2'' (1/g_a + T_f) / g_v`` (feedforward smoothing ``T_f``; 0.06 mrad at 1.2 rad/s^2 with
-   the defaults); a fast, frame-stepped or
-   tremor-laden stream saturates the limits and is followed centimetres late, overshooting
-   where it brakes (Fig. 2).
+   ``x2'' (1/g_a + T_f) / g_v`` (0.06 mrad at 1.2 rad/s^2 with the defaults); a fast,
+   frame-stepped or tremor-laden stream saturates the limits and is followed centimetres late,
+   overshooting where it brakes (Fig. 2).
 3. **Reversal**, the non-minimum-phase zero ``(1 - r s)``: the output is ``p - r w`` (with the
    feasibility stage off, ``x2 - r x2'``: the linear filter ``(1 - r s)/(1 + T s)^2``). It makes
    the output first move backwards and adds ``r v`` to the lag of a constant velocity ``v``:
