@@ -110,7 +110,7 @@ def test_sensors_quantise_offset_noise_and_delay() -> None:
 def test_motor_and_link_positions_differ_fig6() -> None:
     """Fig. 6: the FRI motor position is not the link; theta_m - tau_J/K recovers it."""
     cfg = JointSimConfig()
-    tr = ex.link_motion(cfg, acceleration=4.0, half_period=0.5)
+    tr = ex.link_motion(cfg)  # the fastest feasible square wave
     diff = np.max(np.abs(tr["theta_m"] - tr["true_theta_l"]))
     est = tr["theta_m"] - tr["tau_J"] / cfg.params.K
     est_err = np.max(np.abs(est - tr["delayed_theta_l"]))

@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "excite",
     "identify",
     "experiment",
+    "monitor",
     "run",
     "track",
     "demo",

@@ -53,6 +53,13 @@ def add_link_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--fifo", type=int, metavar="PRIO", help="SCHED_FIFO priority for the loop")
     p.add_argument("--cpu", type=int, action="append", help="pin the loop to this CPU")
+    p.add_argument(
+        "--torque-sign",
+        type=float,
+        choices=(1.0, -1.0),
+        default=1.0,
+        help="sign of FRI's measured torque against tau_J = K (theta_m - theta_l) (+1)",
+    )
     p.add_argument("--ideal", action="store_true", help="--emulate: joints without non-idealities")
     p.add_argument("--seed", type=int, default=0, help="--emulate: simulator seed")
 
@@ -88,6 +95,7 @@ def link_from_args(args: argparse.Namespace, command_delay_cycles: int = 50) -> 
             fifo_priority=args.fifo, cpus=tuple(args.cpu) if args.cpu else None
         ),
         connect_timeout=args.connect_timeout,
+        torque_sign=args.torque_sign,
     )
 
 

@@ -63,8 +63,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
     p = exps.add_parser("link", help="motor vs link position in a motion (Fig. 6)")
     common(p, "sim_link.png")
-    p.add_argument("--acceleration", type=float, default=4.0, help="rad/s^2 (default 4)")
-    p.add_argument("--half-period", type=float, default=0.5, help="s (default 0.5)")
+    p.add_argument("--acceleration", type=float, default=2.0, help="rad/s^2 (default 2)")
+    p.add_argument("--half-period", type=float, default=0.72, help="s (default 0.72)")
 
 
 def _config(args: argparse.Namespace) -> JointSimConfig:

@@ -115,7 +115,8 @@ class LinkSettings:
     :func:`default_emulator`. ``local_port``: the client's UDP port (default: the robot's FRI
     port number, the vendor convention; 0 with the emulator). ``fri_version``; ``guard``;
     ``realtime``: SCHED_FIFO/affinity/GC options for the loop; ``connect_timeout``: wall
-    seconds to reach COMMANDING_ACTIVE; ``gap_timeout_s``: silence that counts as a gap."""
+    seconds to reach COMMANDING_ACTIVE; ``gap_timeout_s``: silence that counts as a gap;
+    ``torque_sign``: +1 or -1, FRI's measured-torque sign (docs/conventions.md)."""
 
     robot: str | None = None
     emulator: EmulatorConfig | None = None
@@ -126,6 +127,7 @@ class LinkSettings:
     realtime: RealtimeOptions = field(default_factory=RealtimeOptions)
     connect_timeout: float = 30.0
     gap_timeout_s: float = 0.1
+    torque_sign: float = 1.0
 
     @property
     def emulated(self) -> bool:
@@ -173,6 +175,7 @@ def _open_link(
             guard=guard,
             realtime=link.realtime,
             gap_timeout_s=link.gap_timeout_s,
+            torque_sign=link.torque_sign,
         )
         session = FriSession(cfg, client).open()
         return _Link(session, None)
@@ -192,6 +195,7 @@ def _open_link(
             guard=guard,
             realtime=link.realtime,
             gap_timeout_s=link.gap_timeout_s,
+            torque_sign=link.torque_sign,
         )
         session = FriSession(cfg, client).open()
         capacity = max(1000, round(trace_seconds / template.period_s) + 1000)

@@ -293,9 +293,13 @@ def ripple_frequency_vs_velocity(
 
 
 def link_motion(
-    config: JointSimConfig, acceleration: float = 4.0, half_period: float = 0.5, seed: int = 0
+    config: JointSimConfig, acceleration: float = 2.0, half_period: float = 0.72, seed: int = 0
 ) -> Trace:
     """Fig. 6: a square-wave motion in position mode; motor (sensed) and link (true) positions.
+
+    The default wave is the fastest one the built-in position mode passes unlimited: 2 rad/s^2
+    (its acceleration limit) up to 1.44 rad/s (under A1's rated 1.48 rad/s), so the deflection
+    ``tau_J / K`` (inertia plus friction torque) is as large as the position mode allows.
 
     ``delayed_theta_l`` is the true link position delayed like the sensors, the fair reference
     for the estimate ``theta_m - tau_J / K`` built from the (delayed) sensed signals.

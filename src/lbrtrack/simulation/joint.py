@@ -307,7 +307,7 @@ class JointSimulator:
     def _enter_position_mode(self) -> None:
         """Bumpless entry: interpolator at the motor, integral holding the present motor torque."""
         lin = self.linear
-        self.interpolator.reset(self._tm)
+        self.interpolator.reset(self._tm, self.true_omega_m)
         tau_j = lin.K * (self._tm - self._tl)
         motor_torque = self._te + lin.Kp * (self._te - tau_j)  # eq. 4 without derivative/friction
         ki = self._pos_gains[2]
