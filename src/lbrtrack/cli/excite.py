@@ -154,7 +154,12 @@ def _excite_through_fri(args, config, excitation, bounds, loop, metadata):
     else:
         parse_robot(args.robot)
         metadata["robot"] = args.robot
-    link = LinkSettings(robot=args.robot, emulator=emulator, fri_version=args.fri_version)
+    link = LinkSettings(
+        robot=args.robot,
+        emulator=emulator,
+        fri_version=args.fri_version,
+        torque_sign=args.torque_sign,
+    )
     return run_excitation_session(
         excitation, link=link, bounds=bounds, loop=loop, joint=0, metadata=metadata
     )
@@ -190,5 +195,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         " with the joint described above); without it the simulator is used",
     )
     p.add_argument("--fri-version", default="1.15", help="FRI wire version with --robot")
+    p.add_argument(
+        "--torque-sign",
+        type=float,
+        choices=(1.0, -1.0),
+        default=1.0,
+        help="with --robot: sign of FRI's measured torque (docs/conventions.md)",
+    )
     add_json_argument(p)
     p.set_defaults(func=run)

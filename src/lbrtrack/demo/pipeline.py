@@ -1,7 +1,9 @@
 """The demo: the whole system on the built-in emulated robot, end to end (issue 7, item 5).
 
 1. Start the emulated LBR iiwa (A1 the paper's joint with every non-ideality of the simulator):
-   lockstep clock for ``--quick``, the 1 kHz wall clock otherwise.
+   for ``--quick`` in-process with the lockstep clock; otherwise as its own process
+   (``lbrtrack emulate``) on the 1 kHz wall clock, as a real controller is, so that client and
+   robot do not share one interpreter; its ground-truth trace is read back from its CSV.
 2. Play a periodic exponential chirp on A1 through FRI (torque mode) and record it.
 3. Identify ``Jc, bc, Jl, bl, K`` from the log (Sec. IV) and draw Fig. 7.
 4. Design the full-state-feedback gains for the identified joint (Sec. V.C).
@@ -18,9 +20,14 @@ controller sees the identical target; tracker latency is compensated by its pred
 
 from __future__ import annotations
 
+import contextlib
+import math
+import signal
+import socket
+import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -33,7 +40,7 @@ from lbrtrack.demo.metrics import EndpointError, endpoint_error, response_latenc
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, band_rms
 from lbrtrack.model.params import PAPER_A1, JointParams
-from lbrtrack.recording import Log, write_log
+from lbrtrack.recording import Log, read_log, write_log
 
 #: Controllers of the demo, in the order of Fig. 8, and the built-in position mode.
 DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", "position-mode")
@@ -166,29 +173,112 @@ class DemoResult:
         }
 
 
-def _emulator_link(config: DemoConfig) -> Any:
+def _free_ports(n: int) -> list[int]:
+    """``n`` distinct free UDP ports on 127.0.0.1 (held open together while they are chosen)."""
+    with contextlib.ExitStack() as stack:
+        socks = [
+            stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM)) for _ in range(n)
+        ]
+        for sock in socks:
+            sock.bind(("127.0.0.1", 0))
+        return [int(sock.getsockname()[1]) for sock in socks]
+
+
+@contextlib.contextmanager
+def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple[Any, Path | None]]:
+    """The link to the emulated robot for one session, and where its ground truth will be.
+
+    Quick: the in-process lockstep emulator (truth in the session result, path None). Otherwise
+    an ``lbrtrack emulate`` process on the wall clock, stopped with SIGINT on exit, when it
+    writes its trace (the returned path, readable after the ``with`` block).
+    """
     from lbrtrack.live.session import LinkSettings, default_emulator
 
-    template = default_emulator(seed=config.seed)
-    if not config.quick:
-        template = replace(template, clock="realtime")
-    return LinkSettings(emulator=template, fri_version=config.fri_version)
+    if config.quick:
+        yield (
+            LinkSettings(
+                emulator=default_emulator(seed=config.seed), fri_version=config.fri_version
+            ),
+            None,
+        )
+        return
+    robot_port, client_port = _free_ports(2)
+    trace = config.out_dir / f"truth-{name}.csv"
+    command = [
+        sys.executable, "-m", "lbrtrack.cli.main", "emulate",
+        "--port", str(robot_port), "--bind", "127.0.0.1",
+        "--client", f"127.0.0.1:{client_port}", "--fri-version", config.fri_version,
+        "--mode", mode, "--seed", str(config.seed), "--trace", str(trace), "--json",
+    ]  # fmt: skip
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        yield (
+            LinkSettings(
+                robot=f"127.0.0.1:{robot_port}",
+                local_port=client_port,
+                bind_host="127.0.0.1",
+                fri_version=config.fri_version,
+            ),
+            trace,
+        )
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        try:
+            _, err = proc.communicate(timeout=30.0)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            _, err = proc.communicate()
+        if proc.returncode not in (0, -signal.SIGINT) or not trace.is_file():
+            raise ParameterError(
+                f"demo: the emulator process failed (exit {proc.returncode}): {err.strip()[-500:]}"
+            )
 
 
-def record_chirp(config: DemoConfig, link: Any) -> Log:
+def truth_from_trace(trace: Path, log: Log, period: float = 1e-3) -> dict[str, np.ndarray]:
+    """Ground truth of the emulator's trace file at the rows of a session ``log``.
+
+    The client's robot time starts at its first received message, which in a separate process
+    need not be the emulator's first, so the time offset between the two clocks is found first:
+    the trace rows whose sensed ``theta_m`` equals the log's at its fastest-moving sample are the
+    candidates, and the offset under which the whole log matches the trace exactly wins.
+    """
+    from lbrtrack.live.session import align_truth
+
+    recorded = read_log(trace, sampling_tolerance=math.inf)
+    truth, match = align_truth(log.t, log.theta_m, recorded.columns, period)
+    best: tuple[float, dict[str, np.ndarray]] = (match, truth)
+    if match < 0.99:
+        step = np.abs(np.diff(log.theta_m))
+        step[np.abs(np.diff(log.t) - period) > 0.25 * period] = 0.0  # not across a gap
+        i_ref = int(np.argmax(step)) + 1
+        for j in np.flatnonzero(recorded.theta_m == log.theta_m[i_ref])[:50]:
+            offset = recorded.t[j] - log.t[i_ref] + period
+            truth, match = align_truth(log.t + offset, log.theta_m, recorded.columns, period)
+            if match > best[0]:
+                best = (match, truth)
+    if best[0] < 0.99:
+        raise ParameterError(
+            f"demo: {trace} does not line up with the session log (best match {best[0]:.3f})"
+        )
+    return best[1]
+
+
+def record_chirp(config: DemoConfig) -> Log:
     """Play the periodic chirp on A1 through FRI and write ``chirp.csv`` (project format)."""
     from lbrtrack.identification.excitation import ChirpSpec, SafetyBounds, WeakPositionLoop
     from lbrtrack.live.session import run_excitation_session
 
     spec = ChirpSpec(repeats=round(config.chirp_seconds / ChirpSpec().duration))
-    log = run_excitation_session(
-        spec.signal(1e-3),
-        link=link,
-        bounds=SafetyBounds(),
-        loop=WeakPositionLoop(),
-        metadata={"source": "lbrtrack demo", "excitation": "periodic exponential chirp"},
-        handle_sigint=False,
-    )
+    with robot(config, "chirp") as (link, _):
+        log = run_excitation_session(
+            spec.signal(1e-3),
+            link=link,
+            bounds=SafetyBounds(),
+            loop=WeakPositionLoop(),
+            metadata={"source": "lbrtrack demo", "excitation": "periodic exponential chirp"},
+            handle_sigint=False,
+        )
     if log.metadata.get("completed") != "yes":
         raise ParameterError(f"demo: the chirp did not complete ({log.metadata.get('completed')})")
     return write_log(config.out_dir / "chirp.csv", log)
@@ -230,7 +320,6 @@ def hand_target(config: DemoConfig) -> tuple[Any, Callable[[np.ndarray], np.ndar
 def follow_hand(
     name: str,
     config: DemoConfig,
-    link: Any,
     params: JointParams,
     target: Any,
     true_angle: Callable[[np.ndarray], np.ndarray],
@@ -238,19 +327,26 @@ def follow_hand(
     """Run controller ``name`` on the hand target through FRI and measure it against the hand."""
     from lbrtrack.live.session import run_tracking_session
 
-    result = run_tracking_session(
-        name,
-        target,
-        link=link,
-        params=params,
-        log_path=config.out_dir / f"hand-{name}.csv",
-        handle_sigint=False,
-    )
+    mode = "position" if name == "position-mode" else "torque"
+    with robot(config, name, mode) as (link, trace):
+        result = run_tracking_session(
+            name,
+            target,
+            link=link,
+            params=params,
+            log_path=config.out_dir / f"hand-{name}.csv",
+            handle_sigint=False,
+        )
+    if trace is None:
+        truth = result.truth
+    else:  # compare what both CSV files hold (the same writer, the same rounding)
+        written = read_log(config.out_dir / f"hand-{name}.csv", sampling_tolerance=math.inf)
+        truth = truth_from_trace(trace, written)
     active = result.active
     t = result.log.t[active]
     des = result.column("theta_l_des")[active]
-    link_true = result.truth["theta_l_true"][active]
-    theta_m_true = result.truth["theta_m_true"][active]
+    link_true = truth["theta_l_true"][active]
+    theta_m_true = truth["theta_m_true"][active]
     tau_d = result.log.tau_d[active]
     # the trajectory is played relative to where A1 was when commanding started
     u = t - t[0]
@@ -288,13 +384,12 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
 
     say = progress or (lambda text: print(text, file=sys.stderr, flush=True))
     config.out_dir.mkdir(parents=True, exist_ok=True)
-    link = _emulator_link(config)
     steps = 4 + len(config.controllers)
     timings: dict[str, float] = {}
     clock = "lockstep" if config.quick else "real-time 1 kHz"
     say(f"[1/{steps}] chirp on A1 through FRI ({config.chirp_seconds:g} s, {clock} emulator)")
     t0 = time.monotonic()
-    chirp = record_chirp(config, link)
+    chirp = record_chirp(config)
     timings["chirp"] = time.monotonic() - t0
     say(f"[2/{steps}] identifying the joint from {len(chirp)} samples")
     t0 = time.monotonic()
@@ -315,7 +410,7 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
     for k, name in enumerate(config.controllers):
         say(f"[{4 + k}/{steps}] {name} following the hand ({config.hand_seconds:g} s)")
         t0 = time.monotonic()
-        run = follow_hand(name, config, link, params, target, true_angle)
+        run = follow_hand(name, config, params, target, true_angle)
         timings[name] = time.monotonic() - t0
         say(
             f"        tip error max {run.endpoint.max * 1e3:.1f} mm, RMS"
