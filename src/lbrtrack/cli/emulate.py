@@ -20,30 +20,16 @@ from lbrtrack.emulator import (
     FaultSpec,
     default_joint_configs,
 )
-from lbrtrack.errors import ParameterError
+from lbrtrack.fri.address import parse_address
 from lbrtrack.fri.rt import RealtimeOptions
 
 #: Edges of the printed response-time distribution, s.
 DISTRIBUTION_EDGES_S = (0.0, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 5e-3, 10e-3)
 
 
-def parse_host_port(text: str, default_port: int | None) -> tuple[str, int | None]:
-    """``HOST`` or ``HOST:PORT`` -> (host, port or ``default_port``)."""
-    host, sep, port = text.rpartition(":")
-    if not sep:
-        return text, default_port
-    try:
-        value = int(port)
-    except ValueError:
-        raise ParameterError(f"--client {text!r}: port {port!r} is not an integer") from None
-    if not 1 <= value <= 65535:
-        raise ParameterError(f"--client {text!r}: port must be in 1..65535")
-    return host, value
-
-
 def build_config(args: argparse.Namespace) -> EmulatorConfig:
     """The :class:`EmulatorConfig` the command-line arguments describe."""
-    host, client_port = parse_host_port(args.client, None)
+    host, client_port = parse_address(args.client, None, "--client")
     spec = FaultSpec(
         drop=args.drop,
         delay=args.delay,

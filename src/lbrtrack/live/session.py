@@ -37,6 +37,7 @@ import numpy as np
 from lbrtrack.control.runtime import IIWA14_LIMITS, describe_fault
 from lbrtrack.emulator import Emulator, EmulatorConfig, EmulatorError, arm_config
 from lbrtrack.errors import LbrtrackError, ParameterError
+from lbrtrack.fri.address import parse_address
 from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession, LBRClient
 from lbrtrack.fri.guard import GuardLimits
 from lbrtrack.fri.rt import RealtimeOptions, realtime
@@ -70,18 +71,8 @@ class SessionError(LbrtrackError):
 
 def parse_robot(text: str, default_port: int = DEFAULT_PORT) -> tuple[str, int]:
     """``HOST`` or ``HOST:PORT`` -> (host, port); errors name the argument."""
-    host, sep, port = text.rpartition(":")
-    if not sep:
-        return text, default_port
-    if not host:
-        raise ParameterError(f"--robot {text!r}: expected HOST or HOST:PORT")
-    try:
-        value = int(port)
-    except ValueError:
-        raise ParameterError(f"--robot {text!r}: port {port!r} is not an integer") from None
-    if not 1 <= value <= 65535:
-        raise ParameterError(f"--robot {text!r}: port must be in 1..65535")
-    return host, value
+    host, port = parse_address(text, default_port, "--robot")
+    return host, int(port)  # type: ignore[arg-type]
 
 
 def is_emulator(robot: str | None) -> bool:
@@ -163,32 +154,12 @@ def _open_link(
     """Bind the client (and start the emulator, its arm in ``mode``); the session is open on
     return."""
     guard = link.guard if guard is None else guard
-    if not link.emulated:
-        host, port = parse_robot(link.robot)  # type: ignore[arg-type]
-        cfg = ClientConfig(
+
+    def client_config(host: str, robot_port: int, local_port: int) -> ClientConfig:
+        return ClientConfig(
             robot_host=host,
-            robot_port=port,
-            port=port if link.local_port is None else link.local_port,
-            bind_host=link.bind_host,
-            version=link.fri_version,
-            mode=mode,
-            guard=guard,
-            realtime=link.realtime,
-            gap_timeout_s=link.gap_timeout_s,
-            torque_sign=link.torque_sign,
-        )
-        session = FriSession(cfg, client).open()
-        return _Link(session, None)
-    template = link.emulator or default_emulator()
-    if template.arm.mode != mode:
-        template = replace(template, arm=replace(template.arm, mode=mode))
-    last: Exception | None = None
-    for _ in range(3):  # the robot port is picked free, then bound by the emulator: retry a race
-        robot_port = _free_port()
-        cfg = ClientConfig(
-            robot_host="127.0.0.1",
             robot_port=robot_port,
-            port=0 if link.local_port is None else link.local_port,
+            port=local_port,
             bind_host="127.0.0.1",
             version=link.fri_version,
             mode=mode,
@@ -197,6 +168,19 @@ def _open_link(
             gap_timeout_s=link.gap_timeout_s,
             torque_sign=link.torque_sign,
         )
+
+    if not link.emulated:
+        host, port = parse_robot(link.robot)  # type: ignore[arg-type]
+        cfg = client_config(host, port, port if link.local_port is None else link.local_port)
+        session = FriSession(replace(cfg, bind_host=link.bind_host), client).open()
+        return _Link(session, None)
+    template = link.emulator or default_emulator()
+    if template.arm.mode != mode:
+        template = replace(template, arm=replace(template.arm, mode=mode))
+    last: Exception | None = None
+    for _ in range(3):  # the robot port is picked free, then bound by the emulator: retry a race
+        robot_port = _free_port()
+        cfg = client_config("127.0.0.1", robot_port, link.local_port or 0)
         session = FriSession(cfg, client).open()
         capacity = max(1000, round(trace_seconds / template.period_s) + 1000)
         ecfg = replace(
