@@ -41,6 +41,8 @@ def test_best_controller_meets_the_issue_goals_and_position_mode_does_not(demo):
     assert summary["best"] != "position-mode"
     assert best["max_endpoint_m"] < 0.01 and best["rms_endpoint_m"] < 0.003
     assert runs["position-mode"]["max_endpoint_m"] > 3.0 * best["max_endpoint_m"]
+    # lockstep has no late replies: every run stays commanding for the whole motion
+    assert all(r["dropouts"] == 0 and r["commanding_s"] > 6.0 for r in runs.values())
     # end-to-end latency: the predictor compensates most of the 12 ms tracker latency
     assert abs(best["latency_s"]) < 0.010
     assert runs["position-mode"]["latency_s"] > 0.03

@@ -104,6 +104,8 @@ def write_demo_report(result: DemoResult) -> Path:
                 f["band_torque_Nm"],
                 f["peak_torque_Nm"],
                 1e3 * f["latency_s"],
+                f["commanding_s"],
+                f["dropouts"],
             ]
         )
     lo, hi = result.config.band_hz
@@ -154,9 +156,13 @@ def write_demo_report(result: DemoResult) -> Path:
                         "band tau_d [N m]",
                         "peak tau_d [N m]",
                         "latency [ms]",
+                        "commanding [s]",
+                        "drop-outs",
                     ],
                     run_rows,
-                    f"Best torque-mode controller: {result.best.name}.",
+                    f"Best torque-mode controller: {result.best.name}. A drop-out is the robot"
+                    " leaving COMMANDING_ACTIVE because the connection quality fell (late replies"
+                    " on a loaded machine); figures then cover the commanded part only.",
                 )
             ],
             [

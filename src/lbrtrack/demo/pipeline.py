@@ -42,6 +42,9 @@ from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, band_rms
 from lbrtrack.model.params import PAPER_A1, JointParams
 from lbrtrack.recording import Log, read_log, write_log
 
+#: ``SessionState.COMMANDING_ACTIVE`` as logged in the session's ``state`` column.
+ACTIVE = 4.0
+
 #: Controllers of the demo, in the order of Fig. 8, and the built-in position mode.
 DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", "position-mode")
 
@@ -52,7 +55,7 @@ class DemoConfig:
 
     ``quick``: lockstep emulator and short runs (seconds, for tests); otherwise the emulator runs
     on the 1 kHz wall clock. ``chirp_s``/``hand_s``: chirp log and hand motion lengths (s; None:
-    16/6 quick, 40/20 otherwise). ``tip_radius``: m (A1 to the tip). ``tracker_latency``,
+    16/6 quick, 24/20 otherwise). ``tip_radius``: m (A1 to the tip). ``tracker_latency``,
     ``tracker_processing``, ``tracker_noise``: the emulated optical tracker (s, s, m).
     """
 
@@ -71,7 +74,7 @@ class DemoConfig:
 
     @property
     def chirp_seconds(self) -> float:
-        return self.chirp_s if self.chirp_s is not None else (16.0 if self.quick else 40.0)
+        return self.chirp_s if self.chirp_s is not None else (16.0 if self.quick else 24.0)
 
     @property
     def hand_seconds(self) -> float:
@@ -107,6 +110,7 @@ class HandRun:
     band_torque: float
     peak_torque: float
     latency: float
+    dropouts: int
     session: dict[str, Any]
 
     def endpoint_series(self, tip_radius: float) -> np.ndarray:
@@ -126,6 +130,8 @@ class HandRun:
             "peak_torque_Nm": self.peak_torque,
             "latency_s": self.latency,
             "late_fraction": self.session.get("late_fraction"),
+            "commanding_s": self.session.get("active_s"),
+            "dropouts": self.dropouts,
         }
 
 
@@ -342,6 +348,7 @@ def follow_hand(
     else:  # compare what both CSV files hold (the same writer, the same rounding)
         written = read_log(config.out_dir / f"hand-{name}.csv", sampling_tolerance=math.inf)
         truth = truth_from_trace(trace, written)
+    state = result.column("state")
     active = result.active
     t = result.log.t[active]
     des = result.column("theta_l_des")[active]
@@ -373,6 +380,7 @@ def follow_hand(
         band_torque=band_rms(tau_d, 1.0 / dt, config.band_hz, keep),
         peak_torque=float(np.max(np.abs(tau_d))),
         latency=response_latency(hand[keep], link_true[keep], dt),
+        dropouts=int(np.sum((state[:-1] == ACTIVE) & (state[1:] != ACTIVE))),
         session=result.summary,
     )
 
