@@ -27,13 +27,13 @@ def run(args: argparse.Namespace) -> int:
     identified = ", ".join(f"{k}={v:.4g}" for k, v in summary["identified"].items() if k != "name")
     print(f"identified A1: {identified}")
     print(
-        f"{'controller':<16}{'max tip [mm]':>14}{'RMS tip [mm]':>14}{'band vel':>12}"
+        f"{'controller':<16}{'max tip [mm]':>14}{'RMS tip [mm]':>14}{'band [rad/s]':>14}"
         f"{'peak tau':>10}{'latency [ms]':>14}"
     )
     for name, f in summary["controllers"].items():
         print(
             f"{name:<16}{1e3 * f['max_endpoint_m']:>14.2f}{1e3 * f['rms_endpoint_m']:>14.2f}"
-            f"{f['band_velocity_rad_s']:>12.4f}{f['peak_torque_Nm']:>10.1f}"
+            f"{f['band_velocity_rad_s']:>14.4f}{f['peak_torque_Nm']:>10.1f}"
             f"{1e3 * f['latency_s']:>14.1f}"
         )
     print(f"best: {summary['best']}; report: {summary['report']}")

@@ -20,6 +20,7 @@ from lbrtrack.emulator import (
     FaultSpec,
     default_joint_configs,
 )
+from lbrtrack.errors import ParameterError
 from lbrtrack.fri.address import parse_address
 from lbrtrack.fri.rt import RealtimeOptions
 
@@ -30,6 +31,12 @@ DISTRIBUTION_EDGES_S = (0.0, 50e-6, 100e-6, 200e-6, 500e-6, 1e-3, 2e-3, 5e-3, 10
 def build_config(args: argparse.Namespace) -> EmulatorConfig:
     """The :class:`EmulatorConfig` the command-line arguments describe."""
     host, client_port = parse_address(args.client, None, "--client")
+    loopback = host in ("127.0.0.1", "localhost") and args.bind in ("0.0.0.0", "127.0.0.1", host)
+    if loopback and (client_port is None or client_port == args.port):
+        raise ParameterError(
+            f"--client {args.client}: a client on this machine cannot share the emulator's port"
+            f" {args.port}; give it another one, e.g. --client 127.0.0.1:{args.port + 1}"
+        )
     spec = FaultSpec(
         drop=args.drop,
         delay=args.delay,

@@ -30,14 +30,12 @@ def plot_fig2(result: DemoResult, path: Path) -> Path:
     fig, (ax_path, ax_err) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     best = result.best
     ax_path.plot(best.t, best.theta_hand, "k", lw=1.0, label="hand (A1 angle)")
-    ax_path.plot(best.t, best.theta_link, lw=1.0, label=f"{best.name} link")
     shown = [best]
     if any(run.name == "position-mode" for run in result.runs):
-        pos = result.run("position-mode")
-        ax_path.plot(pos.t, pos.theta_link, lw=1.0, label="position-mode link")
-        shown.insert(0, pos)
-    for run in shown:
-        ax_err.plot(run.t, 1e3 * run.endpoint_series(r), lw=1.0, label=run.name)
+        shown.insert(0, result.run("position-mode"))
+    for run, color in zip(shown, ("tab:orange", "tab:blue")[-len(shown) :], strict=True):
+        ax_path.plot(run.t, run.theta_link, color=color, lw=1.0, label=f"{run.name} link")
+        ax_err.plot(run.t, 1e3 * run.endpoint_series(r), color=color, lw=1.0, label=run.name)
     ax_path.set_ylabel("A1 angle [rad]")
     ax_err.set_ylabel("tip error vs hand [mm]")
     ax_err.set_xlabel("time [s]")
@@ -116,7 +114,7 @@ def write_demo_report(result: DemoResult) -> Path:
             "A periodic exponential chirp (0.5-50 Hz) on A1 through FRI in torque mode; the"
             " parameters are fitted to the H1 responses of tau_d -> theta_m and tau_d -> tau_J"
             " (the emulated joint is the paper's A1 with ripple, stiction, friction, slew limit"
-            " and sensor effects, so the 'truth' column is what the fit should find).",
+            " and sensor effects, so the 'emulated (paper)' column is what the fit should find).",
             [
                 Table(
                     "Identified parameters",
@@ -140,7 +138,9 @@ def write_demo_report(result: DemoResult) -> Path:
             f" then followed by each controller through FRI ({mode}). Tip radius"
             f" {result.config.tip_radius:g} m. Endpoint error is the chord between the hand's"
             f" A1 angle and the true link angle at the tip; latency is the delay of the link"
-            f" behind the hand (least-squares time shift). Band: {lo:g}-{hi:g} Hz RMS of the true"
+            f" behind the hand (least-squares time shift; negative: the link runs slightly ahead,"
+            f" where prediction and feedforward overshoot the tracker latency)."
+            f" Band: {lo:g}-{hi:g} Hz RMS of the true"
             f" motor velocity, beside the same band of the target's own velocity (the floor the"
             f" arm must follow: tracker frame steps and prediction).",
             [

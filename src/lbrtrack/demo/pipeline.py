@@ -403,7 +403,7 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
     t0 = time.monotonic()
     ident = identify_logs(chirp)
     save_identified(ident, config.out_dir / "identified.toml")
-    params = replace(ident.params, name="identified-A1")
+    params = replace(ident.params, name="identified-A1", Jl_fixed=None, Ke=None)  # free only
     timings["identify"] = time.monotonic() - t0
     say(
         f"        Jc={params.Jc:.3g} bc={params.bc:.3g} Jl={params.Jl:.3g} bl={params.bl:.3g}"
@@ -416,7 +416,10 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
     result = DemoResult(config=config, identified=params, identification=ident, fsf=fsf)
     target, true_angle = hand_target(config)
     for k, name in enumerate(config.controllers):
-        say(f"[{4 + k}/{steps}] {name} following the hand ({config.hand_seconds:g} s)")
+        say(
+            f"[{4 + k}/{steps}] {name} following the hand ({config.hand_seconds:g} s of motion,"
+            f" {target.duration + 0.5:.1f} s run)"
+        )
         t0 = time.monotonic()
         run = follow_hand(name, config, params, target, true_angle)
         timings[name] = time.monotonic() - t0

@@ -224,7 +224,8 @@ def estimate_responses(
         if np.any(dropped):
             warnings.warn(
                 f"{where}: tau_d -> {name}: {int(dropped.sum())} of {int(in_band.sum())} bins"
-                f" below coherence {min_coherence} excluded ({_ranges(f[dropped], df)})",
+                f" below coherence {min_coherence} excluded ({_ranges(f[dropped], df)});"
+                " a longer log (more periods) or a larger amplitude raises the coherence",
                 LowCoherenceWarning,
                 stacklevel=2,
             )

@@ -126,7 +126,7 @@ def _check_columns(
             row = int(bad[0])
             raise LogError(
                 f"{where}: line {row + line_of_row}, column '{name}': expected a finite number,"
-                f" got {values[row]!r}"
+                f" got {float(values[row])!r}"
             )
     if n < 2:
         raise LogError(f"{where}: needs at least 2 rows, has {n}")
