@@ -22,6 +22,7 @@ from lbrtrack.experiments import run_tracking
 from lbrtrack.experiments.ripple_paths import (
     MECHANISMS,
     fig9_peak,
+    nulling_ratio,
     ripple_response,
     sweep_band_rms,
 )
@@ -132,3 +133,24 @@ def test_simulated_stiffness_ripple_follows_the_analysis_and_not_the_paper():
     v_fsf, v_pd = (_band(g, "stiffness-sim", "omega_m") for g in (FSF, PAPER_PD))
     v_predicted = v_fsf / v_pd
     assert v_measured == pytest.approx(v_predicted, rel=0.25)
+
+
+def _combined(gains, rho, what="tau_d"):
+    a = ripple_response(PAPER_A1, gains, "encoder", SWEEP)
+    b = ripple_response(PAPER_A1, gains, "sensor-fri", SWEEP)
+    return sweep_band_rms(getattr(a, what) + rho * getattr(b, what), SWEEP, BAND)
+
+
+def test_only_a_reading_ripple_pair_tuned_to_one_gain_set_gives_the_ranking():
+    """Encoder ripple e plus FRI torque-reading ripple rho e, rho tuned to the table1 FSF: FSF
+    smooth, PD and aggressive rough (the paper's ranking), but the published gains then
+    command 4x the PD's ripple: the ranking is a property of the tuning, not of a mechanism."""
+    rho = nulling_ratio(PAPER_A1, FSF, "encoder", "sensor-fri", SWEEP)
+    assert 5.0 * PAPER_A1.K < abs(rho) < 7.0 * PAPER_A1.K
+    pd = _combined(PAPER_PD, rho)
+    assert _combined(FSF, rho) <= pd / 3.0
+    assert _combined(AGGRESSIVE, rho) > pd
+    assert _combined(AGGRESSIVE, rho, "omega_m") > _combined(PAPER_PD, rho, "omega_m")
+    assert _combined(PAPER_FSF_PUBLISHED, rho) > 3.0 * pd
+    with pytest.raises(DesignError, match="does not reach"):
+        nulling_ratio(PAPER_A1, PAPER_PD, "encoder", "sensor-fri", SWEEP)

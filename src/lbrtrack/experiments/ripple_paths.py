@@ -170,3 +170,25 @@ def fig9_peak(params: JointParams, mechanism: str, *, Kp: float = 4.0) -> tuple[
     resp = ripple_response(params, None, mechanism, f, Kp=Kp)
     k = int(np.argmax(np.abs(resp.tau_J)))
     return float(np.abs(resp.tau_J[k])), float(f[k])
+
+
+def nulling_ratio(
+    params: JointParams,
+    gains: PDGains | FSFGains,
+    first: str,
+    second: str,
+    f_hz: np.ndarray,
+    **options: float,
+) -> complex:
+    """Complex ratio ``rho`` for which the source ``first + rho * second`` makes the smallest
+    band command of ``gains`` over ``f_hz`` (least squares; both sources share the ripple's
+    spatial period, so ``rho`` is one constant over the sweep). ``options`` go to
+    :func:`ripple_response`. Answers: how finely must two mechanisms be tuned to each other
+    for this controller to command no ripple?
+    """
+    a = ripple_response(params, gains, first, f_hz, **options).tau_d  # type: ignore[arg-type]
+    b = ripple_response(params, gains, second, f_hz, **options).tau_d  # type: ignore[arg-type]
+    norm = np.vdot(b, b)
+    if abs(norm) == 0.0:
+        raise DesignError(f"mechanism {second!r} does not reach this controller's command")
+    return complex(-np.vdot(b, a) / norm)
