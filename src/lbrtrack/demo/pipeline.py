@@ -39,8 +39,15 @@ from lbrtrack.control.gains import PAPER_FSF_POLES_HZ
 from lbrtrack.demo.metrics import EndpointError, endpoint_error, response_latency
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, band_rms
+from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.model.params import PAPER_A1, JointParams
 from lbrtrack.recording import Log, read_log, write_log
+
+#: SCHED_FIFO priorities of the real-time demo's emulator process and client loop, each pinned
+#: to its own CPU; where the machine refuses them both run as ordinary processes (reported by
+#: :mod:`lbrtrack.fri.rt`, never an error).
+ROBOT_FIFO_PRIORITY = 80
+CLIENT_FIFO_PRIORITY = 70
 
 #: ``SessionState.COMMANDING_ACTIVE`` as logged in the session's ``state`` column.
 ACTIVE = 4.0
@@ -215,6 +222,7 @@ def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple
         "--port", str(robot_port), "--bind", "127.0.0.1",
         "--client", f"127.0.0.1:{client_port}", "--fri-version", config.fri_version,
         "--mode", mode, "--seed", str(config.seed), "--trace", str(trace), "--json",
+        "--fifo", str(ROBOT_FIFO_PRIORITY), "--cpu", "1",
     ]  # fmt: skip
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -224,6 +232,7 @@ def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple
                 local_port=client_port,
                 bind_host="127.0.0.1",
                 fri_version=config.fri_version,
+                realtime=RealtimeOptions(fifo_priority=CLIENT_FIFO_PRIORITY, cpus=(0,)),
             ),
             trace,
         )
