@@ -49,6 +49,10 @@ from lbrtrack.recording import Log, read_log, write_log
 ROBOT_FIFO_PRIORITY = 80
 CLIENT_FIFO_PRIORITY = 70
 
+#: Tries of the chirp: a gap (a stalled machine) restarts it, a safety stop ends the session,
+#: and then the robot program is started anew, as an operator would.
+CHIRP_ATTEMPTS = 3
+
 #: ``SessionState.COMMANDING_ACTIVE`` as logged in the session's ``state`` column.
 ACTIVE = 4.0
 
@@ -203,7 +207,8 @@ def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple
 
     Quick: the in-process lockstep emulator (truth in the session result, path None). Otherwise
     an ``lbrtrack emulate`` process on the wall clock, stopped with SIGINT on exit, when it
-    writes its trace (the returned path, readable after the ``with`` block).
+    writes its trace (the returned path, readable after the ``with`` block) and its statistics
+    (``emulator-NAME.json`` beside it).
     """
     from lbrtrack.live.session import LinkSettings, default_emulator
 
@@ -240,10 +245,11 @@ def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
         try:
-            _, err = proc.communicate(timeout=30.0)
+            out, err = proc.communicate(timeout=30.0)
         except subprocess.TimeoutExpired:
             proc.kill()
-            _, err = proc.communicate()
+            out, err = proc.communicate()
+        (config.out_dir / f"emulator-{name}.json").write_text(out or "{}", encoding="utf-8")
         if proc.returncode not in (0, -signal.SIGINT) or not trace.is_file():
             raise ParameterError(
                 f"demo: the emulator process failed (exit {proc.returncode}): {err.strip()[-500:]}"
@@ -285,18 +291,23 @@ def record_chirp(config: DemoConfig) -> Log:
     from lbrtrack.live.session import run_excitation_session
 
     spec = ChirpSpec(repeats=round(config.chirp_seconds / ChirpSpec().duration))
-    with robot(config, "chirp") as (link, _):
-        log = run_excitation_session(
-            spec.signal(1e-3),
-            link=link,
-            bounds=SafetyBounds(),
-            loop=WeakPositionLoop(),
-            metadata={"source": "lbrtrack demo", "excitation": "periodic exponential chirp"},
-            handle_sigint=False,
-        )
-    if log.metadata.get("completed") != "yes":
-        raise ParameterError(f"demo: the chirp did not complete ({log.metadata.get('completed')})")
-    return write_log(config.out_dir / "chirp.csv", log)
+    reasons = []
+    for attempt in range(1, CHIRP_ATTEMPTS + 1):
+        with robot(config, f"chirp-{attempt}") as (link, _):
+            log = run_excitation_session(
+                spec.signal(1e-3),
+                link=link,
+                bounds=SafetyBounds(),
+                loop=WeakPositionLoop(),
+                metadata={"source": "lbrtrack demo", "excitation": "periodic exponential chirp"},
+                handle_sigint=False,
+            )
+        if log.metadata.get("completed") == "yes":
+            meta = {**log.metadata, "attempt": str(attempt)}
+            return write_log(config.out_dir / "chirp.csv", log.columns, meta)
+        reasons.append(log.metadata.get("completed", "?"))
+        print(f"        chirp {attempt} interrupted ({reasons[-1]})", file=sys.stderr)
+    raise ParameterError(f"demo: the chirp did not complete in {CHIRP_ATTEMPTS} tries: {reasons}")
 
 
 def hand_target(config: DemoConfig) -> tuple[Any, Callable[[np.ndarray], np.ndarray]]:

@@ -229,8 +229,11 @@ def _run_loop(
     silence_timeout: float = 2.0,
     on_cycle: Callable[[], None] | None = None,
     handle_sigint: bool = True,
+    end_on_dropout: bool = False,
 ) -> LoopOutcome:
-    """Step the session until ``done()``, the robot goes IDLE or silent, Ctrl-C or a timeout."""
+    """Step the session until ``done()``, the robot goes IDLE or silent, Ctrl-C or a timeout;
+    with ``end_on_dropout`` also when the robot leaves COMMANDING_* after it was active (a
+    safety stop: the robot program must queue a new motion, which an experiment cannot await)."""
     session = link.session
     stop = threading.Event()
     old = None
@@ -272,6 +275,13 @@ def _run_loop(
                         break
                     if st.session_state == SessionState.IDLE and ever_active:
                         reason = "robot ended the session (IDLE)"
+                        break
+                    if (
+                        end_on_dropout
+                        and ever_active
+                        and st.session_state < SessionState.COMMANDING_WAIT
+                    ):
+                        reason = f"robot left commanding ({SessionState(st.session_state).name})"
                         break
                 else:
                     if emulator is not None and emulator.wait(0):
@@ -711,6 +721,7 @@ def run_excitation_session(
             wall_limit=link.connect_timeout + seconds * 20.0 + 10.0,
             pace=False,
             handle_sigint=handle_sigint,
+            end_on_dropout=True,
         )
     finally:
         opened.close()
