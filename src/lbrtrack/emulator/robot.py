@@ -23,8 +23,9 @@ give A1 the paper's PD gains (eq. 11: about 2000 N m/rad and 140 N m s/rad).
 has already guaranteed seven finite values per joint field. Torque mode needs ``jointPosition``
 and ``jointTorque`` in every command, the joint position within ``max_position_offset`` of the
 measured one and each torque within the joint's limit; position mode needs ``jointPosition``
-within the joint limits and within ``max_position_offset`` of the measured position (a larger
-jump in one cycle is not a trajectory). Limits default to the LBR iiwa 7 R800 data sheet.
+within the joint limits and within ``max_position_offset`` of the last accepted command (of the
+measured position when holding): a larger jump in one cycle is not a trajectory, while a command
+the interpolator has not caught up with yet is. Limits default to the LBR iiwa 7 R800 data sheet.
 
 Real-time path: :meth:`EmulatedArm.check`, :meth:`command`, :meth:`advance` work on floats and
 preallocated seven-lists only.
@@ -211,13 +212,17 @@ class EmulatedArm:
                     return "torque_limit"
             return None
         lim = self._limits_q
+        # position mode: the command feeds the interpolator, which may run behind it; what is
+        # checked is the step from the last accepted command (from the measured position when
+        # holding), not the distance to where the arm is
+        ref = mp if self.holding else self.commanded_position
         for i in range(N_JOINTS):
             q = joint_position[i]
             if not isfinite(q):
                 return "non_finite"
             if abs(q) > lim[i]:
                 return "position_limit"
-            if abs(q - mp[i]) > off:
+            if abs(q - ref[i]) > off:
                 return "position_offset"
         return None
 
