@@ -166,13 +166,14 @@ class DemoResult:
 
     @property
     def best(self) -> HandRun:
-        """The torque-mode controller with the smallest maximum endpoint error, among the runs
-        that stayed commanding for the whole motion (all of them if none did)."""
+        """The torque-mode controller with the smallest RMS endpoint error (the accuracy over the
+        whole motion; maxima of the FSF variants are set by the same few reaches and tie), among
+        the runs that stayed commanding for the whole motion (all of them if none did)."""
         torque = [r for r in self.runs if r.name != "position-mode"]
         if not torque:
             raise ParameterError("demo: no torque-mode controller was run")
         complete = [r for r in torque if r.dropouts == 0] or torque
-        return min(complete, key=lambda r: r.endpoint.max)
+        return min(complete, key=lambda r: r.endpoint.rms)
 
     def summary(self) -> dict[str, Any]:
         truth = PAPER_A1.to_dict()
