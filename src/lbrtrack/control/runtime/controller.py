@@ -164,9 +164,14 @@ class TrackingController:
         object.__setattr__(self, "_inv_K", 1.0 / self.params.K)
         object.__setattr__(self, "_slew", self.limits.torque_rate * self.dt)
 
-    def _set_gains(self, Cp: float, Cd: float, Ct: float = 0.0, Cu: float = 0.0) -> None:
-        for key, value in (("Cp", Cp), ("Cd", Cd), ("Ct", Ct), ("Cu", Cu)):
-            object.__setattr__(self, key, float(value))
+    def _take_gains(self, kind: type) -> None:
+        """Check that ``self.gains`` is a ``kind`` (PDGains / FSFGains) and copy its gains into
+        the flat float fields the step reads (``Ct``, ``Cu`` are 0 for PD)."""
+        g = self.gains  # type: ignore[attr-defined]
+        if not isinstance(g, kind):
+            raise ParameterError(f"{self.name}: 'gains' must be {kind.__name__}, got {g!r}")
+        for key in ("Cp", "Cd", "Ct", "Cu"):
+            object.__setattr__(self, key, float(getattr(g, key, 0.0)))
 
     def new_state(self) -> ControllerState:
         """A fresh run state (filters prime on the first step, command starts at 0)."""

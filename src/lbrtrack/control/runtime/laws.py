@@ -56,9 +56,7 @@ class PDInertial(TrackingController):
 
     def __post_init__(self) -> None:
         TrackingController.__post_init__(self)
-        if not isinstance(self.gains, PDGains):
-            raise ParameterError(f"pd: 'gains' must be PDGains, got {self.gains!r}")
-        self._set_gains(self.gains.Cp, self.gains.Cd)
+        self._take_gains(PDGains)
 
     def _desired(self, state: ControllerState, ref: Reference) -> None:
         state.theta_m_des = ref.pos
@@ -77,9 +75,7 @@ class PDStiffness(TrackingController):
 
     def __post_init__(self) -> None:
         TrackingController.__post_init__(self)
-        if not isinstance(self.gains, PDGains):
-            raise ParameterError(f"pd-stiffness: 'gains' must be PDGains, got {self.gains!r}")
-        self._set_gains(self.gains.Cp, self.gains.Cd)
+        self._take_gains(PDGains)
 
     def _desired(self, state: ControllerState, ref: Reference) -> None:
         p = self.params
@@ -111,15 +107,12 @@ class FullStateFeedback(TrackingController):
 
     def __post_init__(self) -> None:
         TrackingController.__post_init__(self)
-        if not isinstance(self.gains, FSFGains):
-            raise ParameterError(f"{self.label}: 'gains' must be FSFGains, got {self.gains!r}")
+        self._take_gains(FSFGains)
         if self.feedforward not in ("inertial", "none"):
             raise ParameterError(
                 f"{self.label}: 'feedforward' must be 'inertial' or 'none', "
                 f"got {self.feedforward!r}"
             )
-        g = self.gains
-        self._set_gains(g.Cp, g.Cd, g.Ct, g.Cu)
         object.__setattr__(
             self, "_ff_gain", self.params.Jl if self.feedforward == "inertial" else 0.0
         )
@@ -171,16 +164,13 @@ class ModelBased(TrackingController):
 
     def __post_init__(self) -> None:
         TrackingController.__post_init__(self)
-        if not isinstance(self.gains, FSFGains):
-            raise ParameterError(f"model-based: 'gains' must be FSFGains, got {self.gains!r}")
+        self._take_gains(FSFGains)
         fr = self.friction
         if fr is None:
             fr = LinkFriction.viscous_only(self.params.bl)
             object.__setattr__(self, "friction", fr)
         if not isinstance(fr, LinkFriction):
             raise ParameterError(f"model-based: 'friction' must be LinkFriction, got {fr!r}")
-        g = self.gains
-        self._set_gains(g.Cp, g.Cd, g.Ct, g.Cu)
         object.__setattr__(self, "_fc", fr.coulomb)
         object.__setattr__(self, "_fd", fr.static - fr.coulomb)
         object.__setattr__(self, "_inv_vs2", 1.0 / fr.stribeck_velocity**2)
