@@ -1,0 +1,40 @@
+# The native 1 kHz core (lbrtrack._core): built by `pip install` through scikit-build-core.
+# Without a C++ compiler (or with LBRTRACK_NATIVE=OFF) the package installs pure Python and
+# runs on the Python path.
+cmake_minimum_required(VERSION 3.26)
+project(lbrtrack_core LANGUAGES NONE)
+
+option(LBRTRACK_NATIVE "Build the native core" ON)
+include(CheckLanguage)
+check_language(CXX)
+if(NOT LBRTRACK_NATIVE)
+  message(WARNING "lbrtrack: native core disabled (LBRTRACK_NATIVE=OFF); Python path only")
+  return()
+endif()
+if(NOT CMAKE_CXX_COMPILER)
+  message(WARNING "lbrtrack: no C++ compiler found; the native core is not built (Python path only)")
+  return()
+endif()
+enable_language(CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Python 3.11 COMPONENTS Interpreter Development.Module REQUIRED)
+find_package(Threads REQUIRED)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+find_package(nanobind CONFIG REQUIRED)
+
+nanobind_add_module(_core NB_STATIC
+  native/src/module.cpp
+  native/src/codec.cpp
+  native/src/session.cpp)
+target_include_directories(_core PRIVATE native/include)
+# the Python reference and the core must round alike: no fused multiply-add, no fast-math
+target_compile_options(_core PRIVATE -ffp-contract=off -fno-fast-math -Wall -Wextra)
+target_link_libraries(_core PRIVATE Threads::Threads)
+install(TARGETS _core LIBRARY DESTINATION lbrtrack)

@@ -1,0 +1,442 @@
+// What joint A1 is asked to do, and the per-cycle tracking client (lbrtrack.live.desired and
+// lbrtrack.live.client, the Python reference): a trajectory table played relative to the arm
+// or a live target read from a lock-free slot, the bumpless re-anchoring blend, seven
+// controllers (A1 follows, A2-A7 hold), and the session log written into a preallocated ring.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "lbrtrack/codec.hpp"
+#include "lbrtrack/controller.hpp"
+
+namespace lbrtrack {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Target status codes of the log's `target` column (lbrtrack.live.client.TARGET_CODES).
+constexpr int kTargetOk = 0, kTargetNotStarted = 1, kTargetPublisher = 6;
+constexpr double kMaxBridge = 0.25;
+
+// The latest conditioned target segment (t0, theta, omega, alpha, jerk, status): written by
+// the Python target pump, read by the loop without waiting (a seqlock; a torn read is retried
+// a few times, then the last consistent copy is used).
+class TargetSlot {
+ public:
+  void publish(double t0, double th, double om, double al, double je, int status) {
+    uint32_t s = seq_.load(std::memory_order_relaxed);
+    seq_.store(s + 1, std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_release);
+    t0_.store(t0, std::memory_order_relaxed);
+    th_.store(th, std::memory_order_relaxed);
+    om_.store(om, std::memory_order_relaxed);
+    al_.store(al, std::memory_order_relaxed);
+    je_.store(je, std::memory_order_relaxed);
+    st_.store(status, std::memory_order_relaxed);
+    seq_.store(s + 2, std::memory_order_release);
+  }
+  // Copy the segment; false if no consistent copy was seen in a few tries.
+  bool read(double* seg, int& status) const {
+    for (int tries = 0; tries < 4; ++tries) {
+      uint32_t a = seq_.load(std::memory_order_acquire);
+      if (a & 1u) continue;
+      seg[0] = t0_.load(std::memory_order_relaxed);
+      seg[1] = th_.load(std::memory_order_relaxed);
+      seg[2] = om_.load(std::memory_order_relaxed);
+      seg[3] = al_.load(std::memory_order_relaxed);
+      seg[4] = je_.load(std::memory_order_relaxed);
+      status = st_.load(std::memory_order_relaxed);
+      std::atomic_thread_fence(std::memory_order_acquire);
+      if (seq_.load(std::memory_order_relaxed) == a) return true;
+    }
+    return false;
+  }
+  uint32_t version() const { return seq_.load(std::memory_order_acquire); }
+
+ private:
+  std::atomic<uint32_t> seq_{0};
+  std::atomic<double> t0_{-kInf}, th_{kNaN}, om_{0.0}, al_{0.0}, je_{0.0};
+  std::atomic<int> st_{kTargetNotStarted};
+};
+
+// Rows of the session log (lbrtrack.live.client.LOG_EXTRA after t, tau_d, theta_m, tau_J).
+constexpr int kLogColumns = 15;
+
+// Single-producer (the loop) single-consumer (Python) ring of log rows, preallocated.
+class LogRing {
+ public:
+  explicit LogRing(std::size_t capacity_pow2)
+      : mask_(capacity_pow2 - 1), rows_(capacity_pow2 * kLogColumns) {}
+  void push(const double* row) {
+    uint64_t h = head_.load(std::memory_order_relaxed);
+    uint64_t t = tail_.load(std::memory_order_acquire);
+    if (h - t > mask_) {
+      dropped_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    std::copy(row, row + kLogColumns, &rows_[(h & mask_) * kLogColumns]);
+    head_.store(h + 1, std::memory_order_release);
+  }
+  // Copy up to `max_rows` rows into `out` (row-major); returns the number copied.
+  std::size_t pop(double* out, std::size_t max_rows) {
+    uint64_t t = tail_.load(std::memory_order_relaxed);
+    uint64_t h = head_.load(std::memory_order_acquire);
+    std::size_t n = std::size_t(std::min<uint64_t>(h - t, max_rows));
+    for (std::size_t k = 0; k < n; ++k)
+      std::copy(&rows_[((t + k) & mask_) * kLogColumns],
+                &rows_[((t + k) & mask_) * kLogColumns] + kLogColumns, out + k * kLogColumns);
+    tail_.store(t + n, std::memory_order_release);
+    return n;
+  }
+  std::size_t pending() const {
+    return std::size_t(head_.load(std::memory_order_acquire) -
+                       tail_.load(std::memory_order_acquire));
+  }
+  uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
+
+ private:
+  uint64_t mask_;
+  std::vector<double> rows_;
+  std::atomic<uint64_t> head_{0}, tail_{0}, dropped_{0};
+};
+
+// ReanchorBlend (lbrtrack.live.desired): a quintic offset decaying to zero after a resync.
+struct Blend {
+  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0;
+  bool active = false;
+  double p0 = 0.0, t0 = 0.0, duration = 0.3;
+
+  void start(double t, double offset) {
+    double a = std::fabs(offset);
+    p0 = offset;
+    t0 = t;
+    duration = std::max({min_time, 1.875 * a / max_velocity,
+                         std::sqrt(10.0 / std::sqrt(3.0) * a / max_acceleration)});
+    active = offset != 0.0;
+  }
+  void apply(double t, Reference& ref) {
+    if (!active) return;
+    double T = duration;
+    double s = (t - t0) / T;
+    if (s >= 1.0) {
+      active = false;
+      return;
+    }
+    if (s < 0.0) s = 0.0;
+    double s2 = s * s;
+    ref.pos += p0 * (1.0 - s2 * s * (10.0 - 15.0 * s + 6.0 * s2));
+    ref.vel -= p0 / T * s2 * (30.0 - 60.0 * s + 30.0 * s2);
+    ref.acc -= p0 / (T * T) * s * (60.0 - 180.0 * s + 120.0 * s2);
+    ref.jerk -= p0 / (T * T * T) * (60.0 - 360.0 * s + 360.0 * s2);
+    ref.snap -= p0 / (T * T * T * T) * (-360.0 + 720.0 * s);
+  }
+};
+
+// The desired link motion of A1: a table played relative to the anchor (AnchoredTrajectory
+// of lbrtrack.trajectories.TabulatedTrajectory) or the live target (LiveTarget).
+struct Desired {
+  bool live = false;
+  // table (rows of pos, vel, acc, jerk, snap at spacing dt)
+  std::vector<double> table;
+  std::size_t rows = 0;
+  double table_dt = 1e-3, inv_table_dt = 1e3, duration = 0.0, q0 = 0.0;
+  // live target
+  const TargetSlot* slot = nullptr;
+  double max_age = 0.05;
+  double seg[5] = {-kInf, kNaN, 0.0, 0.0, 0.0};
+  int seg_status = kTargetNotStarted;
+  // run state
+  bool started = false;
+  double t_start = 0.0, offset = 0.0, theta_anchor = 0.0;
+  int status = kTargetNotStarted;
+
+  void reset_run() {
+    started = false;
+    t_start = offset = theta_anchor = 0.0;
+    status = kTargetNotStarted;
+    seg[0] = -kInf;
+    seg[1] = kNaN;
+    seg[2] = seg[3] = seg[4] = 0.0;
+    seg_status = kTargetNotStarted;
+  }
+
+  void table_sample(double u, Reference& ref) const {
+    double k = std::floor(u * inv_table_dt + 0.5);
+    std::size_t i = k <= 0.0 ? 0 : (k >= double(rows - 1) ? rows - 1 : std::size_t(k));
+    const double* r = &table[i * 5];
+    ref.pos = r[0];
+    ref.vel = r[1];
+    ref.acc = r[2];
+    ref.jerk = r[3];
+    ref.snap = r[4];
+  }
+
+  void anchor(double t, double theta_l) {
+    started = true;
+    t_start = t;
+    if (live) {
+      theta_anchor = theta_l;
+    } else {
+      offset = theta_l - q0;
+      status = kTargetOk;
+    }
+  }
+
+  // `local` is the local clock (s) for a live target; `t` robot time.
+  void sample(double t, double local, Reference& ref) {
+    if (!live) {
+      double t0 = started ? t_start : t;
+      double u = t - t0;
+      table_sample(u, ref);
+      ref.pos += offset;
+      status = kTargetOk;  // "done" and "ok" share code 0
+      return;
+    }
+    int st;
+    double s[5];
+    if (slot && slot->read(s, st)) {
+      std::copy(s, s + 5, seg);
+      seg_status = st;
+    }
+    double t0 = seg[0], th = seg[1], om = seg[2], al = seg[3], je = seg[4];
+    int code = seg_status;
+    double tau = local - t0;
+    if (tau <= 0.0) {
+      ref.pos = th;
+      ref.vel = om;
+      ref.acc = al;
+      ref.jerk = je;
+    } else if (tau > max_age) {
+      double m = t0 == -kInf ? 0.0 : max_age;
+      ref.pos = th + m * (om + m * (0.5 * al + m * je / 6.0));
+      ref.vel = ref.acc = ref.jerk = 0.0;
+      if (t0 != -kInf) code = kTargetPublisher;
+    } else {
+      ref.pos = th + tau * (om + tau * (0.5 * al + tau * je / 6.0));
+      ref.vel = om + tau * (al + 0.5 * tau * je);
+      ref.acc = al + tau * je;
+      ref.jerk = je;
+    }
+    ref.snap = 0.0;
+    status = code;
+    if (ref.pos != ref.pos && t0 == -kInf) ref.set(theta_anchor);
+  }
+};
+
+// What the tracking client reads of one accepted monitoring message.
+struct CycleInput {
+  double t = 0.0;
+  double send_period_s = 1e-3;
+  int session_state = 0, quality = 0;
+  const double* theta_m = nullptr;      // 7
+  const double* tau_J = nullptr;        // 7, torque sign applied
+  const double* commanded = nullptr;    // 7 or nullptr
+  const double* ipo = nullptr;          // 7 or nullptr
+};
+
+// TrackingClient / PositionClient of lbrtrack.live.client: A1 follows `desired`, A2-A7 hold.
+struct TrackingCycle {
+  bool position_mode = false;
+  ControllerConfig ctrl[kJoints];
+  ControllerState st[kJoints];
+  double inv_K[kJoints] = {};
+  Desired desired;
+  Blend blend;
+  Reference ref, holds[kJoints];
+  bool need_anchor = true;
+  double last_t = -1.0, last_q[kJoints] = {}, last_tau_J[kJoints] = {};
+  double last_error = 0.0, q_last = 0.0;
+  long anchors = 0, active_cycles = 0;
+  double t_active = kNaN;  // NaN until the first COMMANDING_ACTIVE cycle
+  // live snapshot
+  double snap_t = 0.0, snap_tau = 0.0, snap_est = 0.0, snap_des = 0.0;
+  int snap_state = 0, snap_quality = 0, snap_fault = 0;
+  LogRing* log = nullptr;
+
+  void reset_run() {
+    for (auto& s : st) s.reset();
+    for (auto& h : holds) h.set(0.0);
+    desired.reset_run();
+    blend.active = false;
+    need_anchor = true;
+    last_t = -1.0;
+    std::fill(last_q, last_q + kJoints, 0.0);
+    std::fill(last_tau_J, last_tau_J + kJoints, 0.0);
+    last_error = q_last = 0.0;
+    anchors = active_cycles = 0;
+    t_active = kNaN;
+  }
+
+  double elapsed() const { return std::isnan(t_active) ? 0.0 : snap_t - t_active; }
+
+  void remember(const CycleInput& in) {
+    last_t = in.t;
+    std::copy(in.theta_m, in.theta_m + kJoints, last_q);
+    std::copy(in.tau_J, in.tau_J + kJoints, last_tau_J);
+  }
+
+  void snapshot(const CycleInput& in, double tau, double est, double des, int fault) {
+    snap_t = in.t;
+    snap_tau = tau;
+    snap_est = est;
+    snap_des = des;
+    snap_state = in.session_state;
+    snap_quality = in.quality;
+    snap_fault = fault;
+  }
+
+  void record(const double* row) {
+    if (log) log->push(row);
+  }
+
+  void on_active() { need_anchor = true; }
+  void resync() { need_anchor = true; }
+
+  void record_idle(const CycleInput& in, double local) {
+    remember(in);
+    last_error = 0.0;
+    double q0 = in.theta_m[0], tj0 = in.tau_J[0];
+    double est = q0 - tj0 * inv_K[0];
+    snapshot(in, 0.0, est, est, st[0].fault);
+    double row[kLogColumns] = {in.t,  0.0,  q0,   tj0, est, est, 0.0, double(st[0].fault), 0.0,
+                               double(in.session_state), double(in.quality), 0.0,
+                               double(desired.status), 0.0, local};
+    record(row);
+  }
+
+  void anchor_torque_mode(const CycleInput& in, double local) {
+    double t = in.t;
+    const double* q = in.theta_m;
+    const double* tj = in.tau_J;
+    double span = t - last_t;
+    double dt = in.send_period_s;
+    bool bridge = last_t >= 0.0 && 0.0 < span && span <= kMaxBridge;
+    for (int i = 0; i < kJoints; ++i) {
+      ControllerState& s = st[i];
+      s.reset();
+      double applied = in.commanded ? in.commanded[i] : 0.0;
+      double m = ctrl[i].lim_torque;
+      s.tau_d = applied > m ? m : (applied < -m ? -m : applied);
+      if (bridge) {
+        double omega = (q[i] - last_q[i]) / span;
+        double rate = (tj[i] - last_tau_J[i]) / span;
+        s.primed = true;
+        s.omega_m = omega;
+        s.tau_J_dot = rate;
+        s.theta_m_prev = q[i] - omega * dt;
+        s.tau_J_prev = tj[i] - rate * dt;
+      }
+      holds[i].set(q[i] - tj[i] * inv_K[i]);
+    }
+    double theta_l = q[0] - tj[0] * inv_K[0];
+    double carried = bridge ? last_error : 0.0;
+    start_desired(t, theta_l, carried, local);
+  }
+
+  void start_desired(double t, double anchor_pos, double carried, double local) {
+    if (!desired.live && !desired.started) {
+      desired.anchor(t, anchor_pos);
+      blend.active = false;
+    } else {
+      if (!desired.started) desired.anchor(t, anchor_pos);
+      desired.sample(t, local, ref);
+      blend.start(t, anchor_pos + carried - ref.pos);
+    }
+    if (std::isnan(t_active)) t_active = t;
+    anchors += 1;
+    need_anchor = false;
+  }
+
+  // COMMANDING_ACTIVE in torque mode: seven torques into `tau`.
+  void command_torque(const CycleInput& in, double local, double* tau) {
+    if (need_anchor) anchor_torque_mode(in, local);
+    remember(in);
+    double t = in.t;
+    desired.sample(t, local, ref);
+    double base = ref.pos;
+    blend.apply(t, ref);
+    double u = t - t_active;
+    ControllerState& s0 = st[0];
+    tau[0] = step(ctrl[0], s0, u, in.theta_m[0], in.tau_J[0], ref);
+    int other = 0;
+    for (int i = 1; i < kJoints; ++i) {
+      tau[i] = step(ctrl[i], st[i], u, in.theta_m[i], in.tau_J[i], holds[i]);
+      other |= st[i].fault;
+    }
+    active_cycles += 1;
+    double offset = ref.pos - base;
+    double des = s0.fault ? s0.hold.pos : ref.pos;
+    last_error = des - s0.theta_l_est;
+    snapshot(in, tau[0], s0.theta_l_est, des, s0.fault);
+    double row[kLogColumns] = {t,
+                               tau[0],
+                               in.theta_m[0],
+                               in.tau_J[0],
+                               s0.theta_l_est,
+                               des,
+                               s0.fault ? 0.0 : ref.vel,
+                               double(s0.fault),
+                               double(other),
+                               double(in.session_state),
+                               double(in.quality),
+                               1.0,
+                               double(desired.status),
+                               offset == offset ? offset : 0.0,
+                               local};
+    record(row);
+  }
+
+  // COMMANDING_ACTIVE in position mode: A1's joint position into `q_cmd` (A2-A7 keep the
+  // pre-filled interpolated position).
+  void command_position(const CycleInput& in, double local, double* q_cmd) {
+    double t = in.t;
+    if (need_anchor) {
+      double anchor_pos = in.ipo ? in.ipo[0] : in.theta_m[0];
+      start_desired(t, anchor_pos, 0.0, local);
+      q_last = anchor_pos;
+    }
+    remember(in);
+    desired.sample(t, local, ref);
+    double base = ref.pos;
+    blend.apply(t, ref);
+    ControllerState& s0 = st[0];
+    double pos = ref.pos;
+    if (!(std::isfinite(pos) && std::isfinite(ref.vel))) s0.fault |= kFaultRefNonFinite;
+    double vel;
+    if (s0.fault) {
+      pos = q_last;
+      vel = 0.0;
+    } else {
+      vel = ref.vel;
+    }
+    q_cmd[0] = pos;
+    q_last = pos;
+    active_cycles += 1;
+    double est = in.theta_m[0] - in.tau_J[0] * inv_K[0];
+    last_error = pos - est;
+    double offset = pos - base;
+    snapshot(in, 0.0, est, pos, s0.fault);
+    double row[kLogColumns] = {t,
+                               0.0,
+                               in.theta_m[0],
+                               in.tau_J[0],
+                               est,
+                               pos,
+                               vel,
+                               double(s0.fault),
+                               0.0,
+                               double(in.session_state),
+                               double(in.quality),
+                               1.0,
+                               double(desired.status),
+                               std::isfinite(offset) ? offset : 0.0,
+                               local};
+    record(row);
+  }
+};
+
+}  // namespace lbrtrack

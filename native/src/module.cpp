@@ -1,0 +1,383 @@
+// Python bindings of the native core (lbrtrack._core), nanobind.
+//
+// Configuration crosses once, before the loop starts (SessionConfig, ControllerConfig, the
+// trajectory table); during the run Python only publishes live targets into the lock-free
+// slot, reads the snapshot atomics and drains the log ring. The loop thread never takes the GIL.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <cstring>
+#include <stdexcept>
+
+#include "lbrtrack/codec.hpp"
+#include "lbrtrack/controller.hpp"
+#include "lbrtrack/session.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+using namespace lbrtrack;
+
+namespace {
+
+Version version_of(int v) {
+  if (v < 0 || v > 3) throw std::invalid_argument("version index must be 0..3");
+  return Version(v);
+}
+
+nb::list list7(const double* x, int n = kJoints) {
+  nb::list out;
+  for (int i = 0; i < n; ++i) out.append(x[i]);
+  return out;
+}
+
+nb::object opt(const Opt32& o) { return o.has ? nb::object(nb::int_(o.v)) : nb::none(); }
+
+nb::dict monitoring_dict(const Monitoring& m, Version v) {
+  nb::dict d;
+  d["sequence_counter"] = m.sequence_counter;
+  d["reflected_sequence_counter"] = m.reflected_sequence_counter;
+  d["session_state"] = m.session_state;
+  d["quality"] = m.quality;
+  d["send_period_ms"] = opt(m.send_period_ms);
+  d["receive_multiplier"] = opt(m.receive_multiplier);
+  d["number_of_joints"] = opt(m.number_of_joints);
+  d["safety_state"] = opt(m.safety_state);
+  d["operation_mode"] = opt(m.operation_mode);
+  d["control_mode"] = opt(m.control_mode);
+  d["drive_state"] = m.drive_count ? nb::object(nb::list()) : nb::none();
+  if (m.drive_count) {
+    nb::list l;
+    for (int i = 0; i < kJoints; ++i) l.append(m.drive_state[i]);
+    d["drive_state"] = l;
+  }
+  d["measured_joint_position"] = list7(m.mjp.v);
+  d["measured_torque"] = list7(m.mt.v);
+  d["commanded_joint_position"] =
+      (is_1x(v) && m.has_cjp) ? nb::object(list7(m.cjp.v)) : nb::none();
+  d["commanded_torque"] = m.has_ct ? nb::object(list7(m.ct.v)) : nb::none();
+  d["external_torque"] = m.has_et ? nb::object(list7(m.et.v)) : nb::none();
+  d["external_force"] = (v == V2_7 && m.has_ef) ? nb::object(list7(m.ef.v, 6)) : nb::none();
+  bool ts = v != V2_7 && m.has_ts;
+  d["timestamp_sec"] = ts ? nb::object(nb::int_(m.timestamp_sec)) : nb::none();
+  d["timestamp_nanosec"] = ts ? nb::object(nb::int_(m.timestamp_nanosec)) : nb::none();
+  d["ipo_joint_position"] = m.has_ipo ? nb::object(list7(m.ipo.v)) : nb::none();
+  d["client_command_mode"] = opt(m.client_command_mode);
+  d["overlay_type"] = opt(m.overlay_type);
+  d["tracking_performance"] =
+      m.has_tp ? nb::object(nb::float_(m.tracking_performance)) : nb::none();
+  d["n_requested_transformations"] = m.n_requested;
+  d["n_read_io"] = v == V1_11 ? 0 : m.n_read_io;
+  return d;
+}
+
+nb::dict histogram_dict(const Histogram& h) {
+  nb::dict d;
+  d["bin_ns"] = h.bin_ns;
+  nb::list counts;
+  for (auto c : h.counts) counts.append(c);
+  d["counts"] = counts;
+  d["count"] = h.count;
+  d["total_ns"] = h.total_ns;
+  d["max_ns"] = h.max_ns;
+  d["min_ns"] = h.min_ns;
+  return d;
+}
+
+void set_table(Session& s, nb::ndarray<const double, nb::shape<-1, 5>, nb::c_contig> table,
+               double dt, double duration) {
+  if (table.shape(0) < 1) throw std::invalid_argument("trajectory table needs at least one row");
+  if (!(dt > 0.0)) throw std::invalid_argument("trajectory table spacing must be > 0 s");
+  Desired& d = s.cyc.desired;
+  d.live = false;
+  d.rows = table.shape(0);
+  d.table.assign(table.data(), table.data() + d.rows * 5);
+  d.table_dt = dt;
+  d.inv_table_dt = 1.0 / dt;
+  d.duration = duration;
+  d.q0 = d.table[0];
+}
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+  m.doc() = "lbrtrack native 1 kHz core: FRI codec, session loop, guard, controllers, log ring.";
+
+  m.attr("REJECT_REASONS") = nb::make_tuple("size", "frame", "crc", "parse", "required",
+                                            "identifier", "joint_count", "non_finite",
+                                            "structure", "missing");
+  m.attr("LOG_COLUMNS") = kLogColumns;
+
+  m.def(
+      "decode_monitoring",
+      [](nb::bytes data, int version) -> nb::tuple {
+        Version v = version_of(version);
+        Monitoring mon;
+        int r = decode_monitoring(reinterpret_cast<const uint8_t*>(data.c_str()), data.size(), v,
+                                  mon);
+        if (r != kOk) return nb::make_tuple(reject_name(r), nb::none());
+        return nb::make_tuple("ok", monitoring_dict(mon, v));
+      },
+      "datagram"_a, "version"_a,
+      "Validate and decode a monitoring datagram: (reason, fields) with reason 'ok' or the "
+      "rejection reason of lbrtrack.fri.protocol.");
+
+  m.def(
+      "encode_command",
+      [](uint32_t seq, uint32_t refl, nb::object jp, nb::object jt, nb::object wrench,
+         int version) -> nb::object {
+        double q[kJoints], tau[kJoints], w[6];
+        CommandOut c;
+        c.sequence_counter = seq;
+        c.reflected_sequence_counter = refl;
+        auto fill = [](nb::object o, double* dst, std::size_t n) -> bool {
+          if (o.is_none()) return false;
+          nb::sequence s = nb::cast<nb::sequence>(o);
+          if (nb::len(s) != n) throw std::invalid_argument("wrong number of values");
+          for (std::size_t i = 0; i < n; ++i) dst[i] = nb::cast<double>(s[i]);
+          return true;
+        };
+        if (fill(jp, q, kJoints)) c.joint_position = q;
+        if (fill(jt, tau, kJoints)) c.joint_torque = tau;
+        if (fill(wrench, w, 6)) c.wrench = w;
+        uint8_t buf[kMaxDatagram + 64];
+        std::size_t n = encode_command(c, version_of(version), buf);
+        if (n == 0) return nb::none();
+        return nb::bytes(reinterpret_cast<const char*>(buf), n);
+      },
+      "sequence_counter"_a, "reflected_sequence_counter"_a, "joint_position"_a.none(),
+      "joint_torque"_a.none(), "wrench"_a.none(), "version"_a,
+      "Encode a command datagram; None for content that cannot go on the wire.");
+
+  m.def("crc32", [](nb::bytes data) {
+    return crc32(reinterpret_cast<const uint8_t*>(data.c_str()), data.size());
+  });
+
+  nb::class_<ControllerConfig>(m, "ControllerConfig")
+      .def(nb::init<>())
+      .def_rw("law", &ControllerConfig::law)
+      .def_rw("Jc", &ControllerConfig::Jc)
+      .def_rw("bc", &ControllerConfig::bc)
+      .def_rw("Jl", &ControllerConfig::Jl)
+      .def_rw("bl", &ControllerConfig::bl)
+      .def_rw("K", &ControllerConfig::K)
+      .def_rw("Cp", &ControllerConfig::Cp)
+      .def_rw("Cd", &ControllerConfig::Cd)
+      .def_rw("Ct", &ControllerConfig::Ct)
+      .def_rw("Cu", &ControllerConfig::Cu)
+      .def_rw("alpha_v", &ControllerConfig::alpha_v)
+      .def_rw("alpha_t", &ControllerConfig::alpha_t)
+      .def_rw("inv_dt", &ControllerConfig::inv_dt)
+      .def_rw("inv_K", &ControllerConfig::inv_K)
+      .def_rw("slew", &ControllerConfig::slew)
+      .def_rw("lim_position", &ControllerConfig::lim_position)
+      .def_rw("lim_velocity", &ControllerConfig::lim_velocity)
+      .def_rw("lim_acceleration", &ControllerConfig::lim_acceleration)
+      .def_rw("lim_jerk", &ControllerConfig::lim_jerk)
+      .def_rw("lim_snap", &ControllerConfig::lim_snap)
+      .def_rw("lim_torque", &ControllerConfig::lim_torque)
+      .def_rw("ff_gain", &ControllerConfig::ff_gain)
+      .def_rw("fc", &ControllerConfig::fc)
+      .def_rw("fd", &ControllerConfig::fd)
+      .def_rw("inv_vs2", &ControllerConfig::inv_vs2)
+      .def_rw("inv_eps", &ControllerConfig::inv_eps)
+      .def_rw("bv", &ControllerConfig::bv)
+      .def_rw("beta", &ControllerConfig::beta)
+      .def_rw("lead", &ControllerConfig::lead)
+      .def_rw("k_bc", &ControllerConfig::k_bc)
+      .def_rw("delay", &ControllerConfig::delay);
+
+  struct Controller {
+    ControllerConfig c;
+    ControllerState s;
+  };
+  nb::class_<Controller>(m, "Controller")
+      .def("__init__",
+           [](Controller* self, const ControllerConfig& c) {
+             if (c.delay < 0 || c.delay > kMaxDelay)
+               throw std::invalid_argument("measurement delay must be 0..100 samples");
+             new (self) Controller{c, ControllerState()};
+             self->s.reset();
+           })
+      .def("step",
+           [](Controller& k, double t, double theta_m, double tau_J, double pos, double vel,
+              double acc, double jerk, double snap) {
+             Reference r{pos, vel, acc, jerk, snap};
+             return step(k.c, k.s, t, theta_m, tau_J, r);
+           })
+      .def("reset", [](Controller& k) { k.s.reset(); })
+      .def_prop_ro("fault", [](Controller& k) { return k.s.fault; })
+      .def_prop_ro("theta_l_est", [](Controller& k) { return k.s.theta_l_est; })
+      .def_prop_ro("tau_d", [](Controller& k) { return k.s.tau_d; });
+
+  nb::class_<SessionConfig>(m, "SessionConfig")
+      .def(nb::init<>())
+      .def_rw("robot_ip", &SessionConfig::robot_ip)
+      .def_rw("robot_port", &SessionConfig::robot_port)
+      .def_rw("bind_host", &SessionConfig::bind_host)
+      .def_rw("port", &SessionConfig::port)
+      .def_rw("connect_robot", &SessionConfig::connect_robot)
+      .def_prop_rw(
+          "version", [](SessionConfig& c) { return int(c.version); },
+          [](SessionConfig& c, int v) { c.version = version_of(v); })
+      .def_rw("command_mode", &SessionConfig::command_mode)
+      .def_rw("torque_sign", &SessionConfig::torque_sign)
+      .def_rw("max_missed", &SessionConfig::max_missed)
+      .def_rw("gap_timeout_s", &SessionConfig::gap_timeout_s)
+      .def_rw("default_send_period_s", &SessionConfig::default_send_period_s)
+      .def_rw("dither_rad", &SessionConfig::dither_rad)
+      .def_rw("dither_hz", &SessionConfig::dither_hz)
+      .def_rw("fifo_priority", &SessionConfig::fifo_priority)
+      .def_rw("cpus", &SessionConfig::cpus)
+      .def_rw("mlock", &SessionConfig::mlock)
+      .def_rw("busy_poll", &SessionConfig::busy_poll)
+      .def_rw("pace", &SessionConfig::pace)
+      .def_rw("run_s", &SessionConfig::run_s)
+      .def_rw("end_on_idle", &SessionConfig::end_on_idle)
+      .def_rw("robot_clock", &SessionConfig::robot_clock)
+      .def_rw("clock_offset", &SessionConfig::clock_offset)
+      .def("set_guard", [](SessionConfig& c, std::vector<double> tmax, std::vector<double> rate,
+                           std::vector<double> offset, std::vector<double> vmax) {
+        if (tmax.size() != kJoints || rate.size() != kJoints || offset.size() != kJoints ||
+            vmax.size() != kJoints)
+          throw std::invalid_argument("guard limits need seven values each");
+        for (int i = 0; i < kJoints; ++i) {
+          c.guard.max_torque[i] = tmax[i];
+          c.guard.max_torque_rate[i] = rate[i];
+          c.guard.max_position_offset[i] = offset[i];
+          c.guard.max_joint_velocity[i] = vmax[i];
+        }
+      });
+
+  nb::class_<Session>(m, "Session")
+      .def(nb::init<const SessionConfig&, std::size_t>(), "config"_a, "log_capacity_pow2"_a)
+      .def("set_controller",
+           [](Session& s, int i, const ControllerConfig& c) {
+             if (i < 0 || i >= kJoints) throw std::invalid_argument("joint index 0..6");
+             if (c.delay < 0 || c.delay > kMaxDelay)
+               throw std::invalid_argument("measurement delay must be 0..100 samples");
+             s.cyc.ctrl[i] = c;
+             s.cyc.inv_K[i] = c.inv_K;
+           })
+      .def("set_inv_K",
+           [](Session& s, std::vector<double> inv_K) {
+             if (inv_K.size() != kJoints) throw std::invalid_argument("seven values");
+             for (int i = 0; i < kJoints; ++i) s.cyc.inv_K[i] = inv_K[i];
+           })
+      .def("set_position_mode", [](Session& s, bool on) { s.cyc.position_mode = on; })
+      .def("set_blend",
+           [](Session& s, double min_time, double vmax, double amax) {
+             s.cyc.blend.min_time = min_time;
+             s.cyc.blend.max_velocity = vmax;
+             s.cyc.blend.max_acceleration = amax;
+           })
+      .def("set_table", &set_table, "table"_a, "dt"_a, "duration"_a)
+      .def("set_live",
+           [](Session& s, double max_age) {
+             s.cyc.desired.live = true;
+             s.cyc.desired.max_age = max_age;
+           })
+      .def("publish_target",
+           [](Session& s, double t0, double th, double om, double al, double je, int status) {
+             s.target.publish(t0, th, om, al, je, status);
+           })
+      .def("open", &Session::open)
+      .def("close", &Session::close)
+      .def_prop_ro("local_port", &Session::local_port)
+      .def("start", &Session::start)
+      .def("stop", &Session::stop)
+      .def("join", &Session::join, nb::call_guard<nb::gil_scoped_release>())
+      .def_prop_ro("running", &Session::running)
+      .def_prop_ro("end_reason", &Session::end_reason)
+      .def("process",
+           [](Session& s, nb::bytes data, int64_t t_recv_ns) -> nb::object {
+             uint8_t reply[kMaxDatagram + 64];
+             std::size_t n = data.size() > kMaxDatagram + 1 ? kMaxDatagram + 1 : data.size();
+             std::size_t k =
+                 s.process(reinterpret_cast<const uint8_t*>(data.c_str()), n, t_recv_ns, reply);
+             if (k == 0) return nb::none();
+             return nb::bytes(reinterpret_cast<const char*>(reply), k);
+           })
+      .def("snapshot",
+           [](Session& s) {
+             nb::dict d;
+             d["t"] = s.a_t.load();
+             d["t_active"] = s.a_t_active.load();
+             d["theta_l_est"] = s.a_est.load();
+             d["theta_l_des"] = s.a_des.load();
+             d["tau_d"] = s.a_tau.load();
+             d["state"] = s.a_state.load();
+             d["quality"] = s.a_quality.load();
+             d["fault"] = s.a_fault.load();
+             d["target"] = s.a_target.load();
+             d["anchors"] = s.a_anchors.load();
+             d["active_cycles"] = s.a_active_cycles.load();
+             d["accepted"] = s.a_accepted.load();
+             d["last_rx_ns"] = s.a_last_rx_ns.load();
+             return d;
+           })
+      .def("stats",
+           [](Session& s) {
+             if (s.running()) throw std::runtime_error("statistics are read after the loop");
+             const Stats& st = s.stats;
+             nb::dict d;
+             d["received"] = st.received;
+             d["accepted"] = st.accepted;
+             d["sent"] = st.sent;
+             d["late"] = st.late;
+             d["missed"] = st.missed;
+             d["skipped_stale"] = st.skipped_stale;
+             d["resyncs"] = st.resyncs;
+             d["foreign"] = st.foreign;
+             d["hook_errors"] = st.hook_errors;
+             d["encode_errors"] = st.encode_errors;
+             d["send_errors"] = st.send_errors;
+             d["mode_mismatch"] = st.mode_mismatch;
+             nb::dict rej;
+             for (int r = 1; r < kRejectCount; ++r) rej[reject_name(r)] = st.rejected[r];
+             d["rejected"] = rej;
+             nb::list q, ss;
+             for (auto c : st.quality) q.append(c);
+             for (auto c : st.state) ss.append(c);
+             d["quality"] = q;
+             d["state"] = ss;
+             d["period"] = histogram_dict(st.period);
+             d["latency"] = histogram_dict(st.latency);
+             const GuardCounts& g = s.guard.n;
+             nb::dict gd;
+             gd["non_finite"] = g.non_finite;
+             gd["torque_clamped"] = g.torque_clamped;
+             gd["rate_limited"] = g.rate_limited;
+             gd["offset_clamped"] = g.offset_clamped;
+             gd["step_limited"] = g.step_limited;
+             d["guard"] = gd;
+             return d;
+           })
+      .def("realtime_report",
+           [](Session& s) {
+             nb::dict d;
+             d["fifo"] = s.rt.fifo;
+             d["affinity"] = s.rt.affinity;
+             d["mlocked"] = s.rt.mlocked;
+             d["busy_poll"] = s.rt.busy_poll;
+             d["notes"] = s.rt.notes;
+             return d;
+           })
+      .def("controller_faults",
+           [](Session& s) {
+             nb::list l;
+             for (auto& c : s.cyc.st) l.append(c.fault);
+             return l;
+           })
+      .def_prop_ro("log_pending", [](Session& s) { return s.log.pending(); })
+      .def_prop_ro("log_dropped", [](Session& s) { return s.log.dropped(); })
+      .def("drain_log", [](Session& s) {
+        std::size_t n = s.log.pending();
+        double* buf = new double[(n ? n : 1) * kLogColumns];
+        std::size_t got = s.log.pop(buf, n);
+        nb::capsule owner(buf, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+        return nb::ndarray<nb::numpy, double, nb::ndim<2>>(buf, {got, std::size_t(kLogColumns)},
+                                                          owner);
+      });
+}
