@@ -80,7 +80,7 @@ bool skip_field(Reader& r, uint32_t field, uint32_t wt, int depth) {
       return read_len(r, sub);
     }
     case 3: {
-      if (depth <= 1) return false;
+      if (depth <= 0) return false;
       while (true) {
         uint32_t f, w;
         if (!read_tag(r, f, w)) return false;

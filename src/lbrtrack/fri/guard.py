@@ -6,7 +6,8 @@ Torque mode (per joint):
 - the request is clamped to ``+-max_torque`` N m (``torque_clamped``);
 - its change from the previous guarded torque is limited to ``max_torque_rate * dt``
   (``rate_limited``); after a gap the previous torque is re-anchored (:meth:`anchor_torque`) to
-  what the robot reports it applies (``commandedTorque``) or to 0, so a resync never jumps;
+  what the robot reports it applies (``commandedTorque``, clamped to the limit) or to 0, so a
+  resync never jumps and a forged report cannot carry the command past the limit;
 - the joint position sent with it is kept within ``max_position_offset`` rad of the measured
   position (``offset_clamped``), a non-finite one replaced by the measured one.
 
@@ -87,11 +88,16 @@ class CommandGuard:
         }
 
     def anchor_torque(self, tau: list[float] | None) -> None:
-        """Restart the rate limiter from ``tau`` (what the robot applies) or from zero."""
+        """Restart the rate limiter from ``tau`` (what the robot reports it applies) or from
+        zero, clamped to the torque limit: a reported torque is not trusted past the limit, so
+        no anchor can carry the rate-limited command beyond it."""
         prev = self._tau_prev
+        tmax = self.limits.max_torque
         for i in range(NUMBER_OF_JOINTS):
             x = tau[i] if tau is not None else 0.0
-            prev[i] = x if _isfinite(x) else 0.0
+            x = x if _isfinite(x) else 0.0
+            m = tmax[i]
+            prev[i] = m if x > m else (-m if x < -m else x)
 
     def anchor_position(self, q: list[float]) -> None:
         """Restart the position-step limiter from ``q`` (rad)."""

@@ -4,7 +4,8 @@
 (torque mode) every cycle it
 
 1. (after a resync) re-anchors: the controllers' run states restart, their slew limiters start
-   from the torque the robot reports it applies (``commandedTorque``), their motor-velocity
+   from the torque the robot reports it applies (``commandedTorque``, clamped to the torque
+   limit), their motor-velocity
    and torque-rate filters from the mean rates across the gap (a filter restarted at zero
    velocity on a moving joint would demand ``Cd omega`` at once), every joint's hold
    position is the measured link estimate ``theta_l = theta_m - tau_J/K`` (eq. 3), and joint
@@ -250,7 +251,9 @@ class TrackingClient(LBRClient):
         for i in range(N_JOINTS):
             s = self.states[i]
             s.reset()
-            s.tau_d = applied[i] if applied is not None else 0.0
+            x = applied[i] if applied is not None else 0.0
+            m = self.controllers[i].limits.torque if self.controllers else math.inf
+            s.tau_d = m if x > m else (-m if x < -m else x)  # a report is clamped, not trusted
             if bridge:  # prime the rate filters with the mean rates across the gap
                 omega = (q[i] - self._last_q[i]) / span
                 rate = (tj[i] - self._last_tau_J[i]) / span

@@ -6,6 +6,7 @@ place (:meth:`Trajectory.sample`, for the 1 kHz loop) and evaluates on arrays of
 
 - :class:`AccelSquareWave`: the paper's acceleration square wave (Sec. V, Fig. 8).
 - :class:`Sinusoid`, :class:`MinimumJerk`: smooth test motions.
+- :class:`SampledTrajectory`: a uniform table read at the nearest point (the native core's form).
 - :func:`load_csv_trajectory` / :func:`replay_from_samples`: a recorded path, spline-tabulated.
 """
 
@@ -16,6 +17,7 @@ from lbrtrack.trajectories.replay import (
     load_csv_trajectory,
     replay_from_samples,
 )
+from lbrtrack.trajectories.sampled import SampledTrajectory
 from lbrtrack.trajectories.sinusoid import Sinusoid
 from lbrtrack.trajectories.square import AccelSquareWave
 
@@ -23,6 +25,7 @@ __all__ = [
     "DERIVATIVE_NAMES",
     "AccelSquareWave",
     "MinimumJerk",
+    "SampledTrajectory",
     "Sinusoid",
     "TabulatedTrajectory",
     "Trajectory",

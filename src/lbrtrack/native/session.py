@@ -1,0 +1,341 @@
+"""A live tracking session on the native core: the configured loop thread and its Python view.
+
+:class:`NativeTrackingSession` is the native counterpart of an :class:`~lbrtrack.fri.client.
+FriSession` with a :class:`~lbrtrack.live.client.TrackingClient` (or ``PositionClient``)
+behind its hooks. Python builds it from the same descriptions, starts the loop thread, then
+only reads the loop's snapshot, publishes live targets into the lock-free slot and drains the
+log ring; statistics are read once the loop has ended. What crosses the boundary per cycle:
+nothing (the loop writes atomics and ring rows; Python reads them when it likes).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from lbrtrack.control.runtime import describe_fault
+from lbrtrack.control.runtime.controller import TrackingController
+from lbrtrack.errors import ParameterError
+from lbrtrack.fri.client import ClientConfig
+from lbrtrack.fri.stats import SessionStats
+from lbrtrack.live.client import LOG_EXTRA, TARGET_CODES, target_code
+from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
+from lbrtrack.model.params import JointParams
+from lbrtrack.native import core
+from lbrtrack.native.build import controller_config, session_config
+from lbrtrack.recording.log import REQUIRED_COLUMNS
+from lbrtrack.targets.handoff import LatestTarget
+from lbrtrack.trajectories.sampled import SampledTrajectory
+
+__all__ = ["NativeLatestTarget", "NativeTrackingSession", "stats_from_core"]
+
+#: Columns of the native log ring (the Python client's log columns).
+LOG_NAMES = REQUIRED_COLUMNS + LOG_EXTRA
+#: Extra robot time tabulated past a trajectory's run (s), so the table never runs out.
+TABLE_MARGIN_S = 2.0
+_TARGET_LABELS = {code: name for name, code in reversed(list(TARGET_CODES.items()))}
+_END_REASONS = {0: "running", 1: "stopped", 2: "done", 3: "robot ended the session (IDLE)"}
+
+
+class NativeLatestTarget(LatestTarget):
+    """A :class:`LatestTarget` whose publications also reach the native loop's slot."""
+
+    __slots__ = ("_session",)
+
+    def __init__(self, theta0: float = math.nan, max_age: float = 0.05) -> None:
+        super().__init__(theta0, max_age)
+        self._session: Any = None
+
+    def bind(self, session: Any) -> None:
+        """Forward every later publication to ``session`` (a core ``Session``)."""
+        self._session = session
+
+    def publish(self, segment: tuple) -> None:
+        super().publish(segment)
+        s = self._session
+        if s is not None:
+            t0, th, om, al, je, status = segment
+            s.publish_target(t0, th, om, al, je, target_code(status))
+
+
+def stats_from_core(d: dict[str, Any]) -> SessionStats:
+    """A :class:`SessionStats` filled from the core's statistics (same fields, same bins)."""
+    stats = SessionStats()
+    for key in (
+        "received",
+        "accepted",
+        "sent",
+        "late",
+        "missed",
+        "skipped_stale",
+        "resyncs",
+        "foreign",
+        "hook_errors",
+        "encode_errors",
+        "send_errors",
+        "mode_mismatch",
+    ):
+        setattr(stats, key, int(d[key]))
+    for reason, n in d["rejected"].items():
+        stats.rejected[reason] = int(n)
+    stats.quality = [int(x) for x in d["quality"]]
+    stats.state = [int(x) for x in d["state"]]
+    for name in ("period", "latency"):
+        h = getattr(stats, name)
+        src = d[name]
+        h.counts = [int(x) for x in src["counts"]]
+        h.count = int(src["count"])
+        h.total_ns = int(src["total_ns"])
+        h.max_ns = int(src["max_ns"])
+        h.min_ns = int(src["min_ns"])
+    return stats
+
+
+class _LogView:
+    """The drained native log with the :class:`~lbrtrack.recording.LogBuffer` interface."""
+
+    def __init__(self) -> None:
+        self.names = LOG_NAMES
+        self._chunks: list[np.ndarray] = []
+        self.count = 0
+        self.dropped = 0
+
+    def add(self, rows: np.ndarray) -> None:
+        if len(rows):
+            self._chunks.append(rows)
+            self.count += len(rows)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        data = np.concatenate(self._chunks) if self._chunks else np.zeros((0, len(self.names)))
+        return {name: data[:, j].copy() for j, name in enumerate(self.names)}
+
+
+class NativeTrackingSession:
+    """A1 follows ``desired`` on the native loop (A2-A7 hold), configured once.
+
+    Parameters
+    ----------
+    config : ClientConfig
+        Where the robot is, version, mode, guard, real-time options.
+    desired : AnchoredTrajectory or LiveTarget
+        A1's desired motion; a trajectory is tabulated at the send period over ``run_s`` +
+        :data:`TABLE_MARGIN_S`; a live target must read a :class:`NativeLatestTarget`.
+    controllers : seven TrackingController, optional
+        Torque mode. Omit for the position mode (then ``params`` gives each joint's ``K``).
+    params : seven JointParams, optional
+        Position mode: the joints (``K`` for the eq. 3 link estimate).
+    blend : ReanchorBlend, optional
+        The re-anchoring blend (default :class:`ReanchorBlend`).
+    run_s : float
+        Robot time of commanding after which the loop ends itself (s).
+    pace : bool
+        Keep robot time at the wall clock (a lockstep emulator with a live target).
+    robot_clock_offset : float, optional
+        Live target clock = robot time + offset (lockstep tests); default the monotonic clock.
+    log_rows : int
+        Capacity of the log ring (rounded up to a power of two); Python drains it while the
+        loop runs, rows beyond it are dropped and counted.
+    """
+
+    def __init__(
+        self,
+        config: ClientConfig,
+        desired: AnchoredTrajectory | LiveTarget,
+        *,
+        controllers: Sequence[TrackingController] | None = None,
+        params: Sequence[JointParams] | None = None,
+        blend: ReanchorBlend | None = None,
+        run_s: float = math.inf,
+        pace: bool = False,
+        robot_clock_offset: float | None = None,
+        log_rows: int = 1 << 16,
+        connect_robot: bool = True,
+        mlock: bool = False,
+        busy_poll: bool = False,
+    ) -> None:
+        self.config = config
+        self.desired = desired
+        mod = core()
+        sc = session_config(
+            config,
+            pace=pace,
+            run_s=run_s if math.isfinite(run_s) else None,
+            robot_clock_offset=robot_clock_offset,
+            connect_robot=connect_robot,
+            mlock=mlock,
+            busy_poll=busy_poll,
+        )
+        pow2 = 1 << max(10, int(log_rows - 1).bit_length())
+        self._s = mod.Session(sc, pow2)
+        position = controllers is None
+        if position:
+            if params is None or len(params) != 7:
+                raise ParameterError("position mode: need seven joint parameter sets")
+            self._s.set_position_mode(True)
+            self._s.set_inv_K([1.0 / p.K for p in params])
+            self.controllers: tuple[TrackingController, ...] = ()
+        else:
+            if len(controllers) != 7:
+                raise ParameterError("need seven controllers (A1 follows, A2-A7 hold)")
+            self.controllers = tuple(controllers)
+            for i, c in enumerate(self.controllers):
+                self._s.set_controller(i, controller_config(c))
+        b = blend or ReanchorBlend()
+        self._s.set_blend(b.min_time, b.max_velocity, b.max_acceleration)
+        if isinstance(desired, LiveTarget):
+            latest = desired.latest
+            if not isinstance(latest, NativeLatestTarget):
+                raise ParameterError("a native live target must read a NativeLatestTarget")
+            self._s.set_live(latest.max_age)
+            t0, th, om, al, je, status = latest.segment
+            if t0 != -math.inf:
+                self._s.publish_target(t0, th, om, al, je, target_code(status))
+            latest.bind(self._s)
+        elif isinstance(desired, AnchoredTrajectory):
+            traj = desired.trajectory
+            dt = config.default_send_period_s
+            if not isinstance(traj, SampledTrajectory):
+                span = (run_s if math.isfinite(run_s) else traj.duration) + TABLE_MARGIN_S
+                traj = SampledTrajectory.from_trajectory(traj, dt, span)
+            self._s.set_table(traj.table, traj.dt, float(getattr(desired, "duration", 0.0)))
+        else:
+            raise ParameterError("desired must be an AnchoredTrajectory or a LiveTarget")
+        self.log = _LogView()
+        self._stats: SessionStats | None = None
+        self.realtime_report: dict[str, Any] | None = None
+
+    # --- the loop ---------------------------------------------------------------------
+    def open(self) -> NativeTrackingSession:
+        """Bind (and connect) the socket; raises ParameterError naming the address."""
+        try:
+            self._s.open()
+        except RuntimeError as exc:
+            raise ParameterError(str(exc)) from None
+        return self
+
+    @property
+    def local_address(self) -> tuple[str, int]:
+        return (self.config.bind_host, int(self._s.local_port))
+
+    def start(self) -> None:
+        """Start the loop thread (it applies the real-time options to itself)."""
+        self.open()
+        self._s.start()
+
+    def stop(self) -> None:
+        """Ask the loop to end after the current cycle; :meth:`join` waits for it."""
+        self._s.stop()
+
+    def join(self) -> None:
+        self._s.join()
+        self.drain()
+        self.realtime_report = dict(self._s.realtime_report())
+
+    def close(self) -> None:
+        self.stop()
+        self.join()
+        self._s.close()
+
+    @property
+    def running(self) -> bool:
+        return bool(self._s.running)
+
+    @property
+    def end_reason(self) -> str:
+        return _END_REASONS.get(int(self._s.end_reason), "socket error")
+
+    def drain(self) -> int:
+        """Move the rows the loop logged so far into :attr:`log`; returns how many."""
+        rows = self._s.drain_log()
+        self.log.add(rows)
+        self.log.dropped = int(self._s.log_dropped)
+        return len(rows)
+
+    def process(self, datagram: bytes, t_recv_ns: int) -> bytes | None:
+        """Run one cycle on ``datagram`` without the socket (lockstep tests); the reply."""
+        return self._s.process(datagram, int(t_recv_ns))
+
+    # --- what the loop reports --------------------------------------------------------
+    @property
+    def stats(self) -> SessionStats:
+        """The session statistics (after the loop; a snapshot view while it runs)."""
+        if self._s.running:
+            snap = self._s.snapshot()
+            live = SessionStats()
+            live.accepted = int(snap["accepted"])
+            return live
+        if self._stats is None or self._stats.accepted != self._s.snapshot()["accepted"]:
+            self._stats = stats_from_core(self._s.stats())
+        return self._stats
+
+    def guard_counts(self) -> dict[str, int]:
+        return {k: int(v) for k, v in self._s.stats()["guard"].items()}
+
+    def snapshot(self) -> dict[str, Any]:
+        return dict(self._s.snapshot())
+
+    # the TrackingClient view (summaries and the status line read these)
+    @property
+    def t(self) -> float:
+        return float(self._s.snapshot()["t"])
+
+    @property
+    def t_active(self) -> float | None:
+        v = float(self._s.snapshot()["t_active"])
+        return None if math.isnan(v) else v
+
+    @property
+    def elapsed(self) -> float:
+        snap = self._s.snapshot()
+        ta = snap["t_active"]
+        return 0.0 if math.isnan(ta) else snap["t"] - ta
+
+    @property
+    def theta_l_est(self) -> float:
+        return float(self._s.snapshot()["theta_l_est"])
+
+    @property
+    def theta_l_des(self) -> float:
+        return float(self._s.snapshot()["theta_l_des"])
+
+    @property
+    def tau_d(self) -> float:
+        return float(self._s.snapshot()["tau_d"])
+
+    @property
+    def state(self) -> int:
+        return int(self._s.snapshot()["state"])
+
+    @property
+    def quality(self) -> int:
+        return int(self._s.snapshot()["quality"])
+
+    @property
+    def fault(self) -> int:
+        return int(self._s.snapshot()["fault"])
+
+    @property
+    def target_status(self) -> str:
+        return _TARGET_LABELS.get(int(self._s.snapshot()["target"]), "stale")
+
+    @property
+    def anchors(self) -> int:
+        return int(self._s.snapshot()["anchors"])
+
+    @property
+    def active_cycles(self) -> int:
+        return int(self._s.snapshot()["active_cycles"])
+
+    @property
+    def faults(self) -> list[int]:
+        return [int(f) for f in self._s.controller_faults()]
+
+    @property
+    def errors(self) -> int:
+        return 0
+
+    def describe_faults(self) -> list[str]:
+        return describe_fault(self.fault)

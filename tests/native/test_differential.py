@@ -1,0 +1,279 @@
+"""The native core and the Python reference: same decisions, same commands, same logs."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import random
+
+import numpy as np
+import pytest
+
+from lbrtrack.control.runtime import make_controller
+from lbrtrack.control.runtime.friction import LinkFriction
+from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.fri.client import ClientConfig, FriSession
+from lbrtrack.fri.fuzz import _random_datagram, mutate, seed_datagrams
+from lbrtrack.fri.protocol import (
+    CommandData,
+    FriDecodeError,
+    MonitoringDecoder,
+    encode_command,
+)
+from lbrtrack.fri.schema import FriVersion
+from lbrtrack.live.client import PositionClient, TrackingClient, build_controllers
+from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget
+from lbrtrack.model.params import PAPER_A1
+from lbrtrack.simulation import ARM_PARAMS
+from lbrtrack.targets.handoff import LatestTarget
+from lbrtrack.trajectories import MinimumJerk, SampledTrajectory, Sinusoid
+from tests.native.conftest import requires_core
+from tests.native.harness import LoopbackRobot, ScriptedRobot, script
+
+pytestmark = requires_core
+
+VERSIONS = list(FriVersion)
+
+
+def _core():
+    from lbrtrack import _core
+
+    return _core
+
+
+def _py_decode(dec, datagram):
+    try:
+        return "ok", dataclasses.asdict(dec.decode(datagram))
+    except FriDecodeError as exc:
+        return exc.reason, None
+
+
+def _same_fields(py: dict, native: dict) -> list[str]:
+    return [k for k in native if py[k] != native[k]]
+
+
+@pytest.mark.parametrize("index", range(4), ids=[v.value for v in VERSIONS])
+def test_fuzzed_monitoring_datagrams_get_the_same_verdict_and_fields(index):
+    version = VERSIONS[index]
+    rng = random.Random(100 + index)
+    mons, cmds = seed_datagrams(version)
+    dec = MonitoringDecoder(version)
+    core = _core()
+    verdicts = set()
+    for _ in range(4000):
+        if rng.random() < 0.1:
+            d = _random_datagram(rng, version.framed)
+        else:
+            d = mutate(rng, rng.choice(mons), mons + cmds, version.framed)
+        reason, fields = _py_decode(dec, d)
+        n_reason, n_fields = core.decode_monitoring(d, index)
+        assert n_reason == reason, d.hex()
+        verdicts.add(reason)
+        if fields is not None:
+            assert _same_fields(fields, n_fields) == [], d.hex()
+    # the fuzz reached the parser's deep checks, not only the framing
+    assert {"ok", "parse", "required", "joint_count", "non_finite"} <= verdicts
+
+
+def test_nesting_depth_limit_is_the_reference_decoders():
+    version = FriVersion.V1_14
+    base = seed_datagrams(version)[0][0]
+    dec = MonitoringDecoder(version)
+    for k in (99, 100, 101):
+        d = base + bytes([0xA3, 0x01]) * k + bytes([0xA4, 0x01]) * k  # unknown groups
+        assert _core().decode_monitoring(d, 1)[0] == _py_decode(dec, d)[0]
+    assert _core().decode_monitoring(base + b"\xa3\x01" * 100 + b"\xa4\x01" * 100, 1)[0] == "ok"
+    assert _core().decode_monitoring(base + b"\xa3\x01" * 101 + b"\xa4\x01" * 101, 1)[0] == "parse"
+
+
+@pytest.mark.parametrize("index", range(4), ids=[v.value for v in VERSIONS])
+def test_commands_are_encoded_byte_for_byte(index):
+    version = VERSIONS[index]
+    core = _core()
+    rng = random.Random(index)
+    for seq in (0, 1, 127, 128, 300, 2**31, 2**32 - 1):
+        q = [rng.uniform(-3, 3) for _ in range(7)]
+        tau = [rng.uniform(-300, 300) for _ in range(7)]
+        for jp, jt, w in ((q, tau, None), (q, None, None), (None, None, None), (q, None, [1.0] * 6)):
+            ref = encode_command(
+                CommandData(
+                    sequence_counter=seq,
+                    reflected_sequence_counter=seq ^ 5,
+                    joint_position=jp,
+                    joint_torque=jt,
+                    wrench=w,
+                ),
+                version,
+            )
+            assert core.encode_command(seq, seq ^ 5, jp, jt, w, index) == ref
+    assert core.encode_command(1, 1, [math.nan] * 7, None, None, index) is None
+
+
+def _controller(name):
+    if name == "model-based-friction":
+        fr = LinkFriction(coulomb=3.0, static=4.0, stribeck_velocity=0.05, viscous=18.0)
+        return make_controller("model-based", PAPER_A1, friction=fr, measurement_delay=2)
+    return make_controller(name, PAPER_A1)
+
+
+@pytest.mark.parametrize(
+    "name", ["pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", "model-based-friction"]
+)
+def test_controller_step_equals_the_python_law(name):
+    from lbrtrack.native.build import controller_config
+
+    ctrl = _controller(name)
+    native = _core().Controller(controller_config(ctrl))
+    state = ctrl.new_state()
+    rng = random.Random(5)
+    ref = Reference()
+    traj = Sinusoid(0.5, 1.3)
+    q = tau = 0.0
+    worst = 0.0
+    for k in range(3000):
+        t = k * 1e-3
+        traj.sample(t, ref)
+        if k == 1500:
+            ref.pos = math.nan  # a corrupt reference latches the hold on both
+        if k == 2000:
+            q = math.inf  # a corrupt measurement
+        a = ctrl.step(state, t, q, tau, ref)
+        b = native.step(t, q, tau, ref.pos, ref.vel, ref.acc, ref.jerk, ref.snap)
+        worst = max(worst, abs(a - b) / max(1.0, abs(a)))
+        assert native.fault == state.fault
+        q = (0.0 if not math.isfinite(q) else q) + 0.001 * (a - 20.0 * q) + rng.gauss(0, 1e-4)
+        tau = 0.9 * tau + 0.1 * a + rng.gauss(0, 0.05)
+    assert worst <= 1e-12
+    assert state.fault  # the fault path was exercised
+
+
+def _py_session(robot_port, version, mode="torque"):
+    cfg = ClientConfig(
+        robot_host="127.0.0.1",
+        robot_port=robot_port,
+        port=0,
+        bind_host="127.0.0.1",
+        version=version,
+        mode=mode,
+        gap_timeout_s=1e6,  # gaps from counters only: no wall clock in the comparison
+    )
+    return cfg
+
+
+def _native_session(cfg, desired, **kw):
+    from lbrtrack.native.session import NativeTrackingSession
+
+    return NativeTrackingSession(cfg, desired, connect_robot=False, **kw)
+
+
+def _run_both(version, mode, make_desired, *, controllers=None, publish=None, clock=False):
+    robot = ScriptedRobot(version, mode)
+    loop = LoopbackRobot()
+    cfg = _py_session(loop.port, version, mode)
+    params7 = (PAPER_A1, *ARM_PARAMS[1:])
+    session = FriSession(cfg)
+    kw = {}
+    if clock:
+        kw["clock"] = lambda: session.state.t + 100.0
+    py_desired, nat_desired = make_desired(kw.get("clock"))
+    if mode == "torque":
+        client = TrackingClient(controllers, py_desired, **kw)
+        native = _native_session(
+            cfg,
+            nat_desired,
+            controllers=controllers,
+            robot_clock_offset=100.0 if clock else None,
+        )
+    else:
+        client = PositionClient(params7, py_desired, **kw)
+        native = _native_session(
+            cfg, nat_desired, params=params7, robot_clock_offset=100.0 if clock else None
+        )
+    session.client = client
+    session.open()
+    replies = 0
+    try:
+        for k, step in enumerate(script()):
+            if publish is not None:
+                publish(k, session.state.t + 100.0, py_desired, native)
+            d = robot.datagram(step)
+            a = loop.exchange(session, d)
+            b = native.process(d, k * 1_000_000)
+            assert a == b, f"cycle {k}: replies differ"
+            replies += a is not None
+            robot.apply(step, a)
+    finally:
+        session.close()
+        loop.close()
+    native.drain()
+    py_cols = client.log.columns()
+    nat_cols = native.log.columns()
+    assert replies > 800
+    for name in py_cols:
+        if name == "t_local" and not clock:
+            continue
+        np.testing.assert_array_equal(nat_cols[name], py_cols[name], err_msg=name)
+    py_stats = session.stats.summary()
+    nat_stats = native.stats.summary()
+    for key in ("accepted", "missed", "resyncs", "skipped_stale", "quality_seen", "state_seen"):
+        assert nat_stats[key] == py_stats[key], key
+    assert client.errors == 0
+    return client, native, py_cols
+
+
+@pytest.mark.parametrize("name", ["pd", "fsf", "model-based"])
+def test_tracking_session_gives_the_same_commands_and_log(name):
+    controllers = build_controllers(name, (PAPER_A1, *ARM_PARAMS[1:]))
+    traj = MinimumJerk(0.0, 0.4, 0.6, start=0.1)
+    table = SampledTrajectory.from_trajectory(traj, 1e-3, 2.0)
+
+    def desired(clock):
+        return AnchoredTrajectory(table), AnchoredTrajectory(table)
+
+    client, native, cols = _run_both("1.15", "torque", desired, controllers=controllers)
+    assert client.anchors == native.anchors >= 3  # entry, gap, re-entry
+    assert np.ptp(cols["theta_l_des"]) > 0.3  # it moved
+
+
+def test_position_mode_session_gives_the_same_commands_and_log():
+    table = SampledTrajectory.from_trajectory(Sinusoid(0.2, 0.8), 1e-3, 2.0)
+
+    def desired(clock):
+        return AnchoredTrajectory(table), AnchoredTrajectory(table)
+
+    client, native, _ = _run_both("2.7", "position", desired)
+    assert client.anchors == native.anchors >= 2
+
+
+def test_live_target_session_gives_the_same_commands_and_log():
+    from lbrtrack.native.session import NativeLatestTarget
+
+    controllers = build_controllers("fsf", (PAPER_A1, *ARM_PARAMS[1:]))
+    latest_py = LatestTarget(math.nan)
+    latest_nat = NativeLatestTarget(math.nan)
+
+    def desired(clock):
+        return LiveTarget(latest_py, clock), LiveTarget(latest_nat, clock)
+
+    def publish(k, now, py_desired, native):
+        if k % 8 == 0 and 20 < k < 700:  # a 125 Hz target, then the publisher stops
+            seg = (now - 0.002, 0.1 * math.sin(now), 0.1 * math.cos(now), 0.0, 0.0, "ok")
+            latest_py.publish(seg)
+            latest_nat.publish(seg)
+
+    client, native, cols = _run_both(
+        "1.14", "torque", desired, controllers=controllers, publish=publish, clock=True
+    )
+    codes = set(cols["target"].tolist())
+    assert {0.0, 6.0} <= codes  # followed, then "publisher late" once it stopped
+
+
+def test_a_forged_reported_torque_never_anchors_past_the_limit():
+    """A monitoring message claiming 1e6 N m applied: both paths anchor at the limit."""
+    from lbrtrack.fri.guard import CommandGuard, GuardLimits
+
+    guard = CommandGuard(GuardLimits())
+    guard.anchor_torque([1e6, -1e6, 0.0, 0.0, 0.0, 0.0, 0.0])
+    tau = [1e6, -1e6, 0.0, 0.0, 0.0, 0.0, 0.0]
+    guard.torque(tau, 1e-3)
+    assert tau[0] == 176.0 and tau[1] == -176.0
