@@ -94,7 +94,12 @@ def test_commands_are_encoded_byte_for_byte(index):
     for seq in (0, 1, 127, 128, 300, 2**31, 2**32 - 1):
         q = [rng.uniform(-3, 3) for _ in range(7)]
         tau = [rng.uniform(-300, 300) for _ in range(7)]
-        for jp, jt, w in ((q, tau, None), (q, None, None), (None, None, None), (q, None, [1.0] * 6)):
+        for jp, jt, w in (
+            (q, tau, None),
+            (q, None, None),
+            (None, None, None),
+            (q, None, [1.0] * 6),
+        ):
             ref = encode_command(
                 CommandData(
                     sequence_counter=seq,
@@ -261,7 +266,7 @@ def test_live_target_session_gives_the_same_commands_and_log():
             latest_py.publish(seg)
             latest_nat.publish(seg)
 
-    client, native, cols = _run_both(
+    _client, _native, cols = _run_both(
         "1.14", "torque", desired, controllers=controllers, publish=publish, clock=True
     )
     codes = set(cols["target"].tolist())

@@ -25,6 +25,7 @@ import contextlib
 import math
 import signal
 import socket
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -34,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from lbrtrack import native as native_core
 from lbrtrack.control.runtime import IIWA14_LIMITS, describe_fault
 from lbrtrack.emulator import Emulator, EmulatorConfig, EmulatorError, arm_config
 from lbrtrack.errors import LbrtrackError, ParameterError
@@ -60,6 +62,9 @@ POSITION_MODE = "position-mode"
 #: MONITORING_READY: the conditioner's Kalman filter has converged by then (at 120 Hz about
 #: 50 frames; its first few predictions jump by tenths of a mrad per cycle).
 LIVE_COMMAND_DELAY_CYCLES = 400
+#: GIL switch interval (s) while a live target is pumped: the pump thread takes the GIL within
+#: this time instead of CPython's 5 ms default behind an in-process emulator or status thread.
+LIVE_SWITCH_INTERVAL_S = 2e-4
 
 
 class SessionError(LbrtrackError):
@@ -145,15 +150,21 @@ class _Link:
 
 def _open_link(
     link: LinkSettings,
-    client: LBRClient,
+    client: LBRClient | Callable[[ClientConfig], Any],
     *,
     trace_seconds: float,
     mode: str = "torque",
     guard: GuardLimits | None = None,
 ) -> _Link:
     """Bind the client (and start the emulator, its arm in ``mode``); the session is open on
-    return."""
+    return. ``client``: the Python client behind a :class:`FriSession`, or a factory that makes
+    an unopened session from the :class:`ClientConfig` (the native core's)."""
     guard = link.guard if guard is None else guard
+
+    def make(cfg: ClientConfig) -> Any:
+        if isinstance(client, LBRClient):
+            return FriSession(cfg, client).open()
+        return client(cfg).open()
 
     def client_config(host: str, robot_port: int, local_port: int) -> ClientConfig:
         return ClientConfig(
@@ -172,7 +183,7 @@ def _open_link(
     if not link.emulated:
         host, port = parse_robot(link.robot)  # type: ignore[arg-type]
         cfg = client_config(host, port, port if link.local_port is None else link.local_port)
-        session = FriSession(replace(cfg, bind_host=link.bind_host), client).open()
+        session = make(replace(cfg, bind_host=link.bind_host))
         return _Link(session, None)
     template = link.emulator or default_emulator()
     if template.arm.mode != mode:
@@ -181,7 +192,7 @@ def _open_link(
     for _ in range(3):  # the robot port is picked free, then bound by the emulator: retry a race
         robot_port = _free_port()
         cfg = client_config("127.0.0.1", robot_port, link.local_port or 0)
-        session = FriSession(cfg, client).open()
+        session = make(cfg)
         capacity = max(1000, round(trace_seconds / template.period_s) + 1000)
         ecfg = replace(
             template,
@@ -300,6 +311,65 @@ def _run_loop(
         if old is not None:
             signal.signal(signal.SIGINT, old)
     return LoopOutcome(reason, time.monotonic() - t0, cycles)
+
+
+def _run_native_loop(
+    link: _Link,
+    *,
+    connect_timeout: float,
+    wall_limit: float,
+    on_poll: Callable[[], None] | None = None,
+    handle_sigint: bool = True,
+    silence_timeout: float = 2.0,
+    poll_s: float = 0.005,
+) -> LoopOutcome:
+    """Run the native loop thread and watch it from Python every ``poll_s`` s (the loop itself
+    ends on ``done`` and on IDLE after commanding): Ctrl-C, the emulator stopping, a silent
+    robot, no COMMANDING_ACTIVE in time and the wall-clock limit end it from here."""
+    native = link.session
+    stop = threading.Event()
+    old = None
+    if handle_sigint and threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGINT, lambda *_: stop.set())
+    t0 = time.monotonic()
+    reason = "stopped"
+    emulator = link.emulator
+    polls = 0
+    native.start()
+    try:
+        while True:
+            if stop.wait(poll_s):
+                reason = "interrupted"
+                break
+            polls += 1
+            if polls % 20 == 0:
+                native.drain()
+            if on_poll is not None:
+                on_poll()
+            if not native.running:
+                reason = native.end_reason
+                break
+            snap = native.snapshot()
+            now = time.monotonic()
+            if emulator is not None and emulator.wait(0):
+                reason = "emulator stopped"
+                break
+            last_rx = snap["last_rx_ns"] * 1e-9
+            if snap["accepted"] and now - last_rx > silence_timeout:
+                reason = f"robot silent for {now - last_rx:.1f} s"
+                break
+            if math.isnan(snap["t_active"]) and now - t0 > connect_timeout:
+                reason = f"no COMMANDING_ACTIVE within {connect_timeout:g} s"
+                break
+            if now - t0 > wall_limit:
+                reason = f"wall-clock limit {wall_limit:g} s reached"
+                break
+    finally:
+        native.stop()
+        native.join()
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
+    return LoopOutcome(reason, time.monotonic() - t0, int(native.snapshot()["accepted"]))
 
 
 # --- results ---------------------------------------------------------------------------
@@ -484,6 +554,7 @@ def run_tracking_session(
     handle_sigint: bool = True,
     controller_options: dict[str, Any] | None = None,
     on_cycle: Callable[[TrackingClient], None] | None = None,
+    native: bool | None = None,
 ) -> SessionResult:
     """Run ``controller`` on A1 through FRI; A2-A7 hold (their params default to
     :data:`lbrtrack.simulation.ARM_PARAMS`, replace them by identified values on a real robot).
@@ -497,8 +568,13 @@ def run_tracking_session(
     robot is (default: the in-process lockstep emulator). ``status(client, session)`` is called
     from a separate thread every ``status_period`` s (the status line). ``pace`` (default: on
     for live targets) keeps robot time at the wall clock. ``on_cycle(client)`` is called after
-    every cycle from the loop thread (tests use it to inject faults; keep it cheap).
+    every cycle from the loop thread (tests use it to inject faults; keep it cheap; it runs on
+    the Python path only). ``native``: run the 1 kHz loop on the native core (True), on the
+    Python path (False) or on the core when it is available (None, :mod:`lbrtrack.native`).
     """
+    use_native = _use_native(native, on_cycle)
+    if use_native:
+        from lbrtrack.native.session import NativeLatestTarget, NativeTrackingSession
     link = link or LinkSettings()
     params7 = _joint_params(params, other_params)
     position = controller == POSITION_MODE
@@ -522,7 +598,7 @@ def run_tracking_session(
         from lbrtrack.targets.sources.csv_source import SampleRecorder
 
         run_s = 20.0 if duration is None else float(duration)
-        latest = LatestTarget(math.nan)
+        latest = NativeLatestTarget(math.nan) if use_native else LatestTarget(math.nan)
         feed: AnchoredTrajectory | LiveTarget = LiveTarget(latest, time.monotonic)
         mapping = desired.mapping if desired.mapping is not None else A1PointingMapping()
         recorder = SampleRecorder()
@@ -539,18 +615,33 @@ def run_tracking_session(
             link, emulator=default_emulator(command_delay_cycles=LIVE_COMMAND_DELAY_CYCLES)
         )
     capacity = round((run_s + link.connect_timeout + 5.0) / 1e-3) + 1000
-    if position:
-        client: TrackingClient = PositionClient(params7, feed, log_capacity=capacity, blend=blend)
+    factory: Any
+    if use_native:
+
+        def factory(cfg: ClientConfig) -> Any:
+            return NativeTrackingSession(
+                cfg,
+                feed,
+                controllers=None if position else controllers,
+                params=params7 if position else None,
+                blend=blend,
+                run_s=run_s,
+                pace=pace,
+            )
+
+    elif position:
+        factory = PositionClient(params7, feed, log_capacity=capacity, blend=blend)
     else:
-        client = TrackingClient(controllers, feed, log_capacity=capacity, blend=blend)
+        factory = TrackingClient(controllers, feed, log_capacity=capacity, blend=blend)
     opened = _open_link(
         link,
-        client,
+        factory,
         trace_seconds=run_s + link.connect_timeout + 5.0,
         mode="position" if position else "torque",
         guard=guard,
     )
     session = opened.session
+    client = session if use_native else factory
 
     def start_pump() -> None:
         nonlocal pump, conditioner
@@ -590,18 +681,31 @@ def run_tracking_session(
             on_cycle(client)
 
     wall_limit = link.connect_timeout + (run_s * 1.5 + 5.0 if pace else run_s * 20.0 + 10.0)
+    switch = sys.getswitchinterval()
+    if live:  # the target pump must not wait 5 ms for the GIL behind the emulator's thread
+        sys.setswitchinterval(LIVE_SWITCH_INTERVAL_S)
     try:
-        outcome = _run_loop(
-            opened,
-            is_active=lambda: client.t_active is not None,
-            done=lambda: client.t_active is not None and client.elapsed >= run_s,
-            connect_timeout=link.connect_timeout,
-            wall_limit=wall_limit,
-            pace=pace,
-            on_cycle=cycle,
-            handle_sigint=handle_sigint,
-        )
+        if use_native:
+            outcome = _run_native_loop(
+                opened,
+                connect_timeout=link.connect_timeout,
+                wall_limit=wall_limit,
+                on_poll=cycle,
+                handle_sigint=handle_sigint,
+            )
+        else:
+            outcome = _run_loop(
+                opened,
+                is_active=lambda: client.t_active is not None,
+                done=lambda: client.t_active is not None and client.elapsed >= run_s,
+                connect_timeout=link.connect_timeout,
+                wall_limit=wall_limit,
+                pace=pace,
+                on_cycle=cycle,
+                handle_sigint=handle_sigint,
+            )
     finally:
+        sys.setswitchinterval(switch)
         status_stop.set()
         if pump is not None:
             pump.stop()
@@ -629,6 +733,7 @@ def run_tracking_session(
         "params": params7[0].name,
         "robot": "emulator (lockstep)" if opened.emulator is not None else str(link.robot),
         "fri_version": link.fri_version,
+        "loop": "native" if use_native else "python",
         "ended": outcome.reason,
         "target_codes": " ".join(f"{k}={v}" for k, v in TARGET_CODES.items()),
     }
@@ -646,6 +751,9 @@ def run_tracking_session(
         emulator_stats=emulator_stats,
         tip_radius=getattr(mapping, "tip_radius", None),
     )
+    summary["loop"] = metadata["loop"]
+    report = session.realtime_report
+    summary["realtime"] = report if isinstance(report, dict) or report is None else report.as_dict()
     if truth is not None:
         summary["truth_alignment"] = float(metadata["truth_alignment"])
     if outcome.reason not in ("done",):
@@ -682,6 +790,22 @@ def run_tracking_session(
         log_path=out_log,
         stream_path=out_stream,
     )
+
+
+def _use_native(native: bool | None, on_cycle: object) -> bool:
+    """Whether a session runs on the native core (``native`` None: when it is available)."""
+    if native is False:
+        return False
+    if on_cycle is not None:
+        if native:
+            raise ParameterError("a per-cycle Python callback runs on the Python path only")
+        return False
+    why = native_core.why_not()
+    if why:
+        if native:
+            raise ParameterError(f"the native loop was asked for, but {why}")
+        return False
+    return True
 
 
 # --- excitation sessions ---------------------------------------------------------------
