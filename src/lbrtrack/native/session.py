@@ -27,7 +27,7 @@ from lbrtrack.model.params import JointParams
 from lbrtrack.native import core
 from lbrtrack.native.build import controller_config, session_config
 from lbrtrack.recording.log import REQUIRED_COLUMNS
-from lbrtrack.targets.handoff import LatestTarget
+from lbrtrack.targets.handoff import PUBLISHER_LATE, LatestTarget
 from lbrtrack.trajectories.sampled import SampledTrajectory
 
 __all__ = ["NativeLatestTarget", "NativeTrackingSession", "stats_from_core"]
@@ -319,7 +319,18 @@ class NativeTrackingSession:
 
     @property
     def target_status(self) -> str:
-        return _TARGET_LABELS.get(int(self._s.snapshot()["target"]), "stale")
+        """The desired motion's status as the Python client words it (the loop logs codes)."""
+        code = int(self._s.snapshot()["target"])
+        desired = self.desired
+        if isinstance(desired, LiveTarget):
+            status = desired.latest.segment[5]
+            if target_code(status) == code:
+                return status
+            if code == TARGET_CODES["publisher"]:
+                return PUBLISHER_LATE
+        elif code == TARGET_CODES["ok"]:
+            return "done" if self.elapsed >= desired.duration else "ok"
+        return _TARGET_LABELS.get(code, "stale")
 
     @property
     def anchors(self) -> int:

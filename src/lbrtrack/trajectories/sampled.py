@@ -26,7 +26,9 @@ class SampledTrajectory(Trajectory):
     Parameters
     ----------
     table : array (N, 5)
-        The samples; before 0 the first row holds, after ``(N-1) dt`` the last.
+        The samples; before 0 the first row holds, after ``(N-1) dt`` the last. A
+        non-finite sample is kept: the controllers reject it (fault and hold), as they would
+        the trajectory's own value.
     dt : float
         Grid spacing, s.
     duration : float
@@ -37,8 +39,6 @@ class SampledTrajectory(Trajectory):
         arr = np.ascontiguousarray(table, dtype=float)
         if arr.ndim != 2 or arr.shape[1] != 5 or arr.shape[0] < 1:
             raise ParameterError(f"trajectory table must have shape (N, 5), got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ParameterError("trajectory table holds a non-finite value")
         if not (math.isfinite(dt) and dt > 0.0):
             raise ParameterError(f"trajectory table spacing must be > 0 s, got {dt!r}")
         self.table = arr
