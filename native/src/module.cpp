@@ -235,6 +235,7 @@ NB_MODULE(_core, m) {
       .def_rw("pace", &SessionConfig::pace)
       .def_rw("run_s", &SessionConfig::run_s)
       .def_rw("end_on_idle", &SessionConfig::end_on_idle)
+      .def_rw("end_on_dropout", &SessionConfig::end_on_dropout)
       .def_rw("robot_clock", &SessionConfig::robot_clock)
       .def_rw("clock_offset", &SessionConfig::clock_offset)
       .def("set_guard", [](SessionConfig& c, std::vector<double> tmax, std::vector<double> rate,
@@ -273,6 +274,36 @@ NB_MODULE(_core, m) {
              s.cyc.blend.max_acceleration = amax;
            })
       .def("set_table", &set_table, "table"_a, "dt"_a, "duration"_a)
+      .def("set_excitation",
+           [](Session& s, std::vector<double> table, int joint, double dt, double max_position,
+              double max_velocity, double max_torque, double kp, double kd, double alpha,
+              int n_ramp) {
+             if (joint < 0 || joint >= kJoints) throw std::invalid_argument("joint 0..6");
+             Excitation& e = s.cyc.exc;
+             e.table = std::move(table);
+             e.joint = joint;
+             e.dt = dt;
+             e.max_position = max_position;
+             e.max_velocity = max_velocity;
+             e.max_torque = max_torque;
+             e.kp = kp;
+             e.kd = kd;
+             e.alpha = alpha;
+             e.n_ramp = n_ramp < 1 ? 1 : n_ramp;
+             s.cyc.excite = true;
+           })
+      .def("excitation_state",
+           [](Session& s) {
+             const Excitation& e = s.cyc.exc;
+             nb::dict d;
+             d["done"] = e.done;
+             d["reason"] = e.reason;
+             d["reason_value"] = e.reason_value;
+             d["reason_t"] = e.reason_t;
+             d["runs"] = e.runs;
+             d["k"] = e.k;
+             return d;
+           })
       .def("set_live",
            [](Session& s, double max_age) {
              s.cyc.desired.live = true;

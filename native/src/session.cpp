@@ -202,7 +202,6 @@ void Session::resync_all() {
   rm_count_ = 1 << 30;
   guard.anchor_torque(has_commanded_ ? commanded_ : nullptr);
   guard.anchor_position(has_ipo_ ? ipo_ : theta_m);
-  cyc.resync();
 }
 
 std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
@@ -265,7 +264,10 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
     if (is_cmd && !commanding(previous)) gap = true;
     if (state == kActive) cyc.on_active();
   }
-  if (gap) resync_all();
+  if (gap) {
+    resync_all();
+    cyc.resync(in);
+  }
   if (state == kIdle) return 0;
   rm_count_ += 1;
   bool do_reply = rm_count_ >= rm;
@@ -276,7 +278,9 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
     int mode = ccm_;
     prefill(mode);
     if (mode == cfg_.command_mode) {
-      if (state == kActive) {
+      if (cyc.excite) {
+        if (state == kActive) cyc.command_excitation(in, cmd_tau);
+      } else if (state == kActive) {
         if (cfg_.command_mode == kTorque)
           cyc.command_torque(in, local, cmd_tau);
         else
@@ -300,7 +304,7 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
     }
     out.wrench = mode == kWrench ? kZeroWrench : nullptr;
   } else {
-    cyc.record_idle(in, local);
+    if (!cyc.excite) cyc.record_idle(in, local);
     if (is_1x(cfg_.version) && m.has_cjp) out.joint_position = m.cjp.v;
   }
   if (!do_reply) return 0;
@@ -404,6 +408,14 @@ void Session::loop() {
     }
     if (cfg_.end_on_idle && session_state == kIdle && ever_active_) {
       reason = kEndIdle;
+      break;
+    }
+    if (cyc.excite && cyc.exc.done) {
+      reason = kDone;
+      break;
+    }
+    if (cfg_.end_on_dropout && ever_active_ && session_state < kWait) {
+      reason = kEndDropout;
       break;
     }
   }

@@ -73,12 +73,20 @@ struct SessionConfig {
   bool pace = false;         // keep robot time at the wall clock
   double run_s = -1.0;       // stop after this much robot time of commanding (< 0: never)
   bool end_on_idle = true;   // stop when the robot goes IDLE after commanding
+  bool end_on_dropout = false;  // stop when the robot leaves COMMANDING_* after commanding
   bool robot_clock = false;  // the live target's local clock is robot time + clock_offset
   double clock_offset = 0.0;
 };
 
 // Why the native loop ended (0 while running).
-enum EndReason : int { kRunning = 0, kStopped = 1, kDone = 2, kEndIdle = 3, kSocketError = 4 };
+enum EndReason : int {
+  kRunning = 0,
+  kStopped = 1,
+  kDone = 2,
+  kEndIdle = 3,
+  kSocketError = 4,
+  kEndDropout = 5
+};
 
 struct RealtimeReport {
   bool fifo = false, affinity = false, mlocked = false, busy_poll = false;

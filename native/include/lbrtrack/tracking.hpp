@@ -227,6 +227,91 @@ struct Desired {
   }
 };
 
+// An identification experiment on one joint (lbrtrack.identification.excitation.ExperimentRun):
+// the excitation table plus an optional weak position loop, safety bounds on position,
+// velocity and torque, a 0.2 s ramp to the hold after a bound trips. Log rows: t, tau_d,
+// theta_m, tau_J, tau_exc, run (the restart number: a resync restarts the experiment).
+struct Excitation {
+  std::vector<double> table;
+  int joint = 0;
+  double dt = 1e-3, max_position = 0.6, max_velocity = 2.0, max_torque = 40.0;
+  double kp = 0.0, kd = 0.0, alpha = 1.0;
+  int n_ramp = 200;
+  // run state
+  double theta0 = 0.0, theta_prev = 0.0, omega = 0.0, tau = 0.0, ramp_from = 0.0;
+  std::size_t k = 0;
+  int ramp_i = 0;
+  int reason = 0;  // 0 none, 1 position bound, 2 velocity bound
+  double reason_value = 0.0, reason_t = 0.0;
+  bool done = false;
+  long runs = 0;
+
+  void start(double theta_m) {
+    theta0 = theta_prev = theta_m;
+    omega = 0.0;
+    k = 0;
+    ramp_i = 0;
+    ramp_from = tau = 0.0;
+    reason = 0;
+    done = false;
+    runs += 1;
+  }
+  double hold(double theta) const {
+    double h = -kp * (theta - theta0);
+    return h > max_torque ? max_torque : (h < -max_torque ? -max_torque : h);
+  }
+  // The command for this cycle; `row` gets the log row when one is recorded (returns true).
+  bool step(double t, double theta_m, double tau_J, double& cmd, double* row) {
+    omega += alpha * ((theta_m - theta_prev) / dt - omega);
+    theta_prev = theta_m;
+    if (done) {
+      cmd = hold(theta_m);
+      return false;
+    }
+    if (!reason) {
+      if (k >= table.size()) {
+        done = true;
+        cmd = hold(theta_m);
+        return false;
+      }
+      if (std::fabs(theta_m - theta0) > max_position) {
+        reason = 1;
+        reason_value = theta_m - theta0;
+        reason_t = t;
+      } else if (std::fabs(omega) > max_velocity) {
+        reason = 2;
+        reason_value = omega;
+        reason_t = t;
+      } else {
+        double ref = table[k];
+        double x = ref - kp * (theta_m - theta0) - kd * omega;
+        x = x > max_torque ? max_torque : (x < -max_torque ? -max_torque : x);
+        fill(row, t, x, theta_m, tau_J, ref);
+        k += 1;
+        tau = x;
+        cmd = x;
+        return true;
+      }
+      ramp_from = tau;
+    }
+    ramp_i += 1;
+    double w = double(ramp_i) / double(n_ramp);
+    cmd = (1.0 - w) * ramp_from + w * hold(theta_m);
+    fill(row, t, cmd, theta_m, tau_J, 0.0);
+    if (ramp_i >= n_ramp) done = true;
+    return true;
+  }
+  void fill(double* row, double t, double cmd, double theta_m, double tau_J, double exc) const {
+    std::fill(row, row + kLogColumns, 0.0);
+    row[0] = t;
+    row[1] = cmd;
+    row[2] = theta_m;
+    row[3] = tau_J;
+    row[4] = exc;
+    row[5] = double(runs);
+  }
+};
+
 // What the tracking client reads of one accepted monitoring message.
 struct CycleInput {
   double t = 0.0;
@@ -241,6 +326,8 @@ struct CycleInput {
 // TrackingClient / PositionClient of lbrtrack.live.client: A1 follows `desired`, A2-A7 hold.
 struct TrackingCycle {
   bool position_mode = false;
+  bool excite = false;
+  Excitation exc;
   ControllerConfig ctrl[kJoints];
   ControllerState st[kJoints];
   double inv_K[kJoints] = {};
@@ -294,7 +381,25 @@ struct TrackingCycle {
   }
 
   void on_active() { need_anchor = true; }
-  void resync() { need_anchor = true; }
+  void resync(const CycleInput& in) {
+    need_anchor = true;
+    if (excite) exc.start(in.theta_m[exc.joint]);
+  }
+
+  // COMMANDING_ACTIVE of an experiment: the excited joint's command, 0 N m on the others.
+  void command_excitation(const CycleInput& in, double* tau) {
+    for (int i = 0; i < kJoints; ++i) tau[i] = 0.0;
+    int j = exc.joint;
+    double row[kLogColumns];
+    double cmd = 0.0;
+    if (exc.step(in.t, in.theta_m[j], in.tau_J[j], cmd, row)) record(row);
+    tau[j] = cmd;
+    snap_t = in.t;
+    snap_tau = cmd;
+    snap_state = in.session_state;
+    snap_quality = in.quality;
+    if (std::isnan(t_active)) t_active = in.t;
+  }
 
   void record_idle(const CycleInput& in, double local) {
     remember(in);

@@ -820,6 +820,7 @@ def run_excitation_session(
     joint: int = 0,
     metadata: dict[str, str] | None = None,
     handle_sigint: bool = True,
+    native: bool | None = None,
 ) -> Log:
     """Play ``excitation`` (N m per 1 ms cycle) on ``joint`` through FRI and return the log.
 
@@ -832,30 +833,52 @@ def run_excitation_session(
 
     link = link or LinkSettings()
     controller = ExcitationController(excitation, joint=joint, bounds=bounds, loop=loop)
-    client = ControllerClient(controller)
     seconds = len(controller.run.excitation) * 1e-3
-    opened = _open_link(link, client, trace_seconds=seconds + link.connect_timeout + 5.0)
-    session = opened.session
-    try:
-        outcome = _run_loop(
-            opened,
-            is_active=lambda: session.state.session_state == SessionState.COMMANDING_ACTIVE,
-            done=lambda: controller.done,
-            connect_timeout=link.connect_timeout,
-            wall_limit=link.connect_timeout + seconds * 20.0 + 10.0,
-            pace=False,
-            handle_sigint=handle_sigint,
-            end_on_dropout=True,
+    use_native = _use_native(native, None)
+    if use_native:
+        from lbrtrack.native.session import NativeExcitationSession
+
+        def factory(cfg: ClientConfig) -> Any:
+            return NativeExcitationSession(cfg, controller)
+
+        opened = _open_link(link, factory, trace_seconds=seconds + link.connect_timeout + 5.0)
+    else:
+        opened = _open_link(
+            link,
+            ControllerClient(controller),
+            trace_seconds=seconds + link.connect_timeout + 5.0,
         )
+    session = opened.session
+    wall_limit = link.connect_timeout + seconds * 20.0 + 10.0
+    try:
+        if use_native:
+            outcome = _run_native_loop(
+                opened,
+                connect_timeout=link.connect_timeout,
+                wall_limit=wall_limit,
+                handle_sigint=handle_sigint,
+            )
+        else:
+            outcome = _run_loop(
+                opened,
+                is_active=lambda: session.state.session_state == SessionState.COMMANDING_ACTIVE,
+                done=lambda: controller.done,
+                connect_timeout=link.connect_timeout,
+                wall_limit=wall_limit,
+                pace=False,
+                handle_sigint=handle_sigint,
+                end_on_dropout=True,
+            )
     finally:
         opened.close()
-    result = controller.result()
+    result = session.result() if use_native else controller.result()
     stats = session.stats.summary()
     meta = dict(metadata or {})
     meta |= {
         "robot": "emulator (lockstep)" if opened.emulator is not None else str(link.robot),
         "fri_version": link.fri_version,
         "ended": outcome.reason,
+        "loop": "native" if use_native else "python",
         "resyncs": str(stats["resyncs"]),
         "missed": str(stats["missed"]),
     }

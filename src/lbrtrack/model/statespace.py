@@ -21,9 +21,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
+import control
 from lbrtrack.model.params import JointParams
 from lbrtrack.model.transfer import Environment, _link_terms
 

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-import control
 import numpy as np
 
+import control
 from lbrtrack.errors import ParameterError
 from lbrtrack.model.params import JointParams
 

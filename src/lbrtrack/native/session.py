@@ -30,14 +30,25 @@ from lbrtrack.recording.log import REQUIRED_COLUMNS
 from lbrtrack.targets.handoff import PUBLISHER_LATE, LatestTarget
 from lbrtrack.trajectories.sampled import SampledTrajectory
 
-__all__ = ["NativeLatestTarget", "NativeTrackingSession", "stats_from_core"]
+__all__ = [
+    "NativeExcitationSession",
+    "NativeLatestTarget",
+    "NativeTrackingSession",
+    "stats_from_core",
+]
 
 #: Columns of the native log ring (the Python client's log columns).
 LOG_NAMES = REQUIRED_COLUMNS + LOG_EXTRA
 #: Extra robot time tabulated past a trajectory's run (s), so the table never runs out.
 TABLE_MARGIN_S = 2.0
 _TARGET_LABELS = {code: name for name, code in reversed(list(TARGET_CODES.items()))}
-_END_REASONS = {0: "running", 1: "stopped", 2: "done", 3: "robot ended the session (IDLE)"}
+_END_REASONS = {
+    0: "running",
+    1: "stopped",
+    2: "done",
+    3: "robot ended the session (IDLE)",
+    5: "robot left commanding",
+}
 
 
 class NativeLatestTarget(LatestTarget):
@@ -350,3 +361,101 @@ class NativeTrackingSession:
 
     def describe_faults(self) -> list[str]:
         return describe_fault(self.fault)
+
+
+class NativeExcitationSession:
+    """An identification experiment (chirp or steps on one joint) on the native loop.
+
+    The core plays ``controller``'s excitation table with its weak position loop and safety
+    bounds (:class:`~lbrtrack.identification.excitation.ExperimentRun`, the Python reference),
+    0 N m on the other joints; a resync restarts the experiment from the measured position, as
+    on the Python path. :meth:`result` is the last run's :class:`ExperimentResult`.
+    """
+
+    def __init__(self, config: ClientConfig, controller: Any, *, end_on_dropout: bool = True):
+        from lbrtrack.identification.excitation import ExcitationController
+
+        if not isinstance(controller, ExcitationController):
+            raise ParameterError("NativeExcitationSession needs an ExcitationController")
+        self.config = config
+        self.controller = controller
+        run = controller.run
+        sc = session_config(config)
+        sc.end_on_dropout = bool(end_on_dropout)
+        rows = len(run.excitation) + run.n_ramp
+        pow2 = 1 << max(10, int(min(rows, 1 << 16) - 1).bit_length())
+        self._s = core().Session(sc, pow2)
+        self._s.set_excitation(
+            list(run.excitation),
+            controller.joint,
+            run.dt,
+            run.bounds.max_position,
+            run.bounds.max_velocity,
+            run.bounds.max_torque,
+            run.kp,
+            run.kd,
+            run.alpha,
+            run.n_ramp,
+        )
+        self._chunks: list[np.ndarray] = []
+        self.realtime_report: dict[str, Any] | None = None
+
+    open = NativeTrackingSession.open
+    local_address = NativeTrackingSession.local_address
+    stop = NativeTrackingSession.stop
+    running = NativeTrackingSession.running
+    end_reason = NativeTrackingSession.end_reason
+    stats = NativeTrackingSession.stats
+    snapshot = NativeTrackingSession.snapshot
+    process = NativeTrackingSession.process
+
+    def start(self) -> None:
+        self.open()
+        self._s.start()
+
+    def drain(self) -> int:
+        rows = self._s.drain_log()
+        if len(rows):
+            self._chunks.append(rows[:, :6].copy())
+        return len(rows)
+
+    def join(self) -> None:
+        self._s.join()
+        self.drain()
+        self.realtime_report = dict(self._s.realtime_report())
+
+    def close(self) -> None:
+        self.stop()
+        self.join()
+        self._s.close()
+
+    @property
+    def done(self) -> bool:
+        return bool(self._s.excitation_state()["done"])
+
+    def result(self) -> Any:
+        """The last run's recording and outcome (an ``ExperimentResult``)."""
+        from lbrtrack.identification.excitation import ExperimentResult
+
+        state = self._s.excitation_state()
+        data = np.concatenate(self._chunks) if self._chunks else np.zeros((0, 6))
+        data = data[data[:, 5] == state["runs"]] if len(data) else data
+        columns = {
+            name: data[:, j].copy()
+            for j, name in enumerate(("t", "tau_d", "theta_m", "tau_J", "tau_exc"))
+        }
+        b = self.controller.run.bounds
+        reason = ""
+        if state["reason"] == 1:
+            reason = (
+                f"position {state['reason_value']:+.3f} rad from start exceeds"
+                f" {b.max_position} rad at t = {state['reason_t']:.3f} s"
+            )
+        elif state["reason"] == 2:
+            reason = (
+                f"velocity {state['reason_value']:+.3f} rad/s exceeds {b.max_velocity} rad/s"
+                f" at t = {state['reason_t']:.3f} s"
+            )
+        return ExperimentResult(
+            columns=columns, completed=bool(state["done"]) and not reason, reason=reason
+        )
