@@ -398,6 +398,7 @@ class NativeExcitationSession:
             run.n_ramp,
         )
         self._chunks: list[np.ndarray] = []
+        self._stats: SessionStats | None = None
         self.realtime_report: dict[str, Any] | None = None
 
     open = NativeTrackingSession.open
