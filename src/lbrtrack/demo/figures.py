@@ -104,6 +104,9 @@ def write_demo_report(result: DemoResult) -> Path:
                 1e3 * f["latency_s"],
                 f["commanding_s"],
                 f["dropouts"],
+                f"{f['attempts']} ({f['earlier_dropouts']} drop-outs before)"
+                if f["attempts"] > 1
+                else "1",
             ]
         )
     lo, hi = result.config.band_hz
@@ -158,11 +161,13 @@ def write_demo_report(result: DemoResult) -> Path:
                         "latency [ms]",
                         "commanding [s]",
                         "drop-outs",
+                        "runs",
                     ],
                     run_rows,
                     f"Best torque-mode controller: {result.best.name}. A drop-out is the robot"
                     " leaving COMMANDING_ACTIVE because the connection quality fell (late replies"
-                    " on a loaded machine); figures then cover the commanded part only.",
+                    " on a loaded machine); a run that dropped out is re-armed and run again (up"
+                    " to three runs, as an operator would), and the figures are the last run's.",
                 )
             ],
             [

@@ -52,6 +52,8 @@ CLIENT_FIFO_PRIORITY = 70
 #: Tries of the chirp: a gap (a stalled machine) restarts it, a safety stop ends the session,
 #: and then the robot program is started anew, as an operator would.
 CHIRP_ATTEMPTS = 3
+#: Runs per controller at most: one that drops out is re-armed and run again.
+RUN_ATTEMPTS = 3
 
 #: ``SessionState.COMMANDING_ACTIVE`` as logged in the session's ``state`` column.
 ACTIVE = 4.0
@@ -123,6 +125,10 @@ class HandRun:
     latency: float
     dropouts: int
     session: dict[str, Any]
+    #: runs it took (a run that dropped out is re-armed and run again, as an operator would)
+    attempts: int = 1
+    #: drop-outs of the earlier, repeated runs
+    earlier_dropouts: int = 0
 
     def endpoint_series(self, tip_radius: float) -> np.ndarray:
         """Tip error against the hand per sample, m."""
@@ -143,6 +149,8 @@ class HandRun:
             "late_fraction": self.session.get("late_fraction"),
             "commanding_s": self.session.get("active_s"),
             "dropouts": self.dropouts,
+            "attempts": self.attempts,
+            "earlier_dropouts": self.earlier_dropouts,
         }
 
 
@@ -444,7 +452,18 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
             f" {target.duration + 0.5:.1f} s run)"
         )
         t0 = time.monotonic()
-        run = follow_hand(name, config, params, target, true_angle)
+        earlier = 0
+        for attempt in range(1, RUN_ATTEMPTS + 1):
+            run = follow_hand(name, config, params, target, true_angle)
+            if run.dropouts == 0 or attempt == RUN_ATTEMPTS:
+                break
+            earlier += run.dropouts
+            say(
+                f"        the robot left commanding {run.dropouts} time(s) (connection quality);"
+                f" re-arming and running {name} again ({attempt + 1}/{RUN_ATTEMPTS})"
+            )
+        run.attempts = attempt
+        run.earlier_dropouts = earlier
         timings[name] = time.monotonic() - t0
         say(
             f"        tip error max {run.endpoint.max * 1e3:.1f} mm, RMS"
