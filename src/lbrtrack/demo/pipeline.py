@@ -462,8 +462,7 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
                 f"        the robot left commanding {run.dropouts} time(s) (connection quality);"
                 f" re-arming and running {name} again ({attempt + 1}/{RUN_ATTEMPTS})"
             )
-        run.attempts = attempt
-        run.earlier_dropouts = earlier
+        run = replace(run, attempts=attempt, earlier_dropouts=earlier)
         timings[name] = time.monotonic() - t0
         say(
             f"        tip error max {run.endpoint.max * 1e3:.1f} mm, RMS"
