@@ -2,6 +2,8 @@
 
 Each subcommand group lives in its own module of :mod:`lbrtrack.cli` with a
 ``register(subparsers)`` function that adds its parser and sets ``func`` (returning an exit code).
+Only the module of the command being run is imported; ``lbrtrack --help`` lists the commands from
+:data:`COMMANDS` without importing any of them.
 User errors (:class:`~lbrtrack.errors.LbrtrackError`) print to stderr and exit with status 2.
 """
 
@@ -10,30 +12,55 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 from lbrtrack import __version__
 from lbrtrack.errors import LbrtrackError
 
-#: Subcommand modules, in the order of ``lbrtrack --help``.
-COMMAND_MODULES: tuple[str, ...] = (
-    "analyze",
-    "design",
-    "plot",
-    "emulate",
-    "sim",
-    "excite",
-    "identify",
-    "experiment",
-    "monitor",
-    "run",
-    "track",
-    "demo",
-)
+#: Subcommands in the order of ``lbrtrack --help``, each with the one-line summary shown there
+#: (the same text its module passes to ``add_parser``; a test keeps the two equal).
+COMMANDS: dict[str, str] = {
+    "analyze": "poles/zeros of the joint model (Tables II-III) and of the closed loops",
+    "design": "controller design (FSF pole placement)",
+    "plot": "Bode and pole-zero figures of the joint (Fig. 7 style)",
+    "emulate": "run the FRI robot emulator (an LBR iiwa on UDP)",
+    "sim": "experiments on the joint simulator (Figs. 4, 6, 9, 10)",
+    "excite": "record a chirp or torque-step experiment (simulator)",
+    "identify": "fit Jc, bc, Jl, bl, K (+Jl*, Ke, friction) to logs",
+    "experiment": "run the paper's experiments on the simulator",
+    "monitor": "watch a robot over FRI without commanding motion",
+    "run": "run a controller on the robot (or emulator) through FRI",
+    "track": "make A1 follow a tracked hand through FRI",
+    "demo": "emulator -> chirp -> identification -> FSF design -> hand tracking -> report",
+}
+
+#: Subcommand modules of :mod:`lbrtrack.cli`, in the order of ``lbrtrack --help``.
+COMMAND_MODULES: tuple[str, ...] = tuple(COMMANDS)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Build the full argument parser with every registered subcommand."""
+def chosen_command(argv: Sequence[str]) -> str | None:
+    """The subcommand named on the command line ``argv`` (without the program name), if any.
+
+    The top-level parser has only flags (``--help``, ``--version``), so the first argument that
+    is not a flag names the subcommand.
+    """
+    for arg in argv:
+        if not arg.startswith("-"):
+            return arg if arg in COMMANDS else None
+    return None
+
+
+def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+    """Build the argument parser.
+
+    Parameters
+    ----------
+    commands
+        Subcommands whose modules are imported and registered in full (all when None). The
+        others get a placeholder parser with their summary only, so ``lbrtrack --help`` and
+        ``lbrtrack run ...`` import only what they need (no numerical stack for the help text).
+    """
+    full = set(COMMANDS) if commands is None else set(commands)
     parser = argparse.ArgumentParser(
         prog="lbrtrack",
         description="Link-position tracking for the KUKA LBR iiwa through FRI in torque mode.",
@@ -41,14 +68,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"lbrtrack {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name in COMMAND_MODULES:
-        importlib.import_module(f"lbrtrack.cli.{name}").register(sub)
+    for name, summary in COMMANDS.items():
+        if name in full:
+            importlib.import_module(f"lbrtrack.cli.{name}").register(sub)
+        else:
+            sub.add_parser(name, help=summary)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the process exit status."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = chosen_command(argv)
+    parser = build_parser(() if command is None else (command,))
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -21,16 +21,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import brentq
 
-import control
 from lbrtrack.control.gains import FSFGains, PDGains
 from lbrtrack.control.plants import LoopPlant, PlantModel, loop_plant
 from lbrtrack.errors import DesignError
 from lbrtrack.model.params import JointParams
 from lbrtrack.model.transfer import Environment
+
+if TYPE_CHECKING:
+    import control
 
 _TWO_PI = 2.0 * math.pi
 
@@ -85,7 +88,12 @@ class LoopMatrices:
         return np.linalg.eigvals(self.closed_loop_matrix())
 
     def to_control(self) -> control.StateSpace:
-        """The loop gain as a python-control system (for margins and frequency responses)."""
+        """The loop gain as a python-control system (for margins and frequency responses).
+
+        python-control (and the scipy and matplotlib it loads) is imported here, on first use.
+        """
+        import control
+
         if self.dt is None:
             return control.ss(self.A, self.B, self.C, self.D)
         return control.ss(self.A, self.B, self.C, self.D, self.dt)

@@ -20,12 +20,15 @@ Outputs ``y = [theta_m, omega_m, tau_J, tau_J_dot, theta_l, omega_l]``; ``omega_
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from lbrtrack.model.params import JointParams
 from lbrtrack.model.transfer import Environment, _link_terms
+
+if TYPE_CHECKING:
+    import control
 
 STATE_NAMES = ("theta_m", "p", "theta_l", "omega_l")
 OUTPUT_NAMES = ("theta_m", "omega_m", "tau_J", "tau_J_dot", "theta_l", "omega_l")
@@ -47,7 +50,12 @@ class PlantStateSpace:
         return self.output_names.index(name)
 
     def to_control(self) -> control.StateSpace:
-        """The same plant as a python-control ``StateSpace`` (for analysis, not the RT loop)."""
+        """The same plant as a python-control ``StateSpace`` (for analysis, not the RT loop).
+
+        python-control (and the scipy and matplotlib it loads) is imported here, on first use.
+        """
+        import control
+
         return control.ss(
             self.A,
             self.B,

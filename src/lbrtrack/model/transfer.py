@@ -21,12 +21,15 @@ Flange clamped (eq. 10, restoring ``Ke``), with ``Jl* = Jl_fixed`` and ``D*(s) =
 from __future__ import annotations
 
 from enum import StrEnum
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from lbrtrack.errors import ParameterError
 from lbrtrack.model.params import JointParams
+
+if TYPE_CHECKING:
+    import control
 
 
 class Environment(StrEnum):
@@ -94,6 +97,11 @@ def plant_polynomials(
 def plant_tf(
     params: JointParams, output: Output | str, env: Environment | str = Environment.FREE
 ) -> control.TransferFunction:
-    """The Table I transfer function tau_d -> ``output`` as a python-control object."""
+    """The Table I transfer function tau_d -> ``output`` as a python-control object.
+
+    python-control (and the scipy and matplotlib it loads) is imported here, on first use.
+    """
+    import control
+
     num, den = plant_polynomials(params, output, env)
     return control.tf(num, den)
