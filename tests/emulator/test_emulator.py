@@ -28,7 +28,7 @@ IDEAL = default_joint_configs(ideal=True)
 def _config(client_port, **kw):
     kw.setdefault("arm", ArmConfig(joints=IDEAL))
     kw.setdefault("command_delay_cycles", 20)
-    kw.setdefault("lockstep_timeout_s", 0.01)
+    kw.setdefault("lockstep_timeout_s", 2.0)  # a guard only: lockstep cycles end on the reply
     return EmulatorConfig(
         port=0, bind_host="127.0.0.1", client_port=client_port, clock="lockstep", **kw
     )
@@ -128,7 +128,10 @@ def test_client_that_stops_answering_triggers_a_safety_stop_and_the_arm_holds():
     n = 400
     kw = {"overlay": "torque_sine", "amplitude": 20.0, "frequency_hz": 0.5, "joint_mask": 0x3,
           "stop_after": n, "silent_for": 60}  # fmt: skip
-    emu, _ = _session(kw, max_cycles=n + 1000)
+    # only the lockstep timeout ends a cycle of silence: short enough for 2 x 60 silent cycles,
+    # two orders of magnitude above a reply's turnaround (under 1 ms) on a loaded machine
+    timeout = 0.1
+    emu, _ = _session(kw, max_cycles=n + 1000, lockstep_timeout_s=timeout)
     st = emu.stats
     stop = [t for t in st.transitions if t.safety_stop]
     assert len(stop) == 1 and st.safety_stops == 1
@@ -142,7 +145,7 @@ def test_client_that_stops_answering_triggers_a_safety_stop_and_the_arm_holds():
     # held: the joints that were moving are at rest, 0.97 s after the stop
     for sim in emu.arm.joints[:2]:
         assert abs(sim.true_omega_m) < 1e-3
-    longer, _ = _session(kw, max_cycles=n + 1400)
+    longer, _ = _session(kw, max_cycles=n + 1400, lockstep_timeout_s=timeout)
     assert longer.arm.measured_position[:2] == pytest.approx(
         emu.arm.measured_position[:2], abs=2e-4
     )

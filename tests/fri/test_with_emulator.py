@@ -91,7 +91,7 @@ def test_faults_and_restart_keep_commands_consistent() -> None:
             client_port=client_port,
             fri_version="2.7",
             clock="lockstep",
-            lockstep_timeout_s=0.05,
+            lockstep_timeout_s=2.0,  # a guard only: lost cycles end when known
             max_cycles=1500,
             arm=arm_config("torque"),
             command_delay_cycles=50,

@@ -9,10 +9,20 @@ One cycle ``k`` (see :mod:`lbrtrack.emulator.clock` for when it ends):
    counted (``malformed``) and dropped; a command reflecting an earlier cycle is late or a
    duplicate (``late_replies`` / ``stale``); a command reflecting ``k`` is checked (COMMANDING_*:
    :meth:`EmulatedArm.check`; ``rejected`` and its reason when inconsistent) and, when valid,
-   ends the cycle at once (step 3 runs on receipt, so message ``k + 1`` is ready at the deadline);
+   ends the cycle at once (step 3 runs on receipt, so message ``k + 1`` is ready at the deadline).
+   A reply is judged against the session state of the message it answers (kept for the last
+   cycles by sequence counter), so a late reply to a MONITORING message is not a rejected
+   command because COMMANDING_WAIT began meanwhile;
 3. end of cycle: one quality sample (hit = valid reply to ``k`` before the deadline), the session
    rules, the arm command (COMMANDING_ACTIVE: the valid command, or the last one held for a
    missing cycle; otherwise hold), one period of physics, message ``k + 1`` encoded.
+
+With the lockstep clock and injected faults the emulator also ends cycle ``k`` at once when it
+knows that no reply to ``k`` can come: message ``k`` was not delivered (dropped, delayed or held
+back), the reply to ``k`` was dropped, delayed or held back, or the client answered the last
+message it was given and that was an older one (released late). The lockstep timeout is then
+only a guard against a client that stopped; the outcome of a run does not depend on how fast the
+machine is.
 
 The robot's ``reflectedSequenceCounter`` echoes the ``sequenceCounter`` of the client's last
 decodable command; its ``sequenceCounter`` counts messages sent in this session (restarted at 0
@@ -112,6 +122,12 @@ class Emulator:
         self._view = memoryview(self._buf)
         self._sent_at = [0.0] * _RING
         self._status = [_PENDING] * _RING
+        self._sent_state = [SessionState.IDLE] * _RING
+        self._delivered = True
+        self._last_delivered = -1  # with faults only; -1: none
+        self._origin: dict[bytes, int] = {}
+        self._origin_ring: list[bytes] = [b""] * _RING
+        self._peek = CommandData()
         self._cycle = 0
         self._seq_base = 0
         self._ended = False
@@ -304,6 +320,7 @@ class Emulator:
         m.reflected_sequence_counter = self._client_seq
         state = self.session.state
         m.session_state = state
+        self._sent_state[k % _RING] = state
         m.quality = self.quality.quality
         m.safety_state = (
             SafetyState.SAFETY_STOP_LEVEL_1
@@ -365,6 +382,8 @@ class Emulator:
             if faults is not None:
                 for data in faults.due(FROM_CLIENT, k):
                     self._handle(data, self._client, time.perf_counter())
+                if due and not self._delivered:
+                    self._miss_now(k)  # message k never reached the client
             if lockstep and not due:
                 deadline = sent_at
             sock = self._sock
@@ -388,7 +407,10 @@ class Emulator:
                     if faults is None:
                         self._handle(view[:n], addr, t_rx)
                     else:
-                        for data in faults.process(FROM_CLIENT, bytes(view[:n]), k):
+                        passed = faults.process(FROM_CLIENT, bytes(view[:n]), k)
+                        if not passed:
+                            self._swallowed(view[:n], k)
+                        for data in passed:
                             self._handle(data, addr, t_rx)
             # ---- 3. end of cycle (unless a valid reply already ended it)
             if not self._ended:
@@ -404,7 +426,12 @@ class Emulator:
         stats.faults = dict(faults.counts) if faults is not None else {}
 
     def _send(self, data: bytes, k: int) -> float:
-        """Send message ``k``; returns the time taken just before the send (s)."""
+        """Send message ``k``; returns the time taken just before the send (s).
+
+        With faults, also notes whether message ``k`` itself went out (``_delivered``) and the
+        cycle of the last monitoring message delivered (``_last_delivered``; held-back and delayed
+        ones are released after the current one).
+        """
         sock = self._sock
         faults = self.faults
         t = time.perf_counter()
@@ -412,7 +439,14 @@ class Emulator:
             if faults is None:
                 sock.sendto(data, self._client)  # type: ignore[union-attr]
             else:
-                for d in faults.due(TO_CLIENT, k) + faults.process(TO_CLIENT, data, k):
+                slot = k % _RING
+                self._origin.pop(self._origin_ring[slot], None)
+                self._origin_ring[slot] = data
+                self._origin[data] = k
+                out = faults.due(TO_CLIENT, k) + faults.process(TO_CLIENT, data, k)
+                self._delivered = any(d is data for d in out)
+                self._last_delivered = self._origin.get(out[-1], -1) if out else -1
+                for d in out:
                     sock.sendto(d, self._client)  # type: ignore[union-attr]
             self.stats.monitoring_sent += 1
         except OSError:
@@ -443,12 +477,20 @@ class Emulator:
             stats.reject("reflected_counter")
             return
         j = k - delta
+        self._judge(cmd, j, k, t_rx)
+        if j != k and j == self._last_delivered:
+            # the client answered the last message it was given, an older one: nothing for k
+            self._miss_now(k)
+
+    def _judge(self, cmd: CommandData, j: int, k: int, t_rx: float) -> None:
+        """A decoded reply to message ``j``, received in cycle ``k`` (module docstring, step 2)."""
+        stats = self.stats
         slot = j % _RING
         status = self._status[slot]
         if status == _ANSWERED:
             stats.stale += 1
             return
-        state = self.session.state
+        state = self._sent_state[slot]
         if state >= _COMMANDING_WAIT:
             reason = self.arm.check(cmd.joint_position, cmd.joint_torque)
             if reason is not None:
@@ -469,6 +511,17 @@ class Emulator:
             self.arm.command(cmd.joint_position, cmd.joint_torque)  # type: ignore[arg-type]
             stats.commands_applied += 1
         self._end_cycle(k, True, True)
+
+    def _swallowed(self, data: memoryview, k: int) -> None:
+        """A reply the fault injector dropped or held back: if it answered ``k``, ``k`` is lost."""
+        if not self.clock.lockstep or self._ended:
+            return
+        try:
+            self._decoder.decode(data, self._peek)
+        except FriDecodeError:
+            return
+        if ((k - self._seq_base) - self._peek.reflected_sequence_counter) & _MASK == 0:
+            self._miss_now(k)
 
     def _miss_now(self, k: int) -> None:
         """Lockstep: a bad reply to ``k`` ends the cycle at once (no second reply will come)."""
