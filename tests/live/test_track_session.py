@@ -1,5 +1,15 @@
 """Live ``track`` sessions: the target pipeline in a thread, a lockstep emulator paced to the
-wall clock."""
+wall clock.
+
+A live target lives on the local (wall) clock, so how closely a paced session tracks depends on
+whether the machine keeps the loop at 1 kHz. The paced tests check what does not depend on it
+(the chain runs, statuses, logs, counters) always, and the figures that do only when the log
+shows the loop kept pace (:func:`_pace_lag`); otherwise they skip that part and say why. The same
+claims are checked in simulated time, where the outcome cannot depend on the load: the tracking
+accuracy of the chain (synthetic hand, tracker latency, conditioner, FSF, emulated arm) and the
+watchdog's hold (source and conditioner on the schedule of :mod:`lbrtrack.targets.lockstep`, the
+conditioned target played to the lockstep emulator).
+"""
 
 from __future__ import annotations
 
@@ -8,16 +18,38 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from lbrtrack.cli.main import main
 from lbrtrack.live import TARGET_CODES, TargetSettings, run_tracking_session
 from lbrtrack.live.status import StatusPrinter
 from lbrtrack.recording import read_log
-from lbrtrack.targets import A1PointingMapping
+from lbrtrack.targets import A1PointingMapping, ConditioningConfig, TargetConditioner
+from lbrtrack.targets.lockstep import condition_lockstep
 from lbrtrack.targets.sources.csv_source import load_path_csv
 from lbrtrack.targets.sources.paced import PathSource
+from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
 
 RADIUS = 0.8
+#: Lag of robot time behind the local clock (s) above which a paced run did not keep pace.
+MAX_PACE_LAG = 0.02
+
+
+def _pace_lag(log) -> float:
+    """How far robot time fell behind the local clock over the active rows of a paced run, s."""
+    active = log.column("active") > 0.5
+    t_local = log.column("t_local")[active]
+    t_robot = log.t[active]
+    return float((t_local[-1] - t_local[0]) - (t_robot[-1] - t_robot[0]))
+
+
+def _require_pace(log) -> None:
+    lag = _pace_lag(log)
+    if lag > MAX_PACE_LAG:
+        pytest.skip(
+            f"the loop fell {lag:.3f} s behind the wall clock (loaded machine): the paced run's"
+            " timing-dependent figures are not meaningful; the simulated-time test checks them"
+        )
 
 
 class ReachThenNaN:
@@ -64,10 +96,34 @@ def test_track_cli_synthetic_hand_on_the_emulator(tmp_path, capsys) -> None:
     assert {"theta_l_true", "target", "t_local"} <= set(log.columns)
     stream = load_path_csv(tmp_path / "track.targets.csv")  # replayable target stream
     assert stream.times.size > 100  # 120 Hz hand for ~2.7 s
-    # the conditioned target was tracked: issue 7's goal for the best controller at the tip is
-    # max < 1 cm; this short run includes the start-up slew onto the hand
-    assert summary["tip_error_true_m"]["max"] < 0.01
     assert summary["emulator"]["rejected"] == 0 and summary["emulator"]["safety_stops"] == 0
+    # the conditioned target was tracked: the goal for the best controller at the tip is max
+    # < 1 cm; this short run includes the start-up slew onto the hand
+    _require_pace(log)
+    assert summary["tip_error_true_m"]["max"] < 0.01
+
+
+def test_synthetic_hand_conditioned_in_simulated_time_is_tracked_within_a_centimetre() -> None:
+    # the chain of `track --source synthetic:0` with every clock simulated: the tracker's samples
+    # and the conditioner on the lockstep schedule of :mod:`lbrtrack.targets.lockstep`, the
+    # conditioned target played to the FSF controller on the lockstep emulator
+    duration = 2.5
+    hand = SyntheticHand(SyntheticHandConfig(seed=0, duration=duration + 5.0))
+    source = PathSource(hand, latency=0.012, processing=0.004).start(0.0)
+    mapping = A1PointingMapping(tip_radius=RADIUS)
+    theta0 = float(hand.cylindrical(np.array([0.0]))[0, 0])
+    conditioner = TargetConditioner(mapping, ConditioningConfig(), theta0=theta0)
+    run = condition_lockstep(source.pending, conditioner, duration + 0.6)
+    assert np.ptp(run.theta) > 0.5  # the hand sweeps, rad
+    result = run_tracking_session(
+        "fsf", run.as_trajectory(), duration=duration, handle_sigint=False
+    )
+    s = result.summary
+    assert s["ended"] == "done" and s["faults"] == []
+    assert s["emulator"]["rejected"] == 0 and s["emulator"]["safety_stops"] == 0
+    # the goal for the best controller: the tip within 1 cm of the conditioned target
+    e = s["tracking_error_true"]["max"]
+    assert 2.0 * RADIUS * math.sin(0.5 * e) < 0.01
 
 
 def test_nan_target_holds_and_the_status_says_why() -> None:
@@ -81,7 +137,15 @@ def test_nan_target_holds_and_the_status_says_why() -> None:
     )
     s = result.summary
     assert s["ended"] == "done" and s["faults"] == []  # the NaN never reached the controller
+    assert "stale: nan rejected" in out.getvalue()
+    assert s["target"]["counters"]["nan"] > 100  # every NaN sample was seen and rejected
+    # the session log keeps everything up to the end; the stream keeps the NaN samples' verdicts
+    assert result.log.column("state")[-1] == 4.0  # COMMANDING_ACTIVE to the last row
+    results = [r for _, r in result.target_stream._rows]
+    assert results.count("nan rejected") == s["target"]["counters"]["nan"]
+    assert math.isfinite(s["tracking_error_true"]["max"])
     log = result.log
+    _require_pace(log)
     active = result.active
     code = log.column("target")[active]
     des = log.column("theta_l_des")[active]
@@ -99,10 +163,29 @@ def test_nan_target_holds_and_the_status_says_why() -> None:
     assert abs(held[0] - 0.3) < 2e-3  # ... where the hand was (it had come to rest at 0.3 rad)
     assert abs(log.column("omega_l_true")[active][-1]) < 5e-3  # the link is at rest
     assert abs(log.column("theta_l_true")[active][-1] - held[0]) < 2e-3
-    assert "stale: nan rejected" in out.getvalue()
-    assert s["target"]["counters"]["nan"] > 100  # every NaN sample was seen and rejected
-    # the session log keeps everything up to the end; the stream keeps the NaN samples' verdicts
-    assert result.log.column("state")[-1] == 4.0  # COMMANDING_ACTIVE to the last row
-    results = [r for _, r in result.target_stream._rows]
-    assert results.count("nan rejected") == s["target"]["counters"]["nan"]
-    assert math.isfinite(s["tracking_error_true"]["max"])
+
+
+def test_nan_target_holds_in_simulated_time() -> None:
+    # the claims of the paced test above with every clock simulated
+    t_nan = 1.4
+    source = PathSource(ReachThenNaN(t_nan), rate_hz=120.0, latency=0.012).start(0.0)
+    conditioner = TargetConditioner(
+        A1PointingMapping(tip_radius=RADIUS), ConditioningConfig(), theta0=0.0
+    )
+    run = condition_lockstep(source.pending, conditioner, 2.6)
+    stale = np.array([status.startswith("stale") for status in run.status])
+    # tracking from the first sample until the dropout, holding after the watchdog's 0.1 s
+    assert not np.any(stale[(run.t > 0.05) & (run.t < t_nan)])
+    assert np.all(stale[run.t > t_nan + 0.2])
+    assert "stale: nan rejected" in run.status
+    assert conditioner.counters.nan > 100
+    held = run.theta[run.t > t_nan + 0.2]
+    assert np.ptp(held) < 1e-4
+    assert np.ptp(run.theta[run.t > t_nan + 0.6]) < 1e-12
+    assert abs(held[0] - 0.3) < 2e-3  # where the hand came to rest
+    # played to the lockstep emulator (relative to where A1 starts): the link ends at rest there
+    result = run_tracking_session("fsf", run.as_trajectory(), duration=2.6, handle_sigint=False)
+    assert result.summary["ended"] == "done" and result.summary["faults"] == []
+    link = result.column("theta_l_true")[result.active]
+    assert abs(result.column("omega_l_true")[result.active][-1]) < 5e-3
+    assert abs((link[-1] - link[0]) - held[0]) < 2e-3
