@@ -2,7 +2,7 @@
 
 Issue 6 goal: at 1 kHz for 10 minutes, at most 0.01 % of cycles answered late (later than the
 send period) and p99 response time under 0.2 ms, measured by the emulator. The floor is the
-minimal echo client (``python -m lbrtrack.fri.echo``: receive, reply at once with a fixed,
+minimal echo client (``python -m lbrtrack.testing.echo``: receive, reply at once with a fixed,
 consistent zero-torque command carrying the right counters), measured in the same run; the
 project's client is ``--session`` (the full :class:`lbrtrack.fri.client.FriSession` with a
 zero-torque controller).
@@ -40,7 +40,7 @@ def run_one(
     """One emulator run (this process) against one client process; the emulator's figures."""
     client_port, robot_port = _free_port(), _free_port()
     child = subprocess.Popen(
-        [sys.executable, "-m", "lbrtrack.fri.echo", f"--{kind}", "--robot",
+        [sys.executable, "-m", "lbrtrack.testing.echo", f"--{kind}", "--robot",
          f"127.0.0.1:{robot_port}", "--port", str(client_port), "--bind", "127.0.0.1",
          "--version", version, "--duration", str(duration_s + 3.0)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

@@ -25,8 +25,6 @@ import time
 from google.protobuf.internal import api_implementation
 
 from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession
-from lbrtrack.fri.echo import ZeroTorque
-from lbrtrack.fri.fuzz import fuzz_decoders
 from lbrtrack.fri.protocol import (
     CommandData,
     CommandDecoder,
@@ -44,6 +42,8 @@ from lbrtrack.fri.schema import (
     message_classes,
 )
 from lbrtrack.fri.stats import Histogram
+from lbrtrack.testing.echo import ZeroTorque
+from lbrtrack.testing.fuzz import fuzz_decoders
 
 Q = [0.1, -0.2, 0.3, -1.2, 0.5, 0.6, -0.7]
 

@@ -7,7 +7,6 @@ import pytest
 
 from lbrtrack.control.design import place_fsf_poles
 from lbrtrack.control.gains import PAPER_FSF_POLES_HZ, PAPER_PD
-from lbrtrack.control.runtime.controller import link_position
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
 from lbrtrack.control.runtime.laws import FullStateFeedback, ModelBased, PDInertial
 from lbrtrack.control.runtime.reference import Reference
@@ -26,8 +25,12 @@ def _continuous(z: np.ndarray, dt: float = 1e-3) -> list:
 
 def test_link_position_estimate_is_eq3():
     K = PAPER_A1.K
-    assert link_position(0.1, 18.5, K) == pytest.approx(0.1 - 0.001)
-    assert link_position(0.0, -K * 0.002, K) == pytest.approx(0.002)
+    ctrl = make_controller("pd", PAPER_A1)
+    ref = Reference()
+    for theta_m, tau_J, theta_l in ((0.1, 18.5, 0.1 - 18.5 / K), (0.0, -K * 0.002, 0.002)):
+        state = ctrl.new_state()
+        ctrl.step(state, 0.0, theta_m, tau_J, ref)
+        assert state.theta_l_est == pytest.approx(theta_l)
 
 
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)

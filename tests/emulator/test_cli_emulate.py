@@ -5,7 +5,7 @@ import json
 import pytest
 
 from lbrtrack.cli.main import main
-from lbrtrack.emulator import ReferenceClient, ReferenceClientConfig
+from lbrtrack.testing.reference_client import ReferenceClient, ReferenceClientConfig
 
 
 def test_emulate_json_reports_a_complete_session(capsys):

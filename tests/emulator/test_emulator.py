@@ -12,14 +12,13 @@ from lbrtrack.emulator import (
     EmulatorConfig,
     FaultConfig,
     FaultSpec,
-    ReferenceClient,
-    ReferenceClientConfig,
     SessionState,
     default_joint_configs,
 )
 from lbrtrack.emulator.quality import QualityThresholds
 from lbrtrack.fri.protocol import CommandData, CommandEncoder, MonitoringDecoder
 from lbrtrack.fri.schema import ClientCommandMode, OverlayType, message_classes
+from lbrtrack.testing.reference_client import ReferenceClient, ReferenceClientConfig
 
 S = SessionState
 IDEAL = default_joint_configs(ideal=True)

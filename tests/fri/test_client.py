@@ -413,7 +413,7 @@ def test_run_max_cycles_and_duration(pair_factory) -> None:
 def test_session_survives_fuzzed_datagrams_and_counts_them(pair_factory) -> None:
     import random
 
-    from lbrtrack.fri.fuzz import mutate
+    from lbrtrack.testing.fuzz import mutate
 
     controller = RecordingController(value=0.0)
     session, robot = pair_factory("2.7", ControllerClient(controller))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import threading
 import time
 
-from lbrtrack.fri.echo import run_echo
 from lbrtrack.fri.schema import ClientCommandMode, SessionState
+from lbrtrack.testing.echo import run_echo
 
 from .fake_robot import Q0, FakeRobot
 from .test_with_emulator import free_port

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from lbrtrack.fri.fuzz import fuzz_decoders
 from lbrtrack.fri.schema import FriVersion
+from lbrtrack.testing.fuzz import fuzz_decoders
 
 
 @pytest.mark.parametrize("version", list(FriVersion))

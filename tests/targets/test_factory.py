@@ -4,9 +4,9 @@ import pytest
 
 from lbrtrack.errors import ParameterError
 from lbrtrack.targets.sources.factory import open_source
-from lbrtrack.targets.sources.natnet_sender import NatNetSender
 from lbrtrack.targets.sources.paced import PathSource
 from lbrtrack.targets.sources.udp_source import UdpTargetSource
+from lbrtrack.testing.natnet_sender import NatNetSender
 
 
 def test_udp_synthetic_and_csv_specs(tmp_path):

@@ -1,6 +1,6 @@
 """NatNet: the real natnet package receiving from a loopback NatNet sender.
 
-The sender (lbrtrack.targets.sources.natnet_sender) plays Motive: it answers NAT_CONNECT with
+The sender (lbrtrack.testing.natnet_sender) plays Motive: it answers NAT_CONNECT with
 NAT_SERVERINFO and model-definition requests with NAT_MODELDEF, and streams NAT_FRAMEOFDATA
 unicast to the client (or multicast on loopback). Everything between the socket and the sample
 is natnet 0.3's own code (a test dependency through the ``dev`` extra).
@@ -15,13 +15,13 @@ import pytest
 from lbrtrack.errors import ParameterError
 from lbrtrack.targets.conditioning import TargetConditioner
 from lbrtrack.targets.sources import natnet_source
-from lbrtrack.targets.sources.natnet_sender import (
+from lbrtrack.targets.sources.natnet_source import NatNetSource, version_supported
+from lbrtrack.testing.natnet_sender import (
     BodyPose,
     NatNetSender,
     build_descriptions,
     build_frame,
 )
-from lbrtrack.targets.sources.natnet_source import NatNetSource, version_supported
 
 VERSIONS = [(2, 9, 0, 0), (3, 1, 0, 0), (4, 0, 0, 0), (4, 1, 0, 0), (4, 2, 0, 0)]
 

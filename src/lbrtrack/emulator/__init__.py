@@ -8,15 +8,14 @@
 - :mod:`~lbrtrack.emulator.clock`: real-time and lockstep clocks.
 - :mod:`~lbrtrack.emulator.faults`: lost, delayed, duplicated, reordered datagrams; restarts.
 - :mod:`~lbrtrack.emulator.stats`: counters and the response-time histogram.
-- :mod:`~lbrtrack.emulator.reference_client`: a test peer answering like the vendor's examples.
 
+The vendor-like test client is :class:`lbrtrack.testing.reference_client.ReferenceClient`.
 See ``docs/emulator.md``.
 """
 
 from lbrtrack.emulator.config import EmulatorConfig, arm_config
 from lbrtrack.emulator.faults import FaultConfig, FaultSpec
 from lbrtrack.emulator.quality import ConnectionQuality, QualityEstimator, QualityThresholds
-from lbrtrack.emulator.reference_client import ReferenceClient, ReferenceClientConfig
 from lbrtrack.emulator.robot import ArmConfig, EmulatedArm, default_joint_configs
 from lbrtrack.emulator.server import Emulator, EmulatorError
 from lbrtrack.emulator.session import SessionMachine, SessionPolicy, SessionState, Transition
@@ -34,8 +33,6 @@ __all__ = [
     "FaultSpec",
     "QualityEstimator",
     "QualityThresholds",
-    "ReferenceClient",
-    "ReferenceClientConfig",
     "ResponseHistogram",
     "SessionMachine",
     "SessionPolicy",

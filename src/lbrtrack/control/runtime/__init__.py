@@ -6,15 +6,14 @@
     trajectory.sample(t, ref)
     tau_d = ctrl.step(state, t, theta_m, tau_J, ref)
 
-Modules: :mod:`.controller` (the common step, :func:`link_position`), :mod:`.laws` (PD eq. 11,
+Modules: :mod:`.controller` (the common step), :mod:`.laws` (PD eq. 11,
 PD-stiffness eq. 12-13, FSF eq. 14, model-based), :mod:`.factory` (by name; FSF pole sets
 checked against a stuck link, :func:`fsf_poles_for`), :mod:`.limits` (joint limits, fault
-codes), :mod:`.friction` (nonlinear link friction), :mod:`.reference`, :mod:`.arm` (seven joints
-behind FRI's ``TorqueController`` shape).
+codes), :mod:`.friction` (nonlinear link friction), :mod:`.reference`. The seven joints run
+behind FRI's session in :class:`lbrtrack.live.client.TrackingClient`.
 """
 
-from lbrtrack.control.runtime.arm import ArmTracking
-from lbrtrack.control.runtime.controller import ControllerState, TrackingController, link_position
+from lbrtrack.control.runtime.controller import ControllerState, TrackingController
 from lbrtrack.control.runtime.factory import (
     CONTROLLER_NAMES,
     STUCK_LINK_STIFFNESS_FRACTION,
@@ -49,7 +48,6 @@ __all__ = [
     "FAULT_REF_VELOCITY",
     "IIWA14_LIMITS",
     "STUCK_LINK_STIFFNESS_FRACTION",
-    "ArmTracking",
     "ControllerState",
     "FullStateFeedback",
     "JointLimits",
@@ -61,7 +59,6 @@ __all__ = [
     "TrackingController",
     "describe_fault",
     "fsf_poles_for",
-    "link_position",
     "make_controller",
     "stuck_link_stiffness",
 ]

@@ -47,11 +47,6 @@ from lbrtrack.model.params import JointParams
 _isfinite = math.isfinite
 
 
-def link_position(theta_m: float, tau_J: float, K: float) -> float:
-    """Link-position estimate ``theta_l = theta_m - tau_J / K`` (eq. 3, Fig. 6), rad."""
-    return theta_m - tau_J / K
-
-
 class ControllerState:
     """Mutable run state of a :class:`TrackingController` (one per joint and run).
 

@@ -1,6 +1,6 @@
 """Client processes for the two-process timing run against the emulator (``docs/fri.md``).
 
-``python -m lbrtrack.fri.echo --robot HOST[:PORT] [--port 30200] [--version V] [--duration S]``
+``python -m lbrtrack.testing.echo --robot HOST[:PORT] [--port 30200] [--version V] [--duration S]``
 
 - default (``--echo``): the floor. Receive a datagram, parse it with the bare protobuf class (no
   validation, no hooks, no guard, no statistics beyond a latency histogram) and reply at once
@@ -141,7 +141,7 @@ def _host_port(text: str, default_port: int) -> tuple[str, int]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m lbrtrack.fri.echo", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m lbrtrack.testing.echo", description=__doc__)
     parser.add_argument("--robot", required=True, metavar="HOST[:PORT]")
     parser.add_argument("--port", type=int, default=30200, help="local port (default 30200)")
     parser.add_argument("--bind", default="0.0.0.0", help="local address (default 0.0.0.0)")
