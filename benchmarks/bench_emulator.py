@@ -1,6 +1,6 @@
 """Two-process real-time run: the emulator at 1 kHz against a client in another process.
 
-Issue 6 goal: at 1 kHz for 10 minutes, at most 0.01 % of cycles answered late (later than the
+Goal: at 1 kHz for 10 minutes, at most 0.01 % of cycles answered late (later than the
 send period) and p99 response time under 0.2 ms, measured by the emulator. The floor is the
 minimal echo client (``python -m lbrtrack.testing.echo``: receive, reply at once with a fixed,
 consistent zero-torque command carrying the right counters), measured in the same run; the

@@ -10,7 +10,7 @@ Figures (medians of repeated blocks):
 - one client cycle in one process over loopback UDP (robot socket sends, ``FriSession.step``
   decodes, runs a zero-torque controller, guards, encodes and replies), response latency
   measured by the session from datagram received to reply sent, against the echo floor (receive,
-  reply with fixed bytes) in the same run. Goal of issue 6: p99 response < 0.2 ms (the
+  reply with fixed bytes) in the same run. Goal: p99 response < 0.2 ms (the
   two-process 10-minute run is measured by the emulator; see docs/fri.md).
 """
 

@@ -1,4 +1,4 @@
-"""Identification accuracy and speed against issue 4's goals (medians and worst cases).
+"""Identification accuracy and speed against the identification goals (medians and worst cases).
 
 Joints 10-30 % away from the paper's A1 (random signs, fixed seed) are simulated with
 ``lbrtrack.simulation`` for 40 s at 1 kHz (the default periodic chirp, weak position loop):

@@ -1,4 +1,4 @@
-"""Speed of the joint simulator against the issue's goals (issue 3), CPython, this machine.
+"""Speed of the joint simulator against its goals, CPython, this machine.
 
 Figures (median of REPEATS runs of SECONDS simulated seconds each, 1 kHz steps):
 

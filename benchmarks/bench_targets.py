@@ -1,4 +1,4 @@
-"""Target conditioning (issue 7, item 3): loop-side read cost, conditioner cost, prediction.
+"""Target conditioning: loop-side read cost, conditioner cost, prediction.
 
 1. ``LatestTarget.read`` / ``.sample`` as the 1 kHz loop calls them (goal: <= 2 us median,
    CPython), against an empty call returning the same 5-tuple, measured in the same run.
@@ -9,7 +9,7 @@
    tracker latencies, with latency compensation by prediction against without it.
 4. The conditioned hand (12 ms latency of which 4 ms is unobservable network transit) driving
    the controllers on the simulated joint (``lbrtrack.experiments.run_tracking``): tip error
-   against the conditioned target (issue 7's goal for the best controller: max < 10 mm,
+   against the conditioned target (the goal for the best controller: max < 10 mm,
    RMS < 3 mm) and against the hand itself.
 """
 

@@ -1,4 +1,4 @@
-"""``lbrtrack run``: a step-4 controller on the robot's A1 through FRI, one trajectory.
+"""``lbrtrack run``: a tracking controller on the robot's A1 through FRI, one trajectory.
 
 ``lbrtrack run --robot HOST[:PORT] --controller fsf --trajectory accel-square|sinusoid|
 minimum-jerk|csv:PATH [--amplitude A] [--half-period T] [--fri-version V] [--duration S]
@@ -136,7 +136,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--controller",
         choices=(*CONTROLLER_NAMES, POSITION_MODE),
         default="fsf",
-        help="a step-4 controller (torque mode) or the built-in position mode (fsf)",
+        help="a tracking controller (torque mode) or the built-in position mode (fsf)",
     )
     p.add_argument(
         "--trajectory",

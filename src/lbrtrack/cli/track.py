@@ -1,4 +1,4 @@
-"""``lbrtrack track``: A1 follows a tracked hand through FRI (issue 7, item 4).
+"""``lbrtrack track``: A1 follows a tracked hand through FRI.
 
 ``lbrtrack track --robot HOST[:PORT] --source natnet:SERVER|udp:PORT|csv:PATH|synthetic[:SEED]
 [--body NAME] --controller fsf [--duration S] [--log FILE]``: source -> A1 pointing map ->
@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--controller",
         choices=(*CONTROLLER_NAMES, POSITION_MODE),
         default="fsf",
-        help="a step-4 controller (torque mode) or the built-in position mode (fsf)",
+        help="a tracking controller (torque mode) or the built-in position mode (fsf)",
     )
     p.add_argument("--duration", type=float, default=20.0, help="s of tracking (20)")
     p.add_argument("--log", type=Path, metavar="FILE", help="write the session log (CSV)")

@@ -1,4 +1,4 @@
-"""Robustness of fixed gains to plant error: each parameter off by +-20 % (Sec. V, issue 2).
+"""Robustness of fixed gains to plant error: each parameter off by +-20 % (Sec. V).
 
 The gains stay fixed (designed for the nominal joint); the plant's ``Jc, bc, Jl, bl`` or ``K``
 is scaled by each factor, one parameter at a time, and the closed-loop poles of the continuous

@@ -1,4 +1,4 @@
-"""Figures of merit of a hand-tracking session (issue 7): endpoint error and latency.
+"""Figures of merit of a hand-tracking session: endpoint error and latency.
 
 Pure functions on sampled arrays (uniform sampling ``dt``, SI units).
 """

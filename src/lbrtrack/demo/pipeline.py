@@ -1,4 +1,4 @@
-"""The demo: the whole system on the built-in emulated robot, end to end (issue 7, item 5).
+"""The demo: the whole system on the built-in emulated robot, end to end.
 
 1. Start the emulated LBR iiwa (A1 the paper's joint with every non-ideality of the simulator):
    for ``--quick`` in-process with the lockstep clock; otherwise as its own process

@@ -1,6 +1,6 @@
 """The emulated LBR iiwa: seven simulated joints behind FRI, with command checks and a hold.
 
-Joints are :class:`lbrtrack.simulation.JointSimulator` objects (step 2; A1 is the paper's joint
+Joints are :class:`lbrtrack.simulation.JointSimulator` objects (A1 is the paper's joint
 ``PAPER_A1`` with the paper's non-idealities, see :func:`default_joint_configs`). The physics
 runs at the simulator's ``dt`` (1 ms by default) and advances ``steps_per_period`` samples per
 FRI send period, so a 5 ms send period still runs the robot's own control at 1 kHz.

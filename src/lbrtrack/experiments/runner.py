@@ -39,9 +39,9 @@ EXPERIMENT_CONTROLLERS = (*CONTROLLER_NAMES, POSITION_MODE)
 def friction_from_simulation(config: JointSimConfig, smoothing: float = 0.01) -> LinkFriction:
     """The link-friction feedforward model matching the simulator's nonlinear friction.
 
-    Stands in for the identified friction (step 3) when the controllers run on the simulator:
-    the same Stribeck/Coulomb/viscous curve, regularised over ``smoothing`` rad/s; with the
-    simulator's nonlinear friction off, the linear ``bl``.
+    Stands in for the identified friction (:mod:`lbrtrack.identification.friction`) when the
+    controllers run on the simulator: the same Stribeck/Coulomb/viscous curve, regularised over
+    ``smoothing`` rad/s; with the simulator's nonlinear friction off, the linear ``bl``.
     """
     lf = config.nonideal.link_friction
     if not lf.enabled:

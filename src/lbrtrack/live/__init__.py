@@ -1,8 +1,8 @@
 """Live FRI runs: the glue between the FRI client and the controllers, trajectories, targets,
-identification experiments and the emulator (issue 6 item 4, issue 7 item 4).
+identification experiments and the emulator.
 
 - :mod:`~lbrtrack.live.client`: :class:`TrackingClient`, the 1 kHz ``LBRClient``: A1 follows
-  the desired motion with a step-4 controller, A2-A7 hold, bumpless re-anchoring at the
+  the desired motion with a tracking controller, A2-A7 hold, bumpless re-anchoring at the
   measured link estimate on every resync, a preallocated log; :class:`PositionClient`, the
   built-in position mode through FRI (the baseline).
 - :mod:`~lbrtrack.live.desired`: :class:`AnchoredTrajectory` (relative trajectory),

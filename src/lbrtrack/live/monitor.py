@@ -1,4 +1,4 @@
-"""The first contact with a robot: a session that only watches (docs/real-robot.md, step 3).
+"""The first contact with a robot: a session that only watches (docs/real-robot.md, section 3).
 
 :class:`MonitorClient` never commands motion: in every state it sends the session's safe
 default (torque mode: the measured position and zero torque; position mode: the interpolator's

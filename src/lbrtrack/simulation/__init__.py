@@ -1,6 +1,6 @@
-"""The joint simulator (issue 3): the paper's series-elastic iiwa joint with its non-idealities.
+"""The joint simulator: the paper's series-elastic iiwa joint with its non-idealities.
 
-Public API (the contract of ``/work/notes/simapi.md``; SI units throughout)::
+Public API (SI units throughout)::
 
     from lbrtrack.simulation import JointSimConfig, NonIdealities, JointSimulator, ArmSimulator
     cfg = JointSimConfig(params=PAPER_A1,                 # lbrtrack.model.JointParams

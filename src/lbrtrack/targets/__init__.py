@@ -1,6 +1,6 @@
 """Hand targets: sources (NatNet, UDP, CSV replay, synthetic), the hand-to-joint mapping, and
 the conditioning that turns samples into a smooth, limited, latency-compensated joint target
-that the 1 kHz loop reads without waiting (issue 7, items 1-3; see docs/targets.md)."""
+that the 1 kHz loop reads without waiting (see docs/targets.md)."""
 
 from lbrtrack.targets.conditioning import ConditioningConfig, TargetConditioner, TargetPump
 from lbrtrack.targets.handoff import LatestTarget

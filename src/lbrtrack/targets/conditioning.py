@@ -1,4 +1,4 @@
-"""Target conditioning outside the 1 kHz loop (issue 7, item 3).
+"""Target conditioning outside the 1 kHz loop.
 
 Pipeline, per hand sample (``TargetConditioner.add_sample``):
 

@@ -1,4 +1,4 @@
-"""Tracker latency from the stream's own timestamps (issue 7, item 3).
+"""Tracker latency from the stream's own timestamps.
 
 A sample carries its capture time ``t_capture`` and (optionally) its send time ``t_send`` in the
 sender's clock, and its receive time ``t_receive`` in the local monotonic clock. The two clocks
