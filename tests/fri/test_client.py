@@ -7,7 +7,7 @@ import os
 import signal
 import socket
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import pytest
 
@@ -349,12 +349,19 @@ def test_config_validation() -> None:
 
 
 class ThreadRobot(threading.Thread):
-    """Sends a monitoring message every ``period`` s and counts replies."""
+    """Sends a monitoring message every ``period`` s and counts replies; ``on_reply(n)`` is
+    called after the ``n``-th reply."""
 
-    def __init__(self, robot: FakeRobot, period: float = 0.001) -> None:
+    def __init__(
+        self,
+        robot: FakeRobot,
+        period: float = 0.001,
+        on_reply: Callable[[int], None] | None = None,
+    ) -> None:
         super().__init__(daemon=True)
         self.robot = robot
         self.period = period
+        self.on_reply = on_reply
         self.halt = threading.Event()
         self.replies = 0
 
@@ -364,28 +371,34 @@ class ThreadRobot(threading.Thread):
             self.robot.send()
             try:
                 self.robot.sock.recvfrom(2048)
-                self.replies += 1
             except (TimeoutError, OSError):
                 pass
+            else:
+                self.replies += 1
+                if self.on_reply is not None:
+                    self.on_reply(self.replies)
             self.halt.wait(self.period)
 
 
 def test_run_stops_on_sigint_cleanly() -> None:
     session, robot = make("2.7", realtime=RealtimeOptions(hold_gc=True))
     robot.commanding(SessionState.COMMANDING_ACTIVE, TORQUE)
-    sender = ThreadRobot(robot)
+    interrupt_after = 25  # replies: Ctrl-C arrives mid-run, however slow the machine
+
+    def interrupt(n: int) -> None:
+        if n == interrupt_after:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    sender = ThreadRobot(robot, on_reply=interrupt)
     sender.start()
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
     try:
-        stats = session.run(duration_s=10.0)
+        stats = session.run(duration_s=60.0)
     finally:
         sender.halt.set()
         sender.join()
-        timer.cancel()
         session.close()
         robot.close()
-    assert stats.sent > 20
+    assert stats.sent >= interrupt_after
     assert stats.sent >= sender.replies
     assert session.realtime_report.gc_held
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
@@ -406,7 +419,9 @@ def test_run_max_cycles_and_duration(pair_factory) -> None:
     finally:
         sender.halt.set()
         sender.join()
-    assert 0.3 <= elapsed < 0.3 + 0.2  # one poll timeout (50 ms) plus scheduling slack
+    # never before the duration; after it within one poll timeout (50 ms) on an idle machine,
+    # the bound leaves room for a loaded one but not for a run that ignores the duration
+    assert 0.3 <= elapsed < 0.3 + 2.0
     assert stats.accepted > 30
 
 

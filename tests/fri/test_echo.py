@@ -12,6 +12,19 @@ from .fake_robot import Q0, FakeRobot
 from .test_with_emulator import free_port
 
 
+def wait_until_bound(port: int, timeout: float = 30.0) -> None:
+    """Return once some socket holds UDP port ``port`` (read from ``/proc/net/udp``, Linux)."""
+    suffix = f":{port:04X}"
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        with open("/proc/net/udp") as table:
+            next(table)
+            if any(line.split()[1].endswith(suffix) for line in table):
+                return
+        time.sleep(0.005)
+    raise AssertionError(f"nothing bound UDP port {port} within {timeout} s")
+
+
 def test_echo_floor_reflects_counters_and_measured_position() -> None:
     robot = FakeRobot("2.7")
     port = free_port()
@@ -19,11 +32,11 @@ def test_echo_floor_reflects_counters_and_measured_position() -> None:
     result: dict = {}
     worker = threading.Thread(
         target=lambda: result.update(
-            run_echo(("127.0.0.1", port), "2.7", duration_s=1.5, robot=robot.address)
+            run_echo(("127.0.0.1", port), "2.7", duration_s=3.0, robot=robot.address)
         )
     )
     worker.start()
-    time.sleep(0.2)  # let the echo bind its port
+    wait_until_bound(port)
     try:
         replies = []
         for k in range(40):
