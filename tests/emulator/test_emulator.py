@@ -362,3 +362,48 @@ def test_client_bound_to_all_addresses_answering_the_sender_is_accepted():
     st = emu.stats
     assert st.replies_on_time == 200 and st.foreign_datagrams == 0
     assert S.COMMANDING_ACTIVE in _states(emu)
+
+
+def test_a_late_reply_is_judged_by_the_state_of_the_message_it_answers():
+    """The reply to the last MONITORING_READY message arrives after COMMANDING_WAIT began: it is a
+    late monitoring reply (no command to check), not a rejected command."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(5.0)
+    dec, enc = MonitoringDecoder("1.15"), CommandEncoder("1.15")
+    # message 40 is the last READY one (the motion is queued at the end of cycle 40); its reply
+    # is held back, so that cycle ends at the lockstep timeout
+    held_cycle = 40
+    emu = Emulator(_config(sock.getsockname()[1], max_cycles=120, lockstep_timeout_s=0.05)).start()
+    held = None
+    states = {}
+    try:
+        for seq in range(120):
+            try:
+                data, addr = sock.recvfrom(2048)
+            except TimeoutError:
+                break
+            m = dec.decode(data)
+            states[m.sequence_counter] = m.session_state
+            cmd = CommandData(seq, m.sequence_counter)
+            if m.session_state >= S.COMMANDING_WAIT:
+                cmd.joint_position = list(m.ipo_joint_position)
+                cmd.joint_torque = [0.0] * 7
+                if held is not None:
+                    sock.sendto(held, addr)  # the late reply first, then the current one
+                    held = None
+            if m.sequence_counter == held_cycle:
+                held = enc.encode(cmd)
+                continue
+            sock.sendto(enc.encode(cmd), addr)
+        assert emu.wait(10.0)
+    finally:
+        emu.stop()
+        sock.close()
+    assert states[held_cycle] == S.MONITORING_READY
+    assert states[held_cycle + 1] == S.COMMANDING_WAIT
+    st = emu.stats
+    assert st.rejected == 0 and st.malformed == 0
+    assert st.late_replies == 1 and st.lost_cycles == 0  # the late reply made up its cycle
+    assert st.replies_on_time == 119
+    assert S.COMMANDING_ACTIVE in _states(emu) and st.safety_stops == 0

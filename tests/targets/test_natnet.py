@@ -69,6 +69,12 @@ def stream(sender, source, n, start=0, dt=1 / 120, body=5, latency=0.004):
             got.append(s)
             s = source.read(0.0)
         time.sleep(0.002)
+    last = start + n - 1
+    while not got or got[-1].seq < last:  # a loaded machine may deliver the last frames late
+        s = source.read(2.0)
+        if s is None:
+            break
+        got.append(s)
     return got
 
 
@@ -154,11 +160,11 @@ def test_a_malformed_packet_stops_natnet_and_the_source_restarts_it():
         assert len(stream(sender, source, 5)) >= 1
         good = build_frame((4, 1, 0, 0), 99, 101.0, [BodyPose(5, (0.1, 0.1, 0.1))])
         sender.send_raw(good[:30])
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 10.0  # a guard: the loop ends as soon as it is seen
         while "died" not in source.status and time.monotonic() < deadline:
             source.read(0.02)
         assert source.status.startswith("NatNet receive thread died on a bad packet")
-        deadline = time.monotonic() + 3.0
+        deadline = time.monotonic() + 10.0  # a guard: restarts come at most once a second
         got = []
         while not got and time.monotonic() < deadline:
             got = stream(sender, source, 5, start=200)
