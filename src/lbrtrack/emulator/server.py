@@ -21,8 +21,7 @@ With the lockstep clock and injected faults the emulator also ends cycle ``k`` a
 knows that no reply to ``k`` can come: message ``k`` was not delivered (dropped, delayed or held
 back), the reply to ``k`` was dropped, delayed or held back, or the client answered the last
 message it was given and that was an older one (released late). The lockstep timeout is then
-only a guard against a client that stopped; the outcome of a run does not depend on how fast the
-machine is.
+only a guard against a client that stopped, not a deadline a slow machine can miss.
 
 The robot's ``reflectedSequenceCounter`` echoes the ``sequenceCounter`` of the client's last
 decodable command; its ``sequenceCounter`` counts messages sent in this session (restarted at 0
