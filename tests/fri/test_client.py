@@ -390,6 +390,7 @@ def test_run_stops_on_sigint_cleanly() -> None:
             os.kill(os.getpid(), signal.SIGINT)
 
     sender = ThreadRobot(robot, on_reply=interrupt)
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN when the tests run as a background job
     sender.start()
     try:
         stats = session.run(duration_s=60.0)
@@ -401,7 +402,7 @@ def test_run_stops_on_sigint_cleanly() -> None:
     assert stats.sent >= interrupt_after
     assert stats.sent >= sender.replies
     assert session.realtime_report.gc_held
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
 def test_run_max_cycles_and_duration(pair_factory) -> None:
@@ -413,16 +414,18 @@ def test_run_max_cycles_and_duration(pair_factory) -> None:
     try:
         stats = session.run(max_cycles=30)
         assert stats.accepted == 30
-        t0 = time.monotonic()
-        stats = session.run(duration_s=0.3)
-        elapsed = time.monotonic() - t0
     finally:
         sender.halt.set()
         sender.join()
+    for _ in range(10):  # queued before the run: one cycle answers the newest, whatever the load
+        robot.send()
+    t0 = time.monotonic()
+    stats = session.run(duration_s=0.3)
+    elapsed = time.monotonic() - t0
     # never before the duration; after it within one poll timeout (50 ms) on an idle machine,
     # the bound leaves room for a loaded one but not for a run that ignores the duration
     assert 0.3 <= elapsed < 0.3 + 2.0
-    assert stats.accepted > 30
+    assert stats.accepted == 31  # the queue, once; then nothing came until the duration ended
 
 
 def test_session_survives_fuzzed_datagrams_and_counts_them(pair_factory) -> None:
