@@ -12,14 +12,13 @@ from lbrtrack.emulator import (
     EmulatorConfig,
     FaultConfig,
     FaultSpec,
-    ReferenceClient,
-    ReferenceClientConfig,
     SessionState,
     default_joint_configs,
 )
 from lbrtrack.emulator.quality import QualityThresholds
 from lbrtrack.fri.protocol import CommandData, CommandEncoder, MonitoringDecoder
 from lbrtrack.fri.schema import ClientCommandMode, OverlayType, message_classes
+from lbrtrack.testing.reference_client import ReferenceClient, ReferenceClientConfig
 
 S = SessionState
 IDEAL = default_joint_configs(ideal=True)
@@ -28,7 +27,7 @@ IDEAL = default_joint_configs(ideal=True)
 def _config(client_port, **kw):
     kw.setdefault("arm", ArmConfig(joints=IDEAL))
     kw.setdefault("command_delay_cycles", 20)
-    kw.setdefault("lockstep_timeout_s", 0.01)
+    kw.setdefault("lockstep_timeout_s", 2.0)  # a guard only: lockstep cycles end on the reply
     return EmulatorConfig(
         port=0, bind_host="127.0.0.1", client_port=client_port, clock="lockstep", **kw
     )
@@ -128,7 +127,10 @@ def test_client_that_stops_answering_triggers_a_safety_stop_and_the_arm_holds():
     n = 400
     kw = {"overlay": "torque_sine", "amplitude": 20.0, "frequency_hz": 0.5, "joint_mask": 0x3,
           "stop_after": n, "silent_for": 60}  # fmt: skip
-    emu, _ = _session(kw, max_cycles=n + 1000)
+    # only the lockstep timeout ends a cycle of silence: short enough for 2 x 60 silent cycles,
+    # two orders of magnitude above a reply's turnaround (under 1 ms) on a loaded machine
+    timeout = 0.1
+    emu, _ = _session(kw, max_cycles=n + 1000, lockstep_timeout_s=timeout)
     st = emu.stats
     stop = [t for t in st.transitions if t.safety_stop]
     assert len(stop) == 1 and st.safety_stops == 1
@@ -142,7 +144,7 @@ def test_client_that_stops_answering_triggers_a_safety_stop_and_the_arm_holds():
     # held: the joints that were moving are at rest, 0.97 s after the stop
     for sim in emu.arm.joints[:2]:
         assert abs(sim.true_omega_m) < 1e-3
-    longer, _ = _session(kw, max_cycles=n + 1400)
+    longer, _ = _session(kw, max_cycles=n + 1400, lockstep_timeout_s=timeout)
     assert longer.arm.measured_position[:2] == pytest.approx(
         emu.arm.measured_position[:2], abs=2e-4
     )
@@ -360,3 +362,48 @@ def test_client_bound_to_all_addresses_answering_the_sender_is_accepted():
     st = emu.stats
     assert st.replies_on_time == 200 and st.foreign_datagrams == 0
     assert S.COMMANDING_ACTIVE in _states(emu)
+
+
+def test_a_late_reply_is_judged_by_the_state_of_the_message_it_answers():
+    """The reply to the last MONITORING_READY message arrives after COMMANDING_WAIT began: it is a
+    late monitoring reply (no command to check), not a rejected command."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(5.0)
+    dec, enc = MonitoringDecoder("1.15"), CommandEncoder("1.15")
+    # message 40 is the last READY one (the motion is queued at the end of cycle 40); its reply
+    # is held back, so that cycle ends at the lockstep timeout
+    held_cycle = 40
+    emu = Emulator(_config(sock.getsockname()[1], max_cycles=120, lockstep_timeout_s=0.05)).start()
+    held = None
+    states = {}
+    try:
+        for seq in range(120):
+            try:
+                data, addr = sock.recvfrom(2048)
+            except TimeoutError:
+                break
+            m = dec.decode(data)
+            states[m.sequence_counter] = m.session_state
+            cmd = CommandData(seq, m.sequence_counter)
+            if m.session_state >= S.COMMANDING_WAIT:
+                cmd.joint_position = list(m.ipo_joint_position)
+                cmd.joint_torque = [0.0] * 7
+                if held is not None:
+                    sock.sendto(held, addr)  # the late reply first, then the current one
+                    held = None
+            if m.sequence_counter == held_cycle:
+                held = enc.encode(cmd)
+                continue
+            sock.sendto(enc.encode(cmd), addr)
+        assert emu.wait(10.0)
+    finally:
+        emu.stop()
+        sock.close()
+    assert states[held_cycle] == S.MONITORING_READY
+    assert states[held_cycle + 1] == S.COMMANDING_WAIT
+    st = emu.stats
+    assert st.rejected == 0 and st.malformed == 0
+    assert st.late_replies == 1 and st.lost_cycles == 0  # the late reply made up its cycle
+    assert st.replies_on_time == 119
+    assert S.COMMANDING_ACTIVE in _states(emu) and st.safety_stops == 0

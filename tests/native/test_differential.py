@@ -13,7 +13,7 @@ from lbrtrack.control.runtime import make_controller
 from lbrtrack.control.runtime.friction import LinkFriction
 from lbrtrack.control.runtime.reference import Reference
 from lbrtrack.fri.client import ClientConfig, FriSession
-from lbrtrack.fri.fuzz import _random_datagram, mutate, seed_datagrams
+from lbrtrack.testing.fuzz import _random_datagram, mutate, seed_datagrams
 from lbrtrack.fri.protocol import (
     CommandData,
     FriDecodeError,

@@ -1,6 +1,6 @@
 """NatNet: the real natnet package receiving from a loopback NatNet sender.
 
-The sender (lbrtrack.targets.sources.natnet_sender) plays Motive: it answers NAT_CONNECT with
+The sender (lbrtrack.testing.natnet_sender) plays Motive: it answers NAT_CONNECT with
 NAT_SERVERINFO and model-definition requests with NAT_MODELDEF, and streams NAT_FRAMEOFDATA
 unicast to the client (or multicast on loopback). Everything between the socket and the sample
 is natnet 0.3's own code (a test dependency through the ``dev`` extra).
@@ -15,13 +15,13 @@ import pytest
 from lbrtrack.errors import ParameterError
 from lbrtrack.targets.conditioning import TargetConditioner
 from lbrtrack.targets.sources import natnet_source
-from lbrtrack.targets.sources.natnet_sender import (
+from lbrtrack.targets.sources.natnet_source import NatNetSource, version_supported
+from lbrtrack.testing.natnet_sender import (
     BodyPose,
     NatNetSender,
     build_descriptions,
     build_frame,
 )
-from lbrtrack.targets.sources.natnet_source import NatNetSource, version_supported
 
 VERSIONS = [(2, 9, 0, 0), (3, 1, 0, 0), (4, 0, 0, 0), (4, 1, 0, 0), (4, 2, 0, 0)]
 
@@ -69,6 +69,12 @@ def stream(sender, source, n, start=0, dt=1 / 120, body=5, latency=0.004):
             got.append(s)
             s = source.read(0.0)
         time.sleep(0.002)
+    last = start + n - 1
+    while not got or got[-1].seq < last:  # a loaded machine may deliver the last frames late
+        s = source.read(2.0)
+        if s is None:
+            break
+        got.append(s)
     return got
 
 
@@ -154,11 +160,11 @@ def test_a_malformed_packet_stops_natnet_and_the_source_restarts_it():
         assert len(stream(sender, source, 5)) >= 1
         good = build_frame((4, 1, 0, 0), 99, 101.0, [BodyPose(5, (0.1, 0.1, 0.1))])
         sender.send_raw(good[:30])
-        deadline = time.monotonic() + 2.0
+        deadline = time.monotonic() + 10.0  # a guard: the loop ends as soon as it is seen
         while "died" not in source.status and time.monotonic() < deadline:
             source.read(0.02)
         assert source.status.startswith("NatNet receive thread died on a bad packet")
-        deadline = time.monotonic() + 3.0
+        deadline = time.monotonic() + 10.0  # a guard: restarts come at most once a second
         got = []
         while not got and time.monotonic() < deadline:
             got = stream(sender, source, 5, start=200)
