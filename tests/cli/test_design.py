@@ -5,16 +5,18 @@ import math
 
 import pytest
 
-from lbrtrack.cli.design import parse_pole_tokens
+from lbrtrack.cli.designargs import parse_pole_tokens
 from lbrtrack.cli.main import main
 from lbrtrack.control.gains import PAPER_FSF_PUBLISHED
 from lbrtrack.errors import DesignError
+from lbrtrack.model.paramfile import read_param_file
 
 POLES = ["9.5", "9.0", "7.5", "7.0"]
 
 
 def test_paper_model_json_reproduces_published_gains(capsys):
-    assert main(["design", "fsf", "--poles-hz", *POLES, "--model", "paper", "--json"]) == 0
+    args = ["--model", "paper", "--design-cutoff-hz", "0", "--json"]
+    assert main(["design", "fsf", "--poles-hz", *POLES, *args]) == 0
     data = json.loads(capsys.readouterr().out)
     for key in ("Cp", "Cd", "Ct", "Cu"):
         assert data[key] == pytest.approx(getattr(PAPER_FSF_PUBLISHED, key), rel=0.01)
@@ -28,9 +30,11 @@ def test_default_model_places_table1_poles_and_text_output(capsys):
     assert main(["design", "fsf", "--poles-hz", *POLES]) == 0
     out = capsys.readouterr().out
     assert "Table I plant" in out and "Cp =" in out
-    assert main(["design", "fsf", "--poles-hz", *POLES, "--json"]) == 0
+    ideal = ["--design-cutoff-hz", "0", "--json"]
+    assert main(["design", "fsf", "--poles-hz", *POLES, *ideal]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["model"] == "table1"
+    assert data["design_cutoff_hz"] is None
     assert data["Cp"] > 1.5 * PAPER_FSF_PUBLISHED.Cp
     assert sorted(p["hz"] for p in data["poles"]) == pytest.approx([7.0, 7.5, 9.0, 9.5])
 
@@ -79,3 +83,43 @@ def test_bad_cutoff_and_params(tmp_path, capsys):
     err = capsys.readouterr().err
     assert str(bad) in err and "'K'" in err
     assert math.isfinite(1.0)
+
+
+def test_output_file_has_a_design_table_that_run_uses(tmp_path, capsys):
+    out = tmp_path / "a1.toml"
+    assert main(["design", "fsf", "--poles-hz", "10", "9", "8", "7", "-o", str(out), "--json"]) == 0
+    written = json.loads(capsys.readouterr().out)
+    text = out.read_text()
+    assert "[joint]" in text and "[design]" in text and "[design.gains]" in text
+    source = read_param_file(out)
+    assert source.design.poles_hz == (10.0, 9.0, 8.0, 7.0)
+    assert source.design.derivative_cutoff_hz == 50.0 and source.design.model == "table1"
+    assert source.design.gains == {k: written[k] for k in ("Cp", "Cd", "Ct", "Cu")}
+    args = ["run", "--emulate", "--trajectory", "minimum-jerk", "--move-time", "1.0"]
+    assert main([*args, "--params", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    # the gains read back from the A1 controller that ran are those written, bit for bit
+    assert summary["gains"] == source.design.gains
+    assert summary["design"]["poles_hz"] == [10.0, 9.0, 8.0, 7.0]
+    # --poles-hz on the command line wins over the file's [design]
+    assert main([*args, "--params", str(out), "--poles-hz", "9.5", "9", "7.5", "7", "--json"]) == 0
+    other = json.loads(capsys.readouterr().out)
+    assert other["gains"]["Cp"] == pytest.approx(2085.88, rel=1e-5)
+
+
+def test_a_bad_design_table_names_the_key(tmp_path, capsys):
+    out = tmp_path / "a1.toml"
+    assert main(["design", "fsf", "--poles-hz", *POLES, "-o", str(out), "--json"]) == 0
+    capsys.readouterr()
+    good = out.read_text()
+    out.write_text(good.replace('model = "table1"', 'model = "fancy"'))
+    assert main(["run", "--emulate", "--params", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(out) in err and "[design]" in err and "'model'" in err
+    # edited gains no longer match the poles on this [joint]
+    start = good.index("Cp = ")
+    line = good[start : good.index("\n", start)]
+    out.write_text(good.replace(line, "Cp = 2500.0"))
+    assert main(["experiment", "tracking", "--controllers", "fsf", "--params", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "[design]" in err and "'gains.Cp'" in err

@@ -31,11 +31,31 @@ def _stuck_poles(params, gains, delay_samples=1):
 
 
 @pytest.mark.parametrize("poles", [PAPER_FSF_POLES_HZ, PAPER_FSF_AGGRESSIVE_POLES_HZ])
-def test_a1_to_a6_keep_the_papers_poles(poles):
+def test_ideal_derivative_placement_keeps_the_papers_poles_on_a1_to_a6(poles):
     for p in ARM_PARAMS[:6]:
-        assert fsf_poles_for(p, poles) == poles
-    gains = make_controller("fsf", PAPER_A1).gains
+        assert fsf_poles_for(p, poles, derivative_cutoff_hz=None) == poles
+    gains = make_controller("fsf", PAPER_A1, design_cutoff_hz=None).gains
     assert gains == place_fsf_poles(PAPER_A1, PAPER_FSF_POLES_HZ)
+
+
+@pytest.mark.parametrize(
+    ("poles", "steps"),
+    [
+        (PAPER_FSF_POLES_HZ, (0, 0, 0, 0, 19, 37, 74)),
+        (PAPER_FSF_AGGRESSIVE_POLES_HZ, (0, 0, 0, 0, 8, 26, 64)),
+    ],
+)
+def test_filter_aware_default_scales_a5_to_a7(poles, steps):
+    # the filter-aware placement needs more negative Ct (A1: -0.474 instead of +0.143), so
+    # the lighter wrist joints need faster poles to keep the held loop stiff
+    for p, n in zip(ARM_PARAMS, steps, strict=True):
+        placed = fsf_poles_for(p, poles)
+        assert placed == pytest.approx(tuple(1.01**n * f for f in poles))
+        g = place_fsf_poles(p, placed, derivative_cutoff_hz=50.0)
+        assert stuck_link_stiffness(p, g) >= STUCK_LINK_STIFFNESS_FRACTION * p.K
+        assert sampled_closed_loop_poles(p, g, delay_samples=1).stable
+    gains = make_controller("fsf", PAPER_A1).gains
+    assert gains == place_fsf_poles(PAPER_A1, PAPER_FSF_POLES_HZ, derivative_cutoff_hz=50.0)
 
 
 def test_stuck_link_stiffness_predicts_the_held_loop():
@@ -55,7 +75,7 @@ def test_stuck_link_stiffness_predicts_the_held_loop():
 
 
 def test_a7_poles_are_scaled_until_the_held_loop_is_stiff():
-    poles = fsf_poles_for(A7, PAPER_FSF_POLES_HZ)
+    poles = fsf_poles_for(A7, PAPER_FSF_POLES_HZ, derivative_cutoff_hz=None)
     scale = poles[0] / PAPER_FSF_POLES_HZ[0]
     assert scale == pytest.approx(1.01**12)
     assert poles == pytest.approx(tuple(scale * f for f in PAPER_FSF_POLES_HZ))
@@ -64,15 +84,15 @@ def test_a7_poles_are_scaled_until_the_held_loop_is_stiff():
     assert 1.0 + g.Ct > 0.0  # the held loop stays stable for any true K
     assert _stuck_poles(A7, g).stable
     assert sampled_closed_loop_poles(A7, g, delay_samples=1).stable
-    assert make_controller("fsf", A7).gains == g
-    unchecked = make_controller("fsf", A7, stuck_link_fraction=None).gains
+    assert make_controller("fsf", A7, design_cutoff_hz=None).gains == g
+    unchecked = make_controller("fsf", A7, design_cutoff_hz=None, stuck_link_fraction=None).gains
     assert unchecked == place_fsf_poles(A7, PAPER_FSF_POLES_HZ)
 
 
 def test_no_scale_up_to_the_cap_is_refused():
     # the paper's design model on sim-A6 stays negative-stiffness up to 1.3x
     with pytest.raises(DesignError, match=r"sim-A6.*stuck-link"):
-        fsf_poles_for(ARM_PARAMS[5], PAPER_FSF_POLES_HZ, model="paper")
+        fsf_poles_for(ARM_PARAMS[5], PAPER_FSF_POLES_HZ, model="paper", derivative_cutoff_hz=None)
 
 
 def _rest_error_a7(**kwargs) -> np.ndarray:

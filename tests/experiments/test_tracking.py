@@ -36,6 +36,13 @@ def runs():
 
 
 @pytest.fixture(scope="module")
+def ideal_placement():
+    """The FSF placed for ideal derivatives (the paper's placement, no longer the default)."""
+    result = run_tracking(["fsf"], _wave(), JointSimConfig(), design_cutoff_hz=None)
+    return result.runs[0].metrics
+
+
+@pytest.fixture(scope="module")
 def runs_without_ripple():
     cfg = JointSimConfig(nonideal=NonIdealities.paper().without("ripple"))
     result = run_tracking(["pd", "fsf"], _wave(), cfg)
@@ -56,8 +63,11 @@ def test_pd_excites_the_22hz_mode_through_the_ripple(runs, runs_without_ripple):
     assert pd.torque_ripple > 1.5 * quiet.torque_ripple
 
 
-def test_fsf_damps_the_motor_velocity_oscillation(runs):
-    assert runs["fsf"].velocity_oscillation < 0.75 * runs["pd"].velocity_oscillation
+def test_fsf_damps_the_motor_velocity_oscillation(runs, ideal_placement):
+    # default (filter-aware, poles at 9.5/9/7.5/7 Hz): 4.03 vs PD 4.56 mrad/s (0.88x);
+    # the ideal-derivative placement (a 52 Hz pair, 7.0 and 3.4 Hz with the filter): 0.64x
+    assert runs["fsf"].velocity_oscillation < 0.92 * runs["pd"].velocity_oscillation
+    assert ideal_placement.velocity_oscillation < 0.75 * runs["pd"].velocity_oscillation
 
 
 def _complementary_sensitivity(gains, f_hz: float) -> float:
@@ -77,7 +87,7 @@ def test_commanded_ripple_follows_the_input_complementary_sensitivity(runs, runs
         return math.sqrt(on * on - off * off)
 
     measured = ripple_part("fsf") / ripple_part("pd")
-    fsf = place_fsf_poles(PAPER_A1, PAPER_FSF_POLES_HZ)
+    fsf = place_fsf_poles(PAPER_A1, PAPER_FSF_POLES_HZ, derivative_cutoff_hz=50.0)
     predicted = _complementary_sensitivity(fsf, 22.0) / _complementary_sensitivity(PAPER_PD, 22.0)
     assert predicted > 1.0
     assert measured == pytest.approx(predicted, rel=0.3)
@@ -97,21 +107,22 @@ def test_aggressive_fsf_commands_more_ripple_than_fsf(runs):
     assert runs["fsf-aggressive"].torque_ripple > runs["fsf"].torque_ripple
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="paper claim not reproduced: the aggressive FSF (11.5/11/7.5/7 Hz) keeps the motor "
-    "velocity oscillation at the FSF's level (~0.6x PD's); with no closed-loop pole near 22 Hz "
-    "there is no mode for the ripple to reinstate",
-)
 def test_paper_claim_aggressive_fsf_brings_the_oscillation_back(runs):
+    # reproduced with the filter-aware placement (4.29 vs PD 4.56 mrad/s); with the
+    # ideal-derivative placement it stayed at the FSF's level (~0.6x PD's)
     assert runs["fsf-aggressive"].velocity_oscillation >= 0.8 * runs["pd"].velocity_oscillation
 
 
-def test_fsf_link_error_at_least_half_below_position_mode(runs):
+def test_fsf_link_error_against_pd_and_position_mode(runs, ideal_placement):
     pm = runs["position-mode"]
     assert 0.002 < pm.max_error < 0.005  # the paper's ~0.003 rad reference
-    assert runs["fsf"].max_error <= 0.5 * pm.max_error
-    assert runs["fsf"].steady_state_error <= 0.6 * pm.steady_state_error
+    # the default FSF (poles where asked) performs like the PD with stiffness feedforward
+    # (Sec. V.C "approximately equals the original PD"): 4.53 vs 4.54 mrad, position mode 3.75
+    assert runs["fsf"].max_error == pytest.approx(runs["pd-stiffness"].max_error, rel=0.05)
+    assert runs["fsf"].max_error < runs["pd"].max_error
+    # the stiffer ideal-derivative placement halves position mode's error (1.66 mrad)
+    assert ideal_placement.max_error <= 0.5 * pm.max_error
+    assert ideal_placement.steady_state_error <= 0.6 * pm.steady_state_error
 
 
 def test_model_based_beats_every_paper_controller_at_equal_smoothness(runs):

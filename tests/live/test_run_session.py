@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 from lbrtrack.cli.main import main
+from lbrtrack.control.fsf import fsf_design
 from lbrtrack.control.runtime import Reference
 from lbrtrack.emulator import default_joint_configs
+from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.runner import run_controller
 from lbrtrack.fri.guard import GuardLimits
 from lbrtrack.live import (
@@ -22,6 +24,7 @@ from lbrtrack.live import (
     run_excitation_session,
     run_tracking_session,
 )
+from lbrtrack.model import PAPER_A1
 from lbrtrack.recording import read_log
 from lbrtrack.simulation import ARM_PARAMS
 from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Trajectory
@@ -45,14 +48,31 @@ def test_fsf_tracks_minimum_jerk_on_the_emulated_a1() -> None:
     e_off = np.max(np.abs(offline.theta_l_des - offline.theta_l_true))
     e_live = s["tracking_error_true"]["max"]
     assert e_live == pytest.approx(e_off, rel=0.02)
-    # ... and stay below the built-in position mode's 3 mrad (paper, Sec. V).
-    assert e_live < 3e-3
+    # The default design (filter-aware, poles at 9.5/9/7.5/7 Hz) tracks like the PD: 4.97 mrad.
+    assert e_live < 5.5e-3
+    # The summary's gains are those of the controller that ran: the default design's.
+    assert s["gains"] == fsf_design(PAPER_A1).gains.as_dict()
+    assert s["design"] is None
     # The whole move happened on the link: the truth ends 0.5 rad from where it started.
     theta = result.log.column("theta_l_true")[active]
     assert theta[-1] - theta[0] == pytest.approx(0.5, abs=3e-3)
     # A2-A7 held where they were: their true link angles are not logged, but their faults are
     # none and A1's command stayed within the guard (what was logged is what was sent).
     assert np.max(np.abs(np.diff(result.log.tau_d[active]))) <= 2000.0 * 1e-3 + 1e-9
+
+
+def test_a_design_handed_to_the_session_is_the_one_that_runs() -> None:
+    # the stiffer ideal-derivative placement (a 52 Hz pair, 7.0 and 3.4 Hz with the filter)
+    ideal = fsf_design(PAPER_A1, derivative_cutoff_hz=None)
+    s = run_tracking_session("fsf", MOVE, handle_sigint=False, design=ideal).summary
+    assert s["ended"] == "done" and s["faults"] == []
+    assert s["gains"] == ideal.gains.as_dict()  # read back from the A1 controller, bit for bit
+    assert s["design"]["derivative_cutoff_hz"] is None
+    assert s["design"]["poles_hz"] == [9.5, 9.0, 7.5, 7.0]
+    # ... and stays below the built-in position mode's 3 mrad (paper, Sec. V).
+    assert s["tracking_error_true"]["max"] < 3e-3
+    with pytest.raises(ParameterError, match="applies to"):
+        run_tracking_session("pd", MOVE, handle_sigint=False, design=ideal)
 
 
 def test_position_mode_through_fri_is_the_baseline_fsf_beats() -> None:
@@ -65,8 +85,9 @@ def test_position_mode_through_fri_is_the_baseline_fsf_beats() -> None:
     assert pos["tracking_error_true"]["max"] == pytest.approx(e_off, rel=0.02)
     assert 2e-3 < pos["tracking_error_true"]["max"] < 5e-3  # the paper's 0.003 rad, in order
     assert pos["peak_tau_d"] == 0.0  # nothing commanded in torque
-    fsf = run_tracking_session("fsf", square, handle_sigint=False).summary
-    # FSF's link error is below the position mode's (paper Sec. V-C; docs/controllers.md: -55 %)
+    ideal = fsf_design(PAPER_A1, derivative_cutoff_hz=None)
+    fsf = run_tracking_session("fsf", square, handle_sigint=False, design=ideal).summary
+    # the ideal-derivative FSF's link error is below the position mode's (docs/controllers.md)
     assert fsf["tracking_error_true"]["max"] < 0.6 * pos["tracking_error_true"]["max"]
 
 
@@ -114,7 +135,8 @@ def test_reanchoring_after_a_gap_does_not_jump() -> None:
     # the move still ends where it should (the blend rejoined the trajectory)
     theta = log.column("theta_l_true")[result.active]
     assert theta[-1] - theta[0] == pytest.approx(0.5, abs=3e-3)
-    assert s["tracking_error_true"]["max"] < 5e-3
+    # measured 5.56 mrad with the default (filter-aware) design; 4.97 mrad without the gap
+    assert s["tracking_error_true"]["max"] < 6.5e-3
 
 
 class _BreaksAt(Trajectory):

@@ -10,8 +10,10 @@ import math
 import numpy as np
 
 from lbrtrack.cli.main import main
+from lbrtrack.control.fsf import fsf_design
 from lbrtrack.live import TARGET_CODES, TargetSettings, run_tracking_session
 from lbrtrack.live.status import StatusPrinter
+from lbrtrack.model import PAPER_A1
 from lbrtrack.recording import read_log
 from lbrtrack.targets import A1PointingMapping
 from lbrtrack.targets.sources.csv_source import load_path_csv
@@ -49,12 +51,17 @@ def test_track_cli_synthetic_hand_on_the_emulator(tmp_path, capsys) -> None:
             "2.5",
             "--log",
             str(path),
+            "--design-cutoff-hz",
+            "0",
             "--json",
         ]
     )
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
     assert code == 0 and summary["ended"] == "done" and summary["faults"] == []
+    # the ideal-derivative placement ran (the stiffer FSF; the default filter-aware one, with
+    # its poles at 7-9.5 Hz, measured 24 mm here)
+    assert summary["gains"] == fsf_design(PAPER_A1, derivative_cutoff_hz=None).gains.as_dict()
     # the status line: about 5 per second, with timing, quality, error and target status
     lines = [ln for ln in captured.err.splitlines() if ln.startswith("t ")]
     assert len(lines) >= 8

@@ -22,7 +22,7 @@ from lbrtrack.control.analysis import (
     loop_gain,
     stability_margins,
 )
-from lbrtrack.control.design import design_fsf
+from lbrtrack.control.fsf import fsf_design
 from lbrtrack.control.gains import (
     PAPER_DERIVATIVE_CUTOFF_HZ,
     PAPER_FSF_POLES_HZ,
@@ -55,11 +55,16 @@ def plant_report(params: JointParams) -> dict[str, Any]:
 def paper_controllers(params: JointParams) -> dict[str, tuple[str, PDGains | FSFGains]]:
     """The Sec. V controllers for ``params``: key -> (description, gains)."""
     poles = ", ".join(f"{f:g}" for f in PAPER_FSF_POLES_HZ)
-    table1 = design_fsf(params, PAPER_FSF_POLES_HZ, model="table1").gains
-    paper = design_fsf(params, PAPER_FSF_POLES_HZ, model="paper").gains
-    filtered = design_fsf(
-        params, PAPER_FSF_POLES_HZ, model="table1", derivative_cutoff_hz=PAPER_DERIVATIVE_CUTOFF_HZ
-    ).gains
+
+    def placed(model: str, cutoff: float | None) -> FSFGains:
+        return fsf_design(
+            params, PAPER_FSF_POLES_HZ, model=model, derivative_cutoff_hz=cutoff,
+            stuck_link_fraction=None,
+        ).gains  # fmt: skip
+
+    table1 = placed("table1", None)
+    paper = placed("paper", None)
+    filtered = placed("table1", PAPER_DERIVATIVE_CUTOFF_HZ)
     return {
         "pd": ("PD, eq. 11 and eq. 12-13 (same feedback), paper gains", PAPER_PD),
         "fsf_published": ("FSF eq. 14, published gains", PAPER_FSF_PUBLISHED),
@@ -67,7 +72,7 @@ def paper_controllers(params: JointParams) -> dict[str, tuple[str, PDGains | FSF
         "fsf_paper_model": (f"FSF eq. 14 placed at {poles} Hz on the paper's model", paper),
         "fsf_table1_filtered": (
             f"FSF eq. 14 placed at {poles} Hz on the Table I plant with the"
-            f" {PAPER_DERIVATIVE_CUTOFF_HZ:g} Hz filter",
+            f" {PAPER_DERIVATIVE_CUTOFF_HZ:g} Hz filter (the run-time default)",
             filtered,
         ),
     }

@@ -6,12 +6,38 @@ import argparse
 from pathlib import Path
 
 from lbrtrack.cli.common import add_json_argument, emit_json
+from lbrtrack.cli.designargs import add_design_arguments, design_options, parse_pole_tokens
 from lbrtrack.demo.pipeline import DEMO_CONTROLLERS, DemoConfig, run_demo
+from lbrtrack.errors import ParameterError
+from lbrtrack.model.paramfile import resolve_param_file
+
+
+def _design_settings(args: argparse.Namespace) -> dict[str, object]:
+    """Poles, model and filter of the demo's FSF design: ``--poles-hz``, else the ``--params``
+    file's ``[design]`` (placed anew on the identified joint), else the defaults."""
+    options = design_options(args)
+    if args.poles_hz:
+        return {
+            "poles_hz": tuple(parse_pole_tokens(args.poles_hz)),
+            "design_model": options["model"],
+            "design_cutoff_hz": options["derivative_cutoff_hz"],
+        }
+    if args.params is not None:
+        table = resolve_param_file(args.params).design
+        if table is None:
+            raise ParameterError(f"{args.params}: no [design] table for the demo's FSF design")
+        return {
+            "poles_hz": table.requested_poles_hz or table.poles_hz,
+            "design_model": table.model,
+            "design_cutoff_hz": table.derivative_cutoff_hz,
+        }
+    return {"design_model": options["model"], "design_cutoff_hz": options["derivative_cutoff_hz"]}
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo; progress on stderr, the summary on stdout (text or JSON)."""
     config = DemoConfig(
+        **_design_settings(args),  # type: ignore[arg-type]
         out_dir=Path(args.output),
         quick=args.quick,
         seed=args.seed,
@@ -26,6 +52,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     identified = ", ".join(f"{k}={v:.4g}" for k, v in summary["identified"].items() if k != "name")
     print(f"identified A1: {identified}")
+    design = summary["design"]
+    gains = ", ".join(f"{k}={v:.4g}" for k, v in design["gains"].items())
+    print(f"FSF design: poles {design['poles_hz']} Hz, {design['model']}, {gains}")
     print(
         f"{'controller':<16}{'max tip [mm]':>14}{'RMS tip [mm]':>14}{'band [rad/s]':>14}"
         f"{'peak tau':>10}{'latency [ms]':>14}"
@@ -56,5 +85,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--chirp-seconds", type=float, default=None, help="chirp length, s")
     p.add_argument("--hand-seconds", type=float, default=None, help="hand motion length, s")
+    p.add_argument(
+        "--params",
+        metavar="FILE",
+        help="take the FSF design's poles, model and filter from this file's [design] table"
+        " (placed anew on the identified joint)",
+    )
+    add_design_arguments(p)
     add_json_argument(p)
     p.set_defaults(func=run)

@@ -6,9 +6,10 @@ import argparse
 from pathlib import Path
 
 from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.cli.designargs import add_design_arguments, design_from_args, design_options
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments import EXPERIMENT_CONTROLLERS, OpticalTracker, run_tracking
-from lbrtrack.model.params import resolve_params
+from lbrtrack.model.paramfile import resolve_param_file
 from lbrtrack.simulation import JointSimConfig, NonIdealities
 from lbrtrack.trajectories import AccelSquareWave, Sinusoid, load_csv_trajectory
 
@@ -46,17 +47,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--frequency", type=float, default=0.5, help="sinusoid frequency, Hz")
     p.add_argument("--csv", type=Path, help="recorded path to replay (--trajectory csv)")
-    p.add_argument(
-        "--design-model",
-        choices=("table1", "paper"),
-        default="table1",
-        help="plant model of the FSF pole placement (paper: reproduces the published gains)",
-    )
     p.add_argument("--ideal", action="store_true", help="simulate without non-idealities")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--plot", type=Path, metavar="PNG", help="write Fig. 8 here")
     p.add_argument("--record", type=Path, metavar="DIR", help="write one CSV log per controller")
     add_params_argument(p)
+    add_design_arguments(p)
     add_json_argument(p)
     p.set_defaults(func=run)
 
@@ -86,7 +82,10 @@ def _trajectory(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
-    params = resolve_params(args.params)
+    source = resolve_param_file(args.params)
+    params = source.joint
+    design = design_from_args(args, source)
+    options = design_options(args)
     nonideal = NonIdealities.off() if args.ideal else NonIdealities.paper()
     config = JointSimConfig(params=params, nonideal=nonideal)
     result = run_tracking(
@@ -95,9 +94,15 @@ def run(args: argparse.Namespace) -> int:
         config,
         seed=args.seed,
         tracker=OpticalTracker(),
-        design_model=args.design_model,
+        design_model=options["model"],
+        design_cutoff_hz=options["derivative_cutoff_hz"],
+        design=design,
     )
     summary = result.summary()
+    summary["gains"] = {
+        r.name: r.description.get("gains") for r in result.runs if "gains" in r.description
+    }
+    summary["design"] = design.as_dict() if design is not None else None
     if args.plot is not None:
         from lbrtrack.experiments.plot import plot_fig8
 

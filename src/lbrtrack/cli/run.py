@@ -15,16 +15,20 @@ import sys
 from pathlib import Path
 
 from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.cli.designargs import add_design_arguments, design_from_args
+from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.live.session import (
+    DESIGN_CONTROLLERS,
     POSITION_MODE,
     LinkSettings,
     default_emulator,
     is_emulator,
     parse_robot,
 )
+from lbrtrack.model.paramfile import ParamFile, resolve_param_file
 from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Sinusoid, load_csv_trajectory
 
 TRAJECTORIES = ("accel-square", "sinusoid", "minimum-jerk", "csv:PATH")
@@ -166,8 +170,26 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no status line on stderr")
     add_link_arguments(p)
     add_params_argument(p)
+    add_design_arguments(p)
     add_json_argument(p)
     p.set_defaults(func=run)
+
+
+def session_design(args: argparse.Namespace) -> tuple[ParamFile, FSFDesign | None]:
+    """The ``--params`` file and the FSF design A1 runs with (``--poles-hz`` or ``[design]``).
+
+    A file's ``[design]`` is used by ``fsf`` and ``model-based`` only; ``--poles-hz`` with another
+    controller is an error.
+    """
+    source = resolve_param_file(args.params)
+    if args.controller not in DESIGN_CONTROLLERS:
+        if args.poles_hz:
+            raise ParameterError(
+                f"--poles-hz applies to {list(DESIGN_CONTROLLERS)}, not to --controller"
+                f" {args.controller}"
+            )
+        return source, None
+    return source, design_from_args(args, source)
 
 
 def print_summary(summary: dict, out=sys.stdout) -> None:
@@ -197,6 +219,9 @@ def print_summary(summary: dict, out=sys.stdout) -> None:
         print(f"link error (des - TRUE, emulator): {err('tracking_error_true')}", file=out)
     if "tip_error_true_m" in summary:
         print(f"tip error (TRUE): {err('tip_error_true_m', 1e3, 'mm')}", file=out)
+    if summary.get("gains"):
+        gains = ", ".join(f"{k} {v:.6g}" for k, v in summary["gains"].items())
+        print(f"A1 gains: {gains}", file=out)
     print(f"peak tau_d: {summary['peak_tau_d']:.2f} N m", file=out)
     faults = summary["faults"] + [f"A2-A7: {f}" for f in summary["faults_other_joints"]]
     print(f"faults: {', '.join(faults) if faults else 'none'}", file=out)
@@ -225,13 +250,15 @@ def run(args: argparse.Namespace) -> int:
 
     link = link_from_args(args)
     trajectory = build_trajectory(args)
+    source, design = session_design(args)
     printer = None if (args.quiet or link.emulated) else StatusPrinter()
     try:
         result = run_tracking_session(
             args.controller,
             trajectory,
             link=link,
-            params=args.params,
+            params=source.joint,
+            design=design,
             duration=args.duration,
             log_path=args.log,
             status=printer,

@@ -15,7 +15,8 @@ import argparse
 from pathlib import Path
 
 from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
-from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary
+from lbrtrack.cli.designargs import add_design_arguments
+from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary, session_design
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.errors import ParameterError
 from lbrtrack.live.session import LIVE_COMMAND_DELAY_CYCLES, POSITION_MODE
@@ -54,6 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no status line")
     add_link_arguments(p)
     add_params_argument(p)
+    add_design_arguments(p)
     add_json_argument(p)
     p.set_defaults(func=run)
 
@@ -66,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.duration > 0:
         raise ParameterError("--duration must be > 0 s")
     link = link_from_args(args, command_delay_cycles=LIVE_COMMAND_DELAY_CYCLES)
+    source, design = session_design(args)
     mapping = A1PointingMapping(tip_radius=args.tip_radius)
     settings = TargetSettings(
         source=args.source, body=args.body, mapping=mapping, latency=args.latency, local=args.local
@@ -76,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
             args.controller,
             settings,
             link=link,
-            params=args.params,
+            params=source.joint,
+            design=design,
             duration=args.duration,
             log_path=args.log,
             stream_path=args.targets,

@@ -147,21 +147,41 @@ def _padded(poly: np.ndarray, n: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class FSFDesign:
-    """Result of :func:`design_fsf`.
+    """One FSF design (eq. 14): what was asked, on which joint, and the gains it gave.
 
-    Attributes:
-        gains: the FSF gains (eq. 14, signs of :mod:`lbrtrack.control.gains`).
-        model, env: the plant the poles were placed on.
-        derivative_cutoff_hz: None (ideal derivatives, as the paper) or the filter the design
-            accounted for.
-        target_poles: requested closed-loop poles, rad/s.
-        achieved_poles: roots of the resulting characteristic polynomial, rad/s (4, or 5 with
-            the filter: the targets and :attr:`extra_pole`).
-        extra_pole: with a derivative filter, the fifth closed-loop pole, rad/s; else None.
-        characteristic: the closed-loop characteristic polynomial (descending powers).
-        feedthrough_ratio: leading coefficient of ``characteristic`` over that of the open-loop
-            ``den`` (times ``s + wf`` when filtered); with ideal derivatives on ``table1`` it is
-            ``1 + L(inf)``, the high-frequency return difference; otherwise 1.
+    Made by :func:`design_fsf` (exact placement) or :func:`lbrtrack.control.fsf.fsf_design`
+    (the same, after the stuck-link check); written to and read from a parameter file's
+    ``[design]`` table (:meth:`as_table`, :func:`lbrtrack.control.fsf.design_from_table`).
+
+    Attributes
+    ----------
+    gains : FSFGains
+        The FSF gains (eq. 14, signs of :mod:`lbrtrack.control.gains`).
+    model, env : PlantModel, Environment
+        The plant the poles were placed on.
+    derivative_cutoff_hz : float or None
+        None (ideal derivatives, as the paper) or the filter cut-off (Hz) the design accounted
+        for.
+    target_poles : ndarray
+        Requested closed-loop poles, rad/s.
+    achieved_poles : ndarray
+        Roots of the resulting characteristic polynomial, rad/s (4, or 5 with the filter: the
+        targets and :attr:`extra_pole`).
+    extra_pole : float or None
+        With a derivative filter, the fifth closed-loop pole, rad/s; else None.
+    characteristic : ndarray
+        The closed-loop characteristic polynomial (descending powers).
+    feedthrough_ratio : float
+        Leading coefficient of ``characteristic`` over that of the open-loop ``den`` (times
+        ``s + wf`` when filtered); with ideal derivatives on ``table1`` it is ``1 + L(inf)``,
+        the high-frequency return difference; otherwise 1.
+    params : JointParams or None
+        The joint parameters (eq. 6, 2, 3) the poles were placed on.
+    poles_hz : tuple
+        The poles placed, in the input form of the module docstring (Hz).
+    requested_poles_hz : tuple
+        The poles asked for before any stuck-link scaling (equal to ``poles_hz`` unless
+        :func:`lbrtrack.control.fsf.fsf_design` scaled them).
     """
 
     gains: FSFGains
@@ -173,6 +193,58 @@ class FSFDesign:
     extra_pole: float | None
     characteristic: np.ndarray
     feedthrough_ratio: float
+    params: JointParams | None = None
+    poles_hz: tuple[float | complex, ...] = ()
+    requested_poles_hz: tuple[float | complex, ...] = ()
+
+    @property
+    def pole_scale(self) -> float:
+        """Factor the requested poles were scaled by (1.0: placed as asked)."""
+        if not self.poles_hz or not self.requested_poles_hz:
+            return 1.0
+        return float(abs(complex(self.poles_hz[0])) / abs(complex(self.requested_poles_hz[0])))
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready description: poles (Hz), model, filter cut-off (Hz), joint, gains (SI)."""
+        return {
+            "kind": "fsf",
+            "poles_hz": list(self.poles_hz),
+            "requested_poles_hz": list(self.requested_poles_hz),
+            "pole_scale": self.pole_scale,
+            "model": self.model.value,
+            "derivative_cutoff_hz": self.derivative_cutoff_hz,
+            "joint": None if self.params is None else self.params.name,
+            "gains": self.gains.as_dict(),
+        }
+
+    def as_table(self) -> dict[str, object]:
+        """The parameter file's ``[design]`` table (TOML-ready; see ``docs/design.md``).
+
+        A real pole is a number (Hz, ``s = -2 pi f``), a complex one ``[re, im]`` (``s / 2
+        pi`` in Hz); ``derivative_cutoff_hz = 0`` stands for ideal derivatives (TOML has no
+        null).
+        """
+
+        def encode(poles: tuple[float | complex, ...]) -> list[object]:
+            return [
+                [float(complex(p).real), float(complex(p).imag)]
+                if isinstance(p, complex)
+                else float(p)
+                for p in poles
+            ]
+
+        table: dict[str, object] = {
+            "kind": "fsf",
+            "poles_hz": encode(self.poles_hz),
+            "model": self.model.value,
+            "derivative_cutoff_hz": self.derivative_cutoff_hz or 0.0,
+        }
+        if self.requested_poles_hz and self.requested_poles_hz != self.poles_hz:
+            table["requested_poles_hz"] = encode(self.requested_poles_hz)
+        if self.params is not None:
+            table["joint"] = self.params.name
+        table["gains"] = self.gains.as_dict()
+        return table
 
 
 def design_fsf(
@@ -274,6 +346,9 @@ def design_fsf(
         extra_pole=extra,
         characteristic=char,
         feedthrough_ratio=ratio,
+        params=params,
+        poles_hz=tuple(poles_hz),
+        requested_poles_hz=tuple(poles_hz),
     )
 
 

@@ -127,8 +127,14 @@ def write_demo_report(result: DemoResult) -> Path:
         ),
         Section(
             "Full-state-feedback design (Sec. V.C)",
-            f"Poles placed at {list(result.summary()['fsf_poles_hz'])} Hz on the identified"
-            " Table I plant (docs/design.md).",
+            f"Poles placed at {list(result.fsf.poles_hz)} Hz on the identified Table I plant"
+            + (
+                " with ideal derivatives"
+                if result.fsf.derivative_cutoff_hz is None
+                else f" accounting for the {result.fsf.derivative_cutoff_hz:g} Hz derivative"
+                " filters"
+            )
+            + " (docs/design.md); the fsf and model-based runs below use these gains.",
             [Table("FSF gains (eq. 14)", ["gain", "value"], design_rows)],
         ),
         Section(

@@ -6,7 +6,9 @@
    robot do not share one interpreter; its ground-truth trace is read back from its CSV.
 2. Play a periodic exponential chirp on A1 through FRI (torque mode) and record it.
 3. Identify ``Jc, bc, Jl, bl, K`` from the log (Sec. IV) and draw Fig. 7.
-4. Design the full-state-feedback gains for the identified joint (Sec. V.C).
+4. Design the full-state-feedback gains for the identified joint (Sec. V.C); this design (poles
+   ``DemoConfig.poles_hz``, by default the filter-aware placement) is the one the ``fsf`` and
+   ``model-based`` runs use.
 5. Condition a synthetic hand (human-like reaches, pauses, tremor, seen by a tracker with
    latency and noise) into the A1 target, and have the arm follow it through FRI with every
    controller and with the built-in position mode (the paper's Fig. 2 baseline).
@@ -34,8 +36,10 @@ from typing import Any
 
 import numpy as np
 
-from lbrtrack.control.design import design_fsf
+from lbrtrack.control.design import FSFDesign
+from lbrtrack.control.fsf import DEFAULT_DESIGN_CUTOFF_HZ, fsf_design
 from lbrtrack.control.gains import PAPER_FSF_POLES_HZ
+from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
 from lbrtrack.demo.metrics import EndpointError, endpoint_error, response_latency
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, band_rms
@@ -68,6 +72,8 @@ class DemoConfig:
     on the 1 kHz wall clock. ``chirp_s``/``hand_s``: chirp log and hand motion lengths (s; None:
     16/6 quick, 24/20 otherwise). ``tip_radius``: m (A1 to the tip). ``tracker_latency``,
     ``tracker_processing``, ``tracker_noise``: the emulated optical tracker (s, s, m).
+    ``poles_hz``, ``design_model``, ``design_cutoff_hz``: the FSF design placed on the
+    identified joint (Hz; ``"table1"``/``"paper"``; Hz or None for ideal derivatives).
     """
 
     out_dir: Path = Path("lbrtrack-report")
@@ -82,6 +88,9 @@ class DemoConfig:
     tracker_noise: float = 1e-4
     fri_version: str = "1.15"
     band_hz: tuple[float, float] = DEFAULT_BAND_HZ
+    poles_hz: tuple[float | complex, ...] = PAPER_FSF_POLES_HZ
+    design_model: str = "table1"
+    design_cutoff_hz: float | None = DEFAULT_DESIGN_CUTOFF_HZ
 
     @property
     def chirp_seconds(self) -> float:
@@ -153,7 +162,7 @@ class DemoResult:
     config: DemoConfig
     identified: JointParams
     identification: Any
-    fsf: Any
+    fsf: FSFDesign
     runs: list[HandRun] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     report: Path | None = None
@@ -185,7 +194,9 @@ class DemoResult:
                 k: ident[k] / truth[k] - 1.0 for k in ("Jc", "bc", "Jl", "bl", "K")
             },
             "fsf_gains": self.fsf.gains.as_dict(),
-            "fsf_poles_hz": list(PAPER_FSF_POLES_HZ),
+            "fsf_poles_hz": list(self.fsf.poles_hz),
+            "design": self.fsf.as_dict(),
+            "gains": {r.name: r.session.get("gains") for r in self.runs},
             "controllers": {r.name: r.figures() for r in self.runs},
             "best": self.best.name,
             "timings_s": self.timings,
@@ -352,8 +363,13 @@ def follow_hand(
     params: JointParams,
     target: Any,
     true_angle: Callable[[np.ndarray], np.ndarray],
+    design: FSFDesign | None = None,
 ) -> HandRun:
-    """Run controller ``name`` on the hand target through FRI and measure it against the hand."""
+    """Run controller ``name`` on the hand target through FRI and measure it against the hand.
+
+    ``design`` is the FSF design the ``fsf`` and ``model-based`` runs use (other controllers
+    ignore it).
+    """
     from lbrtrack.live.session import run_tracking_session
 
     mode = "position" if name == "position-mode" else "torque"
@@ -365,6 +381,7 @@ def follow_hand(
             params=params,
             log_path=config.out_dir / f"hand-{name}.csv",
             handle_sigint=False,
+            design=design if name in DESIGN_CONTROLLERS else None,
         )
     if trace is None:
         truth = result.truth
@@ -432,8 +449,18 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
         f"        Jc={params.Jc:.3g} bc={params.bc:.3g} Jl={params.Jl:.3g} bl={params.bl:.3g}"
         f" K={params.K:.4g}"
     )
-    say(f"[3/{steps}] full-state-feedback design at {list(PAPER_FSF_POLES_HZ)} Hz")
-    fsf = design_fsf(params, PAPER_FSF_POLES_HZ)
+    fsf = fsf_design(
+        params,
+        config.poles_hz,
+        model=config.design_model,
+        derivative_cutoff_hz=config.design_cutoff_hz,
+    )
+    filt = (
+        "ideal derivatives"
+        if fsf.derivative_cutoff_hz is None
+        else f"{fsf.derivative_cutoff_hz:g} Hz filter"
+    )
+    say(f"[3/{steps}] full-state-feedback design at {list(fsf.poles_hz)} Hz ({filt})")
     g = fsf.gains
     say(f"        Cp={g.Cp:.4g} Cd={g.Cd:.4g} Ct={g.Ct:.4g} Cu={g.Cu:.4g}")
     result = DemoResult(config=config, identified=params, identification=ident, fsf=fsf)
@@ -444,7 +471,7 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
             f" {target.duration + 0.5:.1f} s run)"
         )
         t0 = time.monotonic()
-        run = follow_hand(name, config, params, target, true_angle)
+        run = follow_hand(name, config, params, target, true_angle, design=fsf)
         timings[name] = time.monotonic() - t0
         say(
             f"        tip error max {run.endpoint.max * 1e3:.1f} mm, RMS"

@@ -34,7 +34,14 @@ from typing import Any
 
 import numpy as np
 
-from lbrtrack.control.runtime import IIWA14_LIMITS, describe_fault
+from lbrtrack.control.design import FSFDesign
+from lbrtrack.control.runtime import (
+    IIWA14_LIMITS,
+    TrackingController,
+    describe_fault,
+    make_controller,
+)
+from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS as _DESIGN_CONTROLLERS
 from lbrtrack.emulator import Emulator, EmulatorConfig, EmulatorError, arm_config
 from lbrtrack.errors import LbrtrackError, ParameterError
 from lbrtrack.fri.address import parse_address
@@ -42,7 +49,13 @@ from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession, LBRC
 from lbrtrack.fri.guard import GuardLimits
 from lbrtrack.fri.rt import RealtimeOptions, realtime
 from lbrtrack.fri.schema import ConnectionQuality, SessionState
-from lbrtrack.live.client import TARGET_CODES, PositionClient, TrackingClient, build_controllers
+from lbrtrack.live.client import (
+    TARGET_CODES,
+    PositionClient,
+    TrackingClient,
+    build_controllers,
+    guarded_limits,
+)
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
 from lbrtrack.model.params import JointParams, resolve_params
 from lbrtrack.recording import Log, make_log, write_log
@@ -56,6 +69,9 @@ TRUTH_COLUMNS = ("theta_l_true", "omega_l_true", "theta_m_true", "tau_J_true")
 DEFAULT_PORT = 30200
 #: The ``controller`` name of the built-in position mode (:class:`PositionClient`).
 POSITION_MODE = "position-mode"
+#: The controllers an FSF design (``design=``) applies to (``fsf-aggressive`` is its own pole
+#: set).
+DESIGN_CONTROLLERS = _DESIGN_CONTROLLERS
 #: With a live target the emulated robot program starts commanding this many cycles after
 #: MONITORING_READY: the conditioner's Kalman filter has converged by then (at 120 Hz about
 #: 50 frames; its first few predictions jump by tenths of a mrad per cycle).
@@ -466,6 +482,35 @@ def _joint_params(params: JointParams | str | None, others: Sequence[JointParams
     return (a1, *rest)
 
 
+def _a1_with_design(
+    controller: str,
+    params: JointParams,
+    design: FSFDesign,
+    guard: GuardLimits,
+    options: dict[str, Any] | None,
+) -> TrackingController:
+    """A1's controller running ``design`` (refused for controllers without FSF feedback)."""
+    if controller not in DESIGN_CONTROLLERS:
+        raise ParameterError(
+            f"an FSF design (--poles-hz or [design]) applies to {list(DESIGN_CONTROLLERS)},"
+            f" not to {controller!r}"
+        )
+    if design.params is not None and design.params != params:
+        raise ParameterError(
+            f"the FSF design was placed on joint {design.params.name!r}, not on A1's"
+            f" parameters {params.name!r}"
+        )
+    limits = guarded_limits(guard)[0]
+    return make_controller(controller, params, limits=limits, design=design, **(options or {}))
+
+
+def controller_gains(controller: TrackingController) -> dict[str, float]:
+    """The gains a built controller runs with (read back from it, SI units)."""
+    gains = controller.describe()["gains"]
+    assert isinstance(gains, dict)
+    return {k: float(v) for k, v in gains.items()}
+
+
 def run_tracking_session(
     controller: str,
     desired: Trajectory | TargetSettings,
@@ -484,6 +529,7 @@ def run_tracking_session(
     handle_sigint: bool = True,
     controller_options: dict[str, Any] | None = None,
     on_cycle: Callable[[TrackingClient], None] | None = None,
+    design: FSFDesign | None = None,
 ) -> SessionResult:
     """Run ``controller`` on A1 through FRI; A2-A7 hold (their params default to
     :data:`lbrtrack.simulation.ARM_PARAMS`, replace them by identified values on a real robot).
@@ -498,6 +544,9 @@ def run_tracking_session(
     from a separate thread every ``status_period`` s (the status line). ``pace`` (default: on
     for live targets) keeps robot time at the wall clock. ``on_cycle(client)`` is called after
     every cycle from the loop thread (tests use it to inject faults; keep it cheap).
+    ``design``: the FSF design A1 runs with (``fsf`` and ``model-based``; default: each joint's
+    :func:`~lbrtrack.control.fsf.fsf_design`). The summary's ``"gains"`` are read back from
+    the A1 controller that ran.
     """
     link = link or LinkSettings()
     params7 = _joint_params(params, other_params)
@@ -511,6 +560,11 @@ def run_tracking_session(
         controllers = build_controllers(
             controller, params7, link.guard, **(controller_options or {})
         )
+        if design is not None:
+            controllers = (
+                _a1_with_design(controller, params7[0], design, link.guard, controller_options),
+                *controllers[1:],
+            )
         guard = link.guard
     live = isinstance(desired, TargetSettings)
     pump = None
@@ -646,6 +700,12 @@ def run_tracking_session(
         emulator_stats=emulator_stats,
         tip_radius=getattr(mapping, "tip_radius", None),
     )
+    if position:
+        summary["gains"] = None
+    else:
+        summary["gains"] = controller_gains(client.controllers[0])
+        summary["gains_other_joints"] = [controller_gains(c) for c in client.controllers[1:]]
+    summary["design"] = design.as_dict() if design is not None and not position else None
     if truth is not None:
         summary["truth_alignment"] = float(metadata["truth_alignment"])
     if outcome.reason not in ("done",):

@@ -1,0 +1,256 @@
+"""The FSF design a joint runs with (eq. 14): one function from poles to a checked design.
+
+:func:`fsf_design` is the only place where the run-time loop, ``lbrtrack design fsf``,
+``lbrtrack analyze`` and the demo place FSF poles. It
+
+1. checks the pole set against a stuck link (:func:`fsf_poles_for`) and scales it up if needed,
+2. places it exactly (:func:`lbrtrack.control.design.design_fsf`) on the model and with the
+   derivative filter asked for,
+
+and returns a frozen :class:`~lbrtrack.control.design.FSFDesign` (poles, model, filter cut-off,
+gains, the joint it was placed on). A parameter file's ``[design]`` table is such a design
+written out (:meth:`FSFDesign.as_table`) and read back (:func:`design_from_table`).
+
+Default: the filter-aware placement
+-----------------------------------
+The 1 kHz controllers differentiate ``theta_m`` and ``tau_J`` through 50 Hz first-order
+filters (:data:`~lbrtrack.control.gains.PAPER_DERIVATIVE_CUTOFF_HZ`). A placement that assumes
+ideal derivatives (the paper's) puts the poles of the *filtered* loop elsewhere: for the paper's
+9.5, 9, 7.5, 7 Hz on A1 at 7.0 Hz zeta 0.63 and 3.4 Hz. The placement that accounts for the
+filter (:data:`DEFAULT_DESIGN_CUTOFF_HZ` = 50 Hz) puts them where they were asked, so it is the
+default (``docs/design.md``).
+
+Stuck link
+----------
+With the link held by its static friction (or clamped) the FSF loop reduces to the
+torque-controlled motor against the spring, whose static stiffness is ``Cp + (1 + Ct) K``. On a
+stiff, light joint (sim-A7: 41 Hz torque loop, ``Jl = 0.056 < Jc = 0.155 kg m^2``) pulling the
+resonance down to 7-9.5 Hz needs positive torque feedback ``1 + Ct < 0``: the free joint is well
+damped, but a stuck link has a negative stiffness, the motor runs away until the link breaks free
+and the joint hunts at rest (stick-slip). Such a pole set is scaled up in 1 % steps until the
+stuck-link stiffness is at least :data:`STUCK_LINK_STIFFNESS_FRACTION` of ``K``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+
+from lbrtrack.control.design import FSFDesign, design_fsf
+from lbrtrack.control.gains import PAPER_DERIVATIVE_CUTOFF_HZ, PAPER_FSF_POLES_HZ, FSFGains
+from lbrtrack.errors import DesignError, ParameterError
+from lbrtrack.model.paramfile import DesignTable
+from lbrtrack.model.params import JointParams
+
+__all__ = [
+    "DEFAULT_DESIGN_CUTOFF_HZ",
+    "MAX_FILTERED_POLE_SCALE",
+    "MAX_POLE_SCALE",
+    "STUCK_LINK_STIFFNESS_FRACTION",
+    "design_from_table",
+    "fsf_design",
+    "fsf_poles_for",
+    "max_pole_scale",
+    "stuck_link_stiffness",
+]
+
+#: Derivative-filter cut-off (Hz) the default FSF placement accounts for: that of the run-time
+#: controllers' velocity and torque-rate filters (module docstring).
+DEFAULT_DESIGN_CUTOFF_HZ: float | None = PAPER_DERIVATIVE_CUTOFF_HZ
+
+#: Least static stiffness ``Cp + (1 + Ct) K`` of the FSF loop with the link stuck, as a
+#: fraction of the joint stiffness ``K``.
+STUCK_LINK_STIFFNESS_FRACTION = 0.25
+
+#: Largest factor :func:`fsf_poles_for` may scale a pole set by for the ideal-derivative
+#: placement: at 1.4 the 1 kHz loop of sim-A7 with one sample of delay and the 50 Hz derivative
+#: filters is unstable (|z| = 1.041).
+MAX_POLE_SCALE = 1.3
+
+#: The same for the filter-aware placement: sim-A7 needs 2.09 (1 kHz, delay 1: |z| <= 0.955 up
+#: to 3.0); at 3.5 the fifth (filter) pole leaves the left half plane.
+MAX_FILTERED_POLE_SCALE = 2.5
+
+_POLE_SCALE_STEP = 1.01
+_GAIN_TOLERANCE = 1e-6
+
+
+def max_pole_scale(derivative_cutoff_hz: float | None) -> float:
+    """The scale cap of :func:`fsf_poles_for` for a placement with this filter (Hz or None)."""
+    return MAX_POLE_SCALE if derivative_cutoff_hz is None else MAX_FILTERED_POLE_SCALE
+
+
+def stuck_link_stiffness(params: JointParams, gains: FSFGains) -> float:
+    """Static stiffness of the FSF loop with the link held, ``Cp + (1 + Ct) K`` (N m/rad).
+
+    With ``theta_l`` fixed, ``tau_J = K theta_m`` (eq. 3) and the loop ``tau_d = -Cp theta_m -
+    Ct tau_J + ...`` (eq. 14) acts on the torque-controlled motor ``Jc s^2 + bc s + K`` (eq. 6);
+    the constant coefficient of its characteristic polynomial is this stiffness. It must be
+    > 0 or the motor runs away whenever the link sticks.
+
+    Parameters
+    ----------
+    params : JointParams
+        The joint (``K`` N m/rad).
+    gains : FSFGains
+        The FSF gains.
+
+    Returns
+    -------
+    float
+        N m/rad.
+    """
+    return gains.Cp + (1.0 + gains.Ct) * params.K
+
+
+def fsf_poles_for(
+    params: JointParams,
+    poles_hz: Sequence[float | complex],
+    *,
+    model: str = "table1",
+    derivative_cutoff_hz: float | None = DEFAULT_DESIGN_CUTOFF_HZ,
+    stiffness_fraction: float = STUCK_LINK_STIFFNESS_FRACTION,
+) -> tuple[float | complex, ...]:
+    """``poles_hz`` (Hz), scaled up just enough that the stuck link stays stable.
+
+    Parameters
+    ----------
+    params : JointParams
+        The joint the poles are placed on.
+    poles_hz : sequence
+        Four poles in the input form of :mod:`lbrtrack.control.design`, Hz.
+    model : str
+        ``"table1"`` or ``"paper"``.
+    derivative_cutoff_hz : float or None
+        Filter the placement accounts for, Hz (default 50; None: ideal derivatives).
+    stiffness_fraction : float
+        Least :func:`stuck_link_stiffness` as a fraction of ``K``.
+
+    Returns
+    -------
+    tuple
+        ``poles_hz`` unchanged when the placed gains' stuck-link stiffness is at least
+        ``stiffness_fraction * K``; otherwise the smallest factor ``1.01^n`` (at most
+        :func:`max_pole_scale`) times every pole that satisfies it.
+
+    Raises
+    ------
+    DesignError
+        If no factor up to the cap does.
+    """
+    poles = tuple(poles_hz)
+    need = stiffness_fraction * params.K
+    cap = max_pole_scale(derivative_cutoff_hz)
+    scale = 1.0
+    while scale <= cap * (1.0 + 1e-12):
+        scaled = poles if scale == 1.0 else tuple(scale * p for p in poles)
+        try:
+            gains = design_fsf(
+                params, scaled, model=model, derivative_cutoff_hz=derivative_cutoff_hz
+            ).gains
+        except DesignError:
+            if scale == 1.0:
+                raise
+            break
+        if stuck_link_stiffness(params, gains) >= need:
+            return scaled
+        scale *= _POLE_SCALE_STEP
+    gains = design_fsf(params, poles, model=model, derivative_cutoff_hz=derivative_cutoff_hz).gains
+    raise DesignError(
+        f"{params.name}: FSF poles {poles} Hz leave the stuck-link stiffness Cp + (1 + Ct) K ="
+        f" {stuck_link_stiffness(params, gains):.4g} N m/rad below {need:.4g}"
+        f" ({stiffness_fraction:g} K) even scaled by {cap:g}"
+    )
+
+
+def fsf_design(
+    params: JointParams,
+    poles_hz: Sequence[float | complex] = PAPER_FSF_POLES_HZ,
+    *,
+    model: str = "table1",
+    derivative_cutoff_hz: float | None = DEFAULT_DESIGN_CUTOFF_HZ,
+    stuck_link_fraction: float | None = STUCK_LINK_STIFFNESS_FRACTION,
+) -> FSFDesign:
+    """The FSF design (eq. 14) of a joint: stuck-link check, then exact placement.
+
+    Parameters
+    ----------
+    params : JointParams
+        The joint (Table I parameters) to place the poles on.
+    poles_hz : sequence
+        Four closed-loop poles, Hz (input form of :mod:`lbrtrack.control.design`); default the
+        paper's 9.5, 9.0, 7.5, 7.0 Hz (Sec. V.C).
+    model : str
+        ``"table1"`` (identified plant, default) or ``"paper"`` (the published gains' model).
+    derivative_cutoff_hz : float or None
+        Derivative filter the placement accounts for, Hz; default
+        :data:`DEFAULT_DESIGN_CUTOFF_HZ` (50, the controllers' filters); None: ideal
+        derivatives (the paper's placement).
+    stuck_link_fraction : float or None
+        Stuck-link stiffness required (fraction of ``K``, :func:`fsf_poles_for`); None places
+        the poles as given.
+
+    Returns
+    -------
+    FSFDesign
+        With ``poles_hz`` the poles placed and ``requested_poles_hz`` those asked for.
+    """
+    requested = tuple(poles_hz)
+    placed = requested
+    if stuck_link_fraction is not None:
+        placed = fsf_poles_for(
+            params,
+            requested,
+            model=model,
+            derivative_cutoff_hz=derivative_cutoff_hz,
+            stiffness_fraction=stuck_link_fraction,
+        )
+    design = design_fsf(params, placed, model=model, derivative_cutoff_hz=derivative_cutoff_hz)
+    return replace(design, poles_hz=placed, requested_poles_hz=requested)
+
+
+def design_from_table(table: DesignTable, params: JointParams) -> FSFDesign:
+    """The design of a ``[design]`` table, checked against the ``[joint]`` it sits beside.
+
+    The poles are placed again on ``params`` (as written, no stuck-link scaling); the gains of
+    the table must be the gains this gives (relative difference at most 1e-6), so that a
+    design never runs on a joint it was not made for.
+
+    Parameters
+    ----------
+    table : DesignTable
+        The validated ``[design]`` table (:mod:`lbrtrack.model.paramfile`).
+    params : JointParams
+        The file's ``[joint]``.
+
+    Returns
+    -------
+    FSFDesign
+        With the table's gains (bit for bit) and ``requested_poles_hz`` from the table.
+
+    Raises
+    ------
+    ParameterError
+        Naming the table and key, when the poles cannot be placed or the gains differ.
+    """
+    try:
+        design = design_fsf(
+            params,
+            table.poles_hz,
+            model=table.model,
+            derivative_cutoff_hz=table.derivative_cutoff_hz,
+        )
+    except DesignError as exc:
+        raise ParameterError(f"{table.where}: key 'poles_hz': {exc}") from None
+    placed = design.gains.as_dict()
+    for key, value in table.gains.items():
+        ref = placed[key]
+        if not math.isclose(value, ref, rel_tol=_GAIN_TOLERANCE, abs_tol=1e-12):
+            raise ParameterError(
+                f"{table.where}: key 'gains.{key}' = {value!r} is not the gain the poles"
+                f" {list(table.poles_hz)} Hz give on joint {params.name!r} ({ref!r});"
+                " re-run 'lbrtrack design fsf -o FILE' for this [joint]"
+            )
+    requested = table.requested_poles_hz or tuple(table.poles_hz)
+    return replace(design, gains=FSFGains(**table.gains), requested_poles_hz=requested)
