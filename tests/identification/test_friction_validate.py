@@ -9,7 +9,6 @@ from lbrtrack.errors import LogError, ParameterError
 from lbrtrack.identification.excitation import SafetyBounds, TorqueSteps
 from lbrtrack.identification.fit import fit_free
 from lbrtrack.identification.friction import (
-    FrictionCurve,
     SteadyPoint,
     fit_friction,
     load_friction,
@@ -18,6 +17,7 @@ from lbrtrack.identification.friction import (
 from lbrtrack.identification.spectra import estimate_responses
 from lbrtrack.identification.validate import validate_added_inertia
 from lbrtrack.model import PAPER_A1, load_params, save_params
+from lbrtrack.model.friction import LinkFriction
 
 from .conftest import OFF_JOINT, simulate
 from .linear_sim import LinearJoint, record
@@ -51,7 +51,9 @@ def test_without_inertia_correction_the_settling_tail_biases_bl():
 
 
 def test_coulomb_points_and_static_bracket():
-    true = FrictionCurve(coulomb=3.0, viscous=10.0, static=5.0)
+    true = LinkFriction(
+        coulomb=3.0, viscous=10.0, static=5.0, stribeck_velocity=0.02, smoothing=0.005
+    )
     points = [SteadyPoint(4.0, 0.0, 4.0, True, 0, 1), SteadyPoint(-4.0, 0.0, -4.0, True, 0, 1)]
     for w in (0.2, 0.4, 0.8, -0.2, -0.4, -0.8):
         points.append(SteadyPoint(0.0, w, true.evaluate(w) + 0.1, False, 0, 1))
@@ -63,20 +65,20 @@ def test_coulomb_points_and_static_bracket():
 
 
 def test_friction_curve_evaluate_is_odd_smooth_and_scalar():
-    c = FrictionCurve(coulomb=2.0, viscous=12.0, static=3.0, stribeck_velocity=0.05)
+    c = LinkFriction(coulomb=2.0, viscous=12.0, static=3.0, stribeck_velocity=0.05, smoothing=0.005)
     assert c.evaluate(0.0) == 0.0
     assert c.evaluate(0.5) == pytest.approx(2.0 + 6.0, rel=1e-6)
     assert c.evaluate(-0.5) == -c.evaluate(0.5)
     assert c.evaluate(0.01) == pytest.approx(math.tanh(2.0) * (2.0 + math.exp(-0.04)) + 0.12)
     assert isinstance(c.evaluate(0.3), float)
     with pytest.raises(ParameterError, match="static"):
-        FrictionCurve(coulomb=3.0, viscous=1.0, static=2.0)
+        LinkFriction(coulomb=3.0, viscous=1.0, static=2.0)
     with pytest.raises(ParameterError, match="viscous"):
-        FrictionCurve(coulomb=1.0, viscous=-1.0, static=2.0)
+        LinkFriction(coulomb=1.0, viscous=-1.0, static=2.0)
 
 
 def test_friction_table_round_trip(tmp_path):
-    c = FrictionCurve(coulomb=2.0, viscous=12.0, static=3.0)
+    c = LinkFriction(coulomb=2.0, viscous=12.0, static=3.0)
     path = tmp_path / "p.toml"
     save_params(PAPER_A1, path, extra={"friction": c.as_dict()})
     assert load_friction(path) == c

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
@@ -10,7 +11,8 @@ from lbrtrack.cli.designargs import add_design_arguments, design_from_args, desi
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments import EXPERIMENT_CONTROLLERS, OpticalTracker, run_tracking
 from lbrtrack.model.paramfile import resolve_param_file
-from lbrtrack.simulation import JointSimConfig, NonIdealities
+from lbrtrack.simulation import NonIdealities
+from lbrtrack.simulation.config import sim_config_from_param_file
 from lbrtrack.trajectories import AccelSquareWave, Sinusoid, load_csv_trajectory
 
 _COLUMNS = (
@@ -83,11 +85,11 @@ def _trajectory(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     source = resolve_param_file(args.params)
-    params = source.joint
     design = design_from_args(args, source)
     options = design_options(args)
-    nonideal = NonIdealities.off() if args.ideal else NonIdealities.paper()
-    config = JointSimConfig(params=params, nonideal=nonideal)
+    config = sim_config_from_param_file(source)
+    if args.ideal:
+        config = replace(config, nonideal=NonIdealities.off())
     result = run_tracking(
         names,
         _trajectory(args),
@@ -97,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         design_model=options["model"],
         design_cutoff_hz=options["derivative_cutoff_hz"],
         design=design,
+        friction=source.friction,
     )
     summary = result.summary()
     summary["gains"] = {

@@ -259,6 +259,7 @@ def run(args: argparse.Namespace) -> int:
             link=link,
             params=source.joint,
             design=design,
+            friction=source.friction,
             duration=args.duration,
             log_path=args.log,
             status=printer,

@@ -21,9 +21,10 @@ import numpy as np
 
 from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
 from lbrtrack.errors import ParameterError
-from lbrtrack.model import resolve_params
+from lbrtrack.model.paramfile import resolve_param_file
 from lbrtrack.simulation import JointSimConfig, NonIdealities, figures, load_sim_config
 from lbrtrack.simulation import experiments as ex
+from lbrtrack.simulation.config import sim_config_from_param_file
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -71,7 +72,7 @@ def _config(args: argparse.Namespace) -> JointSimConfig:
     if args.config:
         cfg = load_sim_config(args.config)
     else:
-        cfg = JointSimConfig(params=resolve_params(args.params))
+        cfg = sim_config_from_param_file(resolve_param_file(args.params))
     if args.ideal:
         cfg = JointSimConfig(
             params=cfg.params,

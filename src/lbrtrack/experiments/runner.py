@@ -21,11 +21,11 @@ import numpy as np
 
 from lbrtrack.control.runtime.controller import TrackingController
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
-from lbrtrack.control.runtime.friction import LinkFriction
 from lbrtrack.control.runtime.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, TrackingMetrics, tracking_metrics
 from lbrtrack.experiments.tracker import OpticalTracker
+from lbrtrack.model.friction import LinkFriction
 from lbrtrack.simulation import JointSimConfig, JointSimulator
 from lbrtrack.trajectories import AccelSquareWave, Trajectory
 
@@ -46,13 +46,7 @@ def friction_from_simulation(config: JointSimConfig, smoothing: float = 0.01) ->
     lf = config.nonideal.link_friction
     if not lf.enabled:
         return LinkFriction.viscous_only(config.params.bl)
-    return LinkFriction(
-        coulomb=lf.coulomb,
-        static=lf.static,
-        stribeck_velocity=lf.stribeck_velocity,
-        viscous=lf.viscous,
-        smoothing=smoothing,
-    )
+    return lf.curve(smoothing)
 
 
 @dataclass(frozen=True)

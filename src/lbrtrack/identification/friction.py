@@ -8,7 +8,8 @@ is the mean measured torque less the inertial part still in it, ``f = mean(tau_J
 (N m; pass the identified ``Jl``, else the slow tail of the settling biases ``f`` by a few
 percent). A run whose velocity stays below ``stuck_velocity`` counts as stuck.
 
-The fitted curve (the simulator's and a common model)
+The fitted curve (:class:`lbrtrack.model.friction.LinkFriction`, the simulator's and a common
+model)
 
     f(omega) = s(omega) (Fc + (Fs - Fc) exp(-(|omega|/vs)^2)) + bv omega,  s = tanh(omega/eps)
 
@@ -22,87 +23,40 @@ run stuck) and ``vs`` keeps its default; ``eps`` smooths the sign for feedforwar
 from __future__ import annotations
 
 import itertools
-import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from lbrtrack.errors import LogError, ParameterError
+from lbrtrack.errors import LogError
+from lbrtrack.model.friction import LinkFriction
+from lbrtrack.model.paramfile import read_param_file
 from lbrtrack.recording import Log
 
+__all__ = [
+    "FrictionFit",
+    "SteadyPoint",
+    "constant_runs",
+    "fit_friction",
+    "load_friction",
+    "steady_state_points",
+]
 
-@dataclass(frozen=True, slots=True)
-class FrictionCurve:
-    """Link friction torque as a function of link velocity (N m of rad/s), Fig. 4.
 
-    Attributes:
-        coulomb: ``Fc``, N m.
-        viscous: ``bv``, N m s/rad.
-        static: ``Fs >= Fc``, N m (break-away torque).
-        stribeck_velocity: ``vs``, rad/s.
-        smoothing_velocity: ``eps`` of the smoothed sign, rad/s.
+def load_friction(path: str | Path) -> LinkFriction | None:
+    """The ``[friction]`` table of a parameter file, or None when it has none.
+
+    Parameters
+    ----------
+    path : str or Path
+        The parameter file (read by :func:`lbrtrack.model.paramfile.read_param_file`).
+
+    Returns
+    -------
+    LinkFriction or None
     """
-
-    coulomb: float
-    viscous: float
-    static: float
-    stribeck_velocity: float = 0.02
-    smoothing_velocity: float = 0.005
-
-    def __post_init__(self) -> None:
-        for name in ("coulomb", "viscous", "static"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not math.isfinite(value) or value < 0:
-                raise ParameterError(f"friction key '{name}' must be a number >= 0, got {value!r}")
-        for name in ("stribeck_velocity", "smoothing_velocity"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
-                raise ParameterError(f"friction key '{name}' must be a number > 0, got {value!r}")
-        if self.static < self.coulomb:
-            raise ParameterError(
-                f"friction key 'static' ({self.static}) must be >= 'coulomb' ({self.coulomb})"
-            )
-
-    def evaluate(self, omega: float) -> float:
-        """Friction torque (N m) at link velocity ``omega`` (rad/s); scalar, allocation-free."""
-        a = omega if omega >= 0.0 else -omega
-        x = a / self.stribeck_velocity
-        level = self.coulomb + (self.static - self.coulomb) * math.exp(-x * x)
-        return math.tanh(omega / self.smoothing_velocity) * level + self.viscous * omega
-
-    def as_dict(self) -> dict[str, float]:
-        """The TOML ``[friction]`` table (SI units)."""
-        return {k: float(v) for k, v in asdict(self).items()}
-
-    @classmethod
-    def from_mapping(cls, data: dict[str, Any], where: str = "[friction]") -> FrictionCurve:
-        """Build from a ``[friction]`` table; unknown or missing keys name ``where``."""
-        allowed = set(cls.__dataclass_fields__)
-        known = {k: v for k, v in data.items() if k in allowed}
-        missing = [k for k in ("coulomb", "viscous", "static") if k not in known]
-        if missing:
-            raise ParameterError(f"{where}: missing friction key(s) {missing}")
-        try:
-            return cls(**known)
-        except ParameterError as exc:
-            raise ParameterError(f"{where}: {exc}") from None
-
-
-def load_friction(path: str | Path) -> FrictionCurve | None:
-    """The ``[friction]`` table of a parameter file, or None when it has none."""
-    import tomllib
-
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{path}: cannot read a TOML parameter file ({exc})") from exc
-    table = data.get("friction")
-    if table is None:
-        return None
-    return FrictionCurve.from_mapping(table, where=f"{path} [friction]")
+    return read_param_file(path).friction
 
 
 @dataclass(frozen=True)
@@ -120,9 +74,10 @@ class SteadyPoint:
 
 @dataclass(frozen=True)
 class FrictionFit:
-    """The fitted :class:`FrictionCurve`, the points, the offset and the RMS residual (N m)."""
+    """The fitted :class:`~lbrtrack.model.friction.LinkFriction`, the points, the offset and
+    the RMS residual (N m)."""
 
-    curve: FrictionCurve
+    curve: LinkFriction
     points: list[SteadyPoint]
     torque_offset: float
     rms_residual: float
@@ -214,12 +169,12 @@ def fit_friction(
     if stuck_levels:
         static = max(fc, 0.5 * (max(stuck_levels) + min(moving_levels)))
     static = float(static)
-    curve = FrictionCurve(
+    curve = LinkFriction(
         coulomb=fc,
         viscous=bv,
         static=static,
         stribeck_velocity=stribeck_velocity,
-        smoothing_velocity=smoothing_velocity,
+        smoothing=smoothing_velocity,
     )
     residual = tau - offset - np.array([curve.evaluate(float(v)) for v in w])
     return FrictionFit(

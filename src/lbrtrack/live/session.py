@@ -57,6 +57,7 @@ from lbrtrack.live.client import (
     guarded_limits,
 )
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
+from lbrtrack.model.friction import LinkFriction
 from lbrtrack.model.params import JointParams, resolve_params
 from lbrtrack.recording import Log, make_log, write_log
 from lbrtrack.simulation import ARM_PARAMS
@@ -482,14 +483,22 @@ def _joint_params(params: JointParams | str | None, others: Sequence[JointParams
     return (a1, *rest)
 
 
-def _a1_with_design(
+def _a1_controller(
     controller: str,
     params: JointParams,
-    design: FSFDesign,
     guard: GuardLimits,
     options: dict[str, Any] | None,
+    design: FSFDesign | None,
+    friction: LinkFriction | None,
 ) -> TrackingController:
-    """A1's controller running ``design`` (refused for controllers without FSF feedback)."""
+    """A1's controller running ``design`` (refused for controllers without FSF feedback) and,
+    for the model-based one, the identified ``friction``."""
+    extra: dict[str, Any] = dict(options or {})
+    if friction is not None:
+        extra["friction"] = friction
+    if design is None:
+        limits = guarded_limits(guard)[0]
+        return make_controller(controller, params, limits=limits, **extra)
     if controller not in DESIGN_CONTROLLERS:
         raise ParameterError(
             f"an FSF design (--poles-hz or [design]) applies to {list(DESIGN_CONTROLLERS)},"
@@ -501,7 +510,7 @@ def _a1_with_design(
             f" parameters {params.name!r}"
         )
     limits = guarded_limits(guard)[0]
-    return make_controller(controller, params, limits=limits, design=design, **(options or {}))
+    return make_controller(controller, params, limits=limits, design=design, **extra)
 
 
 def controller_gains(controller: TrackingController) -> dict[str, float]:
@@ -530,6 +539,7 @@ def run_tracking_session(
     controller_options: dict[str, Any] | None = None,
     on_cycle: Callable[[TrackingClient], None] | None = None,
     design: FSFDesign | None = None,
+    friction: LinkFriction | None = None,
 ) -> SessionResult:
     """Run ``controller`` on A1 through FRI; A2-A7 hold (their params default to
     :data:`lbrtrack.simulation.ARM_PARAMS`, replace them by identified values on a real robot).
@@ -546,7 +556,8 @@ def run_tracking_session(
     every cycle from the loop thread (tests use it to inject faults; keep it cheap).
     ``design``: the FSF design A1 runs with (``fsf`` and ``model-based``; default: each joint's
     :func:`~lbrtrack.control.fsf.fsf_design`). The summary's ``"gains"`` are read back from
-    the A1 controller that ran.
+    the A1 controller that ran. ``friction``: A1's identified link friction (a parameter file's
+    ``[friction]``) for the model-based controller's feedforward (default: the linear ``bl``).
     """
     link = link or LinkSettings()
     params7 = _joint_params(params, other_params)
@@ -560,11 +571,11 @@ def run_tracking_session(
         controllers = build_controllers(
             controller, params7, link.guard, **(controller_options or {})
         )
-        if design is not None:
-            controllers = (
-                _a1_with_design(controller, params7[0], design, link.guard, controller_options),
-                *controllers[1:],
+        if design is not None or friction is not None:
+            a1 = _a1_controller(
+                controller, params7[0], link.guard, controller_options, design, friction
             )
+            controllers = (a1, *controllers[1:])
         guard = link.guard
     live = isinstance(desired, TargetSettings)
     pump = None
@@ -706,6 +717,8 @@ def run_tracking_session(
         summary["gains"] = controller_gains(client.controllers[0])
         summary["gains_other_joints"] = [controller_gains(c) for c in client.controllers[1:]]
     summary["design"] = design.as_dict() if design is not None and not position else None
+    a1_friction = getattr(client.controllers[0], "friction", None) if not position else None
+    summary["friction"] = a1_friction.as_dict() if a1_friction is not None else None
     if truth is not None:
         summary["truth_alignment"] = float(metadata["truth_alignment"])
     if outcome.reason not in ("done",):

@@ -40,6 +40,7 @@ from typing import Any
 import tomli_w
 
 from lbrtrack.errors import ParameterError
+from lbrtrack.model.friction import LinkFriction
 from lbrtrack.model.params import PRESETS, JointParams
 
 __all__ = [
@@ -195,15 +196,20 @@ class ParamFile:
         The ``[joint]`` table (or a preset).
     design : DesignTable or None
         The ``[design]`` table.
+    friction : LinkFriction or None
+        The ``[friction]`` table (the identified link friction, Fig. 4).
     tables : dict
-        Every other table as read (``friction``, ``simulation``, ``identification``,
-        ``meta``), kept so that a rewritten file loses nothing.
+        Every table other than ``joint`` and ``design`` as read (``friction``, ``simulation``,
+        ``identification``, ``meta``), kept so that a rewritten file loses nothing; the
+        ``[simulation]`` table is checked by
+        :func:`lbrtrack.simulation.config.sim_config_from_mapping` where it is used.
     source : str
         The file path or ``"preset NAME"``.
     """
 
     joint: JointParams
     design: DesignTable | None = None
+    friction: LinkFriction | None = None
     tables: dict[str, dict[str, Any]] | None = None
     source: str = "parameters"
 
@@ -228,8 +234,11 @@ def _parse(data: dict[str, Any], source: str) -> ParamFile:
     design = None
     if "design" in data:
         design = DesignTable.from_mapping(data["design"], where=f"{source} [design]")
+    friction = None
+    if "friction" in data:
+        friction = LinkFriction.from_mapping(data["friction"], where=f"{source} [friction]")
     others = {k: v for k, v in data.items() if k not in ("joint", "design")}
-    return ParamFile(joint=joint, design=design, tables=others, source=source)
+    return ParamFile(joint=joint, design=design, friction=friction, tables=others, source=source)
 
 
 def read_param_file(path: str | Path) -> ParamFile:

@@ -13,7 +13,8 @@ spring, so the sign is read as restoring). Clamped, only the inertia ``Jl_fixed`
 
 Units: inertia kg m^2, damping N m s/rad, stiffness N m/rad.
 
-A parameter file is TOML with one ``[joint]`` table::
+A parameter file is TOML with one ``[joint]`` table (read with the other tables by
+:mod:`lbrtrack.model.paramfile`)::
 
     [joint]
     name = "paper-A1"        # optional
@@ -26,23 +27,21 @@ A parameter file is TOML with one ``[joint]`` table::
     Ke = 70000.0             # optional (clamped-flange case)
 
 Other top-level tables that other parts of the project write into the same file
-(``friction``, ``identification``, ``meta``) are allowed and ignored here.
+(``friction``, ``simulation``, ``design``, ``identification``, ``meta``) are read by
+:mod:`lbrtrack.model.paramfile`.
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-import tomli_w
-
 from lbrtrack.errors import ParameterError
 
 #: Top-level TOML tables a parameter file may hold besides ``[joint]``.
-OTHER_SECTIONS = frozenset({"friction", "identification", "meta", "design"})
+OTHER_SECTIONS = frozenset({"friction", "simulation", "design", "identification", "meta"})
 
 _REQUIRED = ("Jc", "bc", "Jl", "bl", "K")
 _OPTIONAL = ("Jl_fixed", "Ke")
@@ -227,39 +226,20 @@ PAPER_ADDED_INERTIA = 3.09
 
 
 def load_params(path: str | Path) -> JointParams:
-    """Read a parameter file (TOML, see the module docstring); errors name the file and key."""
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror})") from exc
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{path}: not valid TOML ({exc})") from exc
-    unknown = sorted(set(data) - {"joint"} - OTHER_SECTIONS)
-    if unknown:
-        raise ParameterError(
-            f"{path}: unknown top-level key(s) {unknown}; expected a [joint] table"
-            f" (and optionally {sorted(OTHER_SECTIONS)})"
-        )
-    if "joint" not in data:
-        raise ParameterError(f"{path}: missing the [joint] table")
-    return JointParams.from_mapping(data["joint"], where=f"{path} [joint]")
+    """The ``[joint]`` table of a parameter file (:func:`lbrtrack.model.paramfile.read_param_file`
+    reads and checks every table; errors name the file, table and key)."""
+    from lbrtrack.model.paramfile import read_param_file
+
+    return read_param_file(path).joint
 
 
 def save_params(
     params: JointParams, path: str | Path, extra: dict[str, dict[str, Any]] | None = None
 ) -> None:
     """Write ``params`` as TOML, plus optional extra top-level tables (e.g. ``friction``)."""
-    doc: dict[str, Any] = {"joint": params.to_dict()}
-    for key, table in (extra or {}).items():
-        if key not in OTHER_SECTIONS:
-            raise ParameterError(
-                f"save_params: table '{key}' is not one of {sorted(OTHER_SECTIONS)}"
-            )
-        doc[key] = table
-    Path(path).write_text(tomli_w.dumps(doc), encoding="utf-8")
+    from lbrtrack.model.paramfile import write_param_file
+
+    write_param_file(path, params, extra)
 
 
 def resolve_params(spec: str | Path | None) -> JointParams:

@@ -44,7 +44,7 @@ joints), :mod:`.errors`. Details and numbers: ``docs/simulation.md``.
 from lbrtrack.simulation.arm import ARM_PARAMS, ArmSimulator, default_arm_configs
 from lbrtrack.simulation.config import (
     JointSimConfig,
-    LinkFriction,
+    LinkFrictionSettings,
     MotorFriction,
     NonIdealities,
     PositionModeConfig,
@@ -63,7 +63,7 @@ __all__ = [
     "ArmSimulator",
     "JointSimConfig",
     "JointSimulator",
-    "LinkFriction",
+    "LinkFrictionSettings",
     "MotorFriction",
     "NonIdealities",
     "PositionModeConfig",

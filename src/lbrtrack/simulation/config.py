@@ -21,20 +21,23 @@ raises :class:`~lbrtrack.errors.ParameterError` naming the key. A configuration 
 
 Sub-tables: ``ripple``, ``motor_friction``, ``link_friction``, ``slew``, ``sensors``,
 ``stiffness``, ``position_mode`` (fields as in :class:`Ripple`, :class:`MotorFriction`,
-:class:`LinkFriction`, :class:`SlewLimit`, :class:`Sensors`, :class:`StiffnessVariation`,
+:class:`LinkFrictionSettings`, :class:`SlewLimit`, :class:`Sensors`, :class:`StiffnessVariation`,
 :class:`PositionModeConfig`).
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from lbrtrack.errors import ParameterError
+from lbrtrack.model.friction import LinkFriction
 from lbrtrack.model.params import PAPER_A1, JointParams
+
+if TYPE_CHECKING:
+    from lbrtrack.model.paramfile import ParamFile
 
 #: Default proportional gain of the hidden torque controller (eq. 4). With ``Kp = 4`` the paper's
 #: ``Jc = 1.03`` gives a reflected motor inertia ``Jm = 5.15 kg m^2`` and ``Kd = 0.0153 s`` (eq.
@@ -144,12 +147,14 @@ class MotorFriction(_Validated):
 
 
 @dataclass(frozen=True)
-class LinkFriction(_Validated):
-    """Nonlinear link friction replacing the linear ``bl`` (Fig. 4).
+class LinkFrictionSettings(_Validated):
+    """The simulator's nonlinear link friction replacing the linear ``bl`` (Fig. 4).
 
     ``f(w) = sign(w) (coulomb + (static - coulomb) exp(-(w/stribeck_velocity)^2)) + viscous w``
-    (N m), with sticking below ``static``. ``viscous`` (N m s/rad) is the slope at high speed; the
-    linear model's ``bl`` is the secant of this curve over the paper's velocity range.
+    (N m), with true sticking below ``static`` (the simulator's event handling, not a smooth
+    sign). ``viscous`` (N m s/rad) is the slope at high speed; the linear model's ``bl`` is the
+    secant of this curve over the paper's velocity range. :meth:`curve` is the same friction in
+    the project's one smooth form, :class:`lbrtrack.model.friction.LinkFriction`.
     """
 
     enabled: bool = True
@@ -169,9 +174,19 @@ class LinkFriction(_Validated):
         super().__post_init__()
         if self.coulomb > self.static:
             raise ParameterError(
-                f"LinkFriction: key 'coulomb' ({self.coulomb:g} N m) must not exceed "
+                f"LinkFrictionSettings: key 'coulomb' ({self.coulomb:g} N m) must not exceed "
                 f"'static' ({self.static:g} N m)"
             )
+
+    def curve(self, smoothing: float = 0.01) -> LinkFriction:
+        """The same friction, its sign smoothed over ``smoothing`` rad/s (feedforward form)."""
+        return LinkFriction(
+            coulomb=self.coulomb,
+            static=self.static,
+            stribeck_velocity=self.stribeck_velocity,
+            viscous=self.viscous,
+            smoothing=smoothing,
+        )
 
 
 @dataclass(frozen=True)
@@ -312,7 +327,7 @@ class NonIdealities:
 
     ripple: Ripple = field(default_factory=Ripple)
     motor_friction: MotorFriction = field(default_factory=MotorFriction)
-    link_friction: LinkFriction = field(default_factory=LinkFriction)
+    link_friction: LinkFrictionSettings = field(default_factory=LinkFrictionSettings)
     slew: SlewLimit = field(default_factory=SlewLimit)
     sensors: Sensors = field(default_factory=Sensors)
     stiffness: StiffnessVariation = field(default_factory=StiffnessVariation)
@@ -452,7 +467,7 @@ class JointSimConfig:
 _SUBTABLES: dict[str, type] = {
     "ripple": Ripple,
     "motor_friction": MotorFriction,
-    "link_friction": LinkFriction,
+    "link_friction": LinkFrictionSettings,
     "slew": SlewLimit,
     "sensors": Sensors,
     "stiffness": StiffnessVariation,
@@ -512,15 +527,24 @@ def sim_config_from_mapping(
 
 
 def load_sim_config(path: str | Path) -> JointSimConfig:
-    """Read a TOML file with a ``[joint]`` and an optional ``[simulation]`` table."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read simulation config ({exc.strerror})") from exc
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{path}: not valid TOML ({exc})") from exc
-    if "joint" not in data:
-        raise ParameterError(f"{path}: missing the [joint] table")
-    params = JointParams.from_mapping(data["joint"], where=f"{path} [joint]")
-    return sim_config_from_mapping(data.get("simulation", {}), params, where=f"{path} [simulation]")
+    """Read a parameter file's ``[joint]`` and optional ``[simulation]`` table.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file (read by :func:`lbrtrack.model.paramfile.read_param_file`).
+
+    Returns
+    -------
+    JointSimConfig
+    """
+    from lbrtrack.model.paramfile import read_param_file
+
+    source = read_param_file(path)
+    return sim_config_from_param_file(source)
+
+
+def sim_config_from_param_file(source: ParamFile) -> JointSimConfig:
+    """The :class:`JointSimConfig` of a read parameter file (its ``[simulation]`` or defaults)."""
+    table = source.table("simulation") or {}
+    return sim_config_from_mapping(table, source.joint, where=f"{source.source} [simulation]")

@@ -67,7 +67,7 @@ def run_torque(
 
 # ---------------------------------------------------------------------- Fig. 4
 @dataclass(frozen=True)
-class FrictionCurve:
+class FrictionSweep:
     """Steady-state link velocity (rad/s) against the held torque command and sensed torque."""
 
     tau_d: np.ndarray
@@ -81,7 +81,7 @@ def friction_curve(
     settle: float = 3.0,
     average: float = 1.0,
     seed: int = 0,
-) -> FrictionCurve:
+) -> FrictionSweep:
     """Fig. 4: hold each torque, average velocity and sensed torque once steady.
 
     The velocity is the sensed motor position's slope over the last ``average`` seconds (FRI has
@@ -105,7 +105,7 @@ def friction_curve(
             acc += sim.tau_J
         vel.append((sim.theta_m - th0) / (n_avg * config.dt))
         tau.append(acc / n_avg)
-    return FrictionCurve(tau_d=torques, velocity=np.array(vel), tau_J=np.array(tau))
+    return FrictionSweep(tau_d=torques, velocity=np.array(vel), tau_J=np.array(tau))
 
 
 # ---------------------------------------------------------------------- Fig. 9

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lbrtrack.simulation.experiments import FrictionCurve, Trace
+from lbrtrack.simulation.experiments import FrictionSweep, Trace
 
 
 def _pyplot():  # type: ignore[no-untyped-def]
@@ -23,7 +23,7 @@ def _pyplot():  # type: ignore[no-untyped-def]
     return plt
 
 
-def plot_friction(curve: FrictionCurve, path: str | Path) -> None:
+def plot_friction(curve: FrictionSweep, path: str | Path) -> None:
     """Fig. 4: sensed torque against steady-state velocity."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5))

@@ -28,10 +28,10 @@ from lbrtrack.control.gains import (
     PDGains,
 )
 from lbrtrack.control.runtime.controller import TrackingController
-from lbrtrack.control.runtime.friction import LinkFriction
 from lbrtrack.control.runtime.laws import FullStateFeedback, ModelBased, PDInertial, PDStiffness
 from lbrtrack.control.runtime.limits import A1_LIMITS, JointLimits
 from lbrtrack.errors import ParameterError
+from lbrtrack.model.friction import LinkFriction
 from lbrtrack.model.params import JointParams
 
 __all__ = [
@@ -87,7 +87,8 @@ def make_controller(
         ``fsf-aggressive`` keeps its own pole set). Otherwise the FSF gains are
         :func:`~lbrtrack.control.fsf.fsf_design` of ``fsf_poles_hz`` (``aggressive_poles_hz``
         for ``fsf-aggressive``) with ``design_model``, ``design_cutoff_hz`` (Hz; default 50,
-        the filter-aware placement; None: ideal derivatives) and ``stuck_link_fraction`` (None: poles placed as given).
+        the filter-aware placement; None: ideal derivatives) and ``stuck_link_fraction``
+        (None: poles placed as given).
     friction : LinkFriction, optional
         The model-based controller's friction feedforward (default: the linear ``bl``).
     measurement_delay : int
