@@ -17,10 +17,10 @@ from lbrtrack.emulator import default_joint_configs
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.runner import run_controller
 from lbrtrack.fri.guard import GuardLimits
+from lbrtrack.harness.emulated import default_emulator
 from lbrtrack.live import (
     LinkSettings,
     build_controllers,
-    default_emulator,
     run_excitation_session,
     run_tracking_session,
 )

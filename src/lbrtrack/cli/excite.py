@@ -136,13 +136,9 @@ def _excite_through_fri(args, config, excitation, bounds, loop, metadata):
     ``--seed``); A2-A7 are its default joints.
     """
     from lbrtrack.emulator import ArmConfig, default_joint_configs
-    from lbrtrack.live.session import (
-        LinkSettings,
-        default_emulator,
-        is_emulator,
-        parse_robot,
-        run_excitation_session,
-    )
+    from lbrtrack.harness.emulated import default_emulator
+    from lbrtrack.live.link import LinkSettings, is_emulator, parse_robot
+    from lbrtrack.live.session import run_excitation_session
 
     emulator = None
     if is_emulator(args.robot):

@@ -18,16 +18,11 @@ from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_jso
 from lbrtrack.cli.designargs import add_design_arguments, design_from_args
 from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.runtime import CONTROLLER_NAMES
+from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.rt import RealtimeOptions
-from lbrtrack.live.session import (
-    DESIGN_CONTROLLERS,
-    POSITION_MODE,
-    LinkSettings,
-    default_emulator,
-    is_emulator,
-    parse_robot,
-)
+from lbrtrack.live.link import LinkSettings, is_emulator, parse_robot
+from lbrtrack.live.settings import POSITION_MODE
 from lbrtrack.model.paramfile import ParamFile, resolve_param_file
 from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Sinusoid, load_csv_trajectory
 
@@ -64,6 +59,12 @@ def add_link_arguments(p: argparse.ArgumentParser) -> None:
         default=1.0,
         help="sign of FRI's measured torque against tau_J = K (theta_m - theta_l) (+1)",
     )
+    p.add_argument(
+        "--other-params",
+        metavar="PRESET|FILE",
+        help="A2-A7's parameters: an arm preset (iiwa14-a2a7, the default on a real robot) or"
+        " an arm file ([arm.A2] ... [arm.A7]); --emulate default: the emulator's joints",
+    )
     p.add_argument("--ideal", action="store_true", help="--emulate: joints without non-idealities")
     p.add_argument("--seed", type=int, default=0, help="--emulate: simulator seed")
 
@@ -82,16 +83,16 @@ def link_from_args(args: argparse.Namespace, command_delay_cycles: int = 50) -> 
         parse_robot(robot)
     if args.connect_timeout <= 0 or not math.isfinite(args.connect_timeout):
         raise ParameterError("--connect-timeout must be > 0 s")
-    emulated = is_emulator(robot)
+    emulator = None
+    if is_emulator(robot):
+        from lbrtrack.harness.emulated import default_emulator
+
+        emulator = default_emulator(
+            ideal=args.ideal, seed=args.seed, command_delay_cycles=command_delay_cycles
+        )
     return LinkSettings(
         robot=robot,
-        emulator=(
-            default_emulator(
-                ideal=args.ideal, seed=args.seed, command_delay_cycles=command_delay_cycles
-            )
-            if emulated
-            else None
-        ),
+        emulator=emulator,
         local_port=args.port,
         bind_host=args.bind,
         fri_version=args.fri_version,
@@ -258,6 +259,7 @@ def run(args: argparse.Namespace) -> int:
             trajectory,
             link=link,
             params=source.joint,
+            other_params=args.other_params,
             design=design,
             friction=source.friction,
             duration=args.duration,

@@ -19,7 +19,8 @@ from lbrtrack.cli.designargs import add_design_arguments
 from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary, session_design
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.errors import ParameterError
-from lbrtrack.live.session import LIVE_COMMAND_DELAY_CYCLES, POSITION_MODE
+from lbrtrack.harness.emulated import LIVE_COMMAND_DELAY_CYCLES
+from lbrtrack.live.settings import POSITION_MODE
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -80,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
             settings,
             link=link,
             params=source.joint,
+            other_params=args.other_params,
             design=design,
             friction=source.friction,
             duration=args.duration,

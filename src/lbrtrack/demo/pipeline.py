@@ -224,7 +224,8 @@ def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple
     writes its trace (the returned path, readable after the ``with`` block) and its statistics
     (``emulator-NAME.json`` beside it).
     """
-    from lbrtrack.live.session import LinkSettings, default_emulator
+    from lbrtrack.harness.emulated import default_emulator
+    from lbrtrack.live.link import LinkSettings
 
     if config.quick:
         yield (
@@ -278,7 +279,7 @@ def truth_from_trace(trace: Path, log: Log, period: float = 1e-3) -> dict[str, n
     the trace rows whose sensed ``theta_m`` equals the log's at its fastest-moving sample are the
     candidates, and the offset under which the whole log matches the trace exactly wins.
     """
-    from lbrtrack.live.session import align_truth
+    from lbrtrack.harness.emulated import align_truth
 
     recorded = read_log(trace, sampling_tolerance=math.inf)
     truth, match = align_truth(log.t, log.theta_m, recorded.columns, period)

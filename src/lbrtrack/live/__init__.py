@@ -7,9 +7,13 @@ identification experiments and the emulator (issue 6 item 4, issue 7 item 4).
   built-in position mode through FRI (the baseline).
 - :mod:`~lbrtrack.live.desired`: :class:`AnchoredTrajectory` (relative trajectory),
   :class:`LiveTarget` (conditioned target, read without waiting), :class:`ReanchorBlend`.
-- :mod:`~lbrtrack.live.session`: :func:`run_tracking_session` -> :class:`SessionResult`,
-  :func:`run_excitation_session` -> ``Log``; :class:`LinkSettings` (robot or in-process
-  lockstep emulator), :class:`TargetSettings` (source, mapping, conditioning).
+- :mod:`~lbrtrack.live.link`: :class:`LinkSettings` (a robot, or the in-process emulator of
+  :mod:`lbrtrack.harness.emulated`, imported only for emulated links), :func:`open_link`.
+- :mod:`~lbrtrack.live.settings`: :class:`RunSettings` (one frozen input object per run),
+  :class:`TargetSettings` (source, mapping, conditioning).
+- :mod:`~lbrtrack.live.session`: :func:`run_session` / :func:`run_tracking_session` ->
+  :class:`SessionResult`, :func:`run_excitation_session` -> ``Log``, the run loop.
+- :mod:`~lbrtrack.live.summary`: :class:`SessionResult`, :func:`summarise`.
 - :mod:`~lbrtrack.live.status`: the live status line.
 
 See ``docs/live.md``.
@@ -25,45 +29,38 @@ from lbrtrack.live.client import (
     target_code,
 )
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
+from lbrtrack.live.link import LinkSettings, SessionError, is_emulator, open_link, parse_robot
 from lbrtrack.live.session import (
-    POSITION_MODE,
-    TRUTH_COLUMNS,
-    LinkSettings,
     LoopOutcome,
-    SessionError,
-    SessionResult,
-    TargetSettings,
-    align_truth,
-    default_emulator,
-    is_emulator,
-    parse_robot,
     run_excitation_session,
+    run_session,
     run_tracking_session,
-    summarise,
 )
+from lbrtrack.live.settings import POSITION_MODE, RunSettings, TargetSettings
+from lbrtrack.live.summary import SessionResult, summarise
 
 __all__ = [
     "LOG_EXTRA",
     "POSITION_MODE",
     "TARGET_CODES",
-    "TRUTH_COLUMNS",
     "AnchoredTrajectory",
     "LinkSettings",
     "LiveTarget",
     "LoopOutcome",
     "PositionClient",
     "ReanchorBlend",
+    "RunSettings",
     "SessionError",
     "SessionResult",
     "TargetSettings",
     "TrackingClient",
-    "align_truth",
     "build_controllers",
-    "default_emulator",
     "guarded_limits",
     "is_emulator",
+    "open_link",
     "parse_robot",
     "run_excitation_session",
+    "run_session",
     "run_tracking_session",
     "summarise",
     "target_code",

@@ -12,7 +12,7 @@ from typing import Any
 
 from lbrtrack.fri.client import LBRClient, RobotCommand, RobotState
 from lbrtrack.fri.schema import NUMBER_OF_JOINTS, SessionState
-from lbrtrack.live.session import LinkSettings, _open_link
+from lbrtrack.live.link import LinkSettings, open_link
 
 _N = NUMBER_OF_JOINTS
 
@@ -62,7 +62,7 @@ class MonitorClient(LBRClient):
 def run_monitor_session(link: LinkSettings, cycles: int) -> dict[str, Any]:
     """Watch the robot for ``cycles`` monitoring messages; JSON-ready figures (rad, N m)."""
     client = MonitorClient()
-    opened = _open_link(link, client, trace_seconds=cycles * 1e-3)
+    opened = open_link(link, client, trace_seconds=cycles * 1e-3)
     try:
         stats = opened.session.run(max_cycles=cycles, duration_s=link.connect_timeout + cycles)
     finally:

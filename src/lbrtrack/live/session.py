@@ -1,18 +1,18 @@
 """Live FRI sessions: connect, wait for COMMANDING_ACTIVE, run, log, summarise.
 
-Robots: a real one at ``HOST[:PORT]`` (the FRI port, 30200 by default; the client binds the
-same local port unless told otherwise) or an in-process :class:`lbrtrack.emulator.Emulator`
-on 127.0.0.1 ephemeral ports with the **lockstep** clock (the physics advances one period per
-reply; the same UDP code as a robot). With the emulator the session also gets the ground
-truth (the emulator's ``trace`` of A1's true link angle, recorded offline by the emulator, not
-read from the loop) and reports the *true* link error an external tracker would measure.
-
-- :func:`run_tracking_session`: a step-4 controller on A1 following a trajectory (``run``) or
-  a live target (``track``: source -> mapping -> conditioner in a :class:`TargetPump` thread ->
-  :class:`LatestTarget` read by the loop), A2-A7 holding; returns a :class:`SessionResult`.
+- :func:`run_session` (``RunSettings`` -> :class:`~lbrtrack.live.summary.SessionResult`): a
+  step-4 controller on A1 following a trajectory (``run``) or a live target (``track``: source
+  -> mapping -> conditioner in a :class:`TargetPump` thread -> :class:`LatestTarget` read by the
+  loop), A2-A7 holding. :func:`run_tracking_session` is the same with the settings' fields as
+  keyword arguments.
 - :func:`run_excitation_session`: a chirp or torque steps through FRI with
   :class:`lbrtrack.identification.ExcitationController`; returns the experiment's
   :class:`lbrtrack.recording.Log`.
+
+Connecting is :mod:`lbrtrack.live.link` (a robot at ``HOST[:PORT]``; the in-process emulator
+through :mod:`lbrtrack.harness.emulated`, which also supplies the ground truth: the emulator's
+trace of A1's true link angle, and the *true* link error an external tracker would measure);
+the settings are :mod:`lbrtrack.live.settings`; summaries :mod:`lbrtrack.live.summary`.
 
 Time: the log's ``t`` is robot time (sequence counter x send period). A lockstep emulator runs
 as fast as the client answers; with a live target the loop paces itself to the wall clock
@@ -24,31 +24,23 @@ from __future__ import annotations
 import contextlib
 import math
 import signal
-import socket
 import threading
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from lbrtrack.control.design import FSFDesign
-from lbrtrack.control.runtime import (
-    IIWA14_LIMITS,
-    TrackingController,
-    describe_fault,
-    make_controller,
-)
-from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS as _DESIGN_CONTROLLERS
-from lbrtrack.emulator import Emulator, EmulatorConfig, EmulatorError, arm_config
-from lbrtrack.errors import LbrtrackError, ParameterError
-from lbrtrack.fri.address import parse_address
-from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession, LBRClient
+from lbrtrack.control.runtime import IIWA14_LIMITS, TrackingController, make_controller
+from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
+from lbrtrack.errors import ParameterError
+from lbrtrack.fri.client import ControllerClient, FriSession
 from lbrtrack.fri.guard import GuardLimits
-from lbrtrack.fri.rt import RealtimeOptions, realtime
-from lbrtrack.fri.schema import ConnectionQuality, SessionState
+from lbrtrack.fri.rt import realtime
+from lbrtrack.fri.schema import SessionState
 from lbrtrack.live.client import (
     TARGET_CODES,
     PositionClient,
@@ -56,171 +48,53 @@ from lbrtrack.live.client import (
     build_controllers,
     guarded_limits,
 )
-from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
+from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget
+from lbrtrack.live.link import (
+    DEFAULT_PORT,
+    EMULATOR_NAMES,
+    LinkSettings,
+    OpenLink,
+    SessionError,
+    emulator_harness,
+    is_emulator,
+    open_link,
+    parse_robot,
+)
+from lbrtrack.live.settings import POSITION_MODE, RunSettings, TargetSettings
+from lbrtrack.live.summary import (
+    SessionResult,
+    controller_gains,
+    quality_name,
+    state_name,
+    summarise,
+)
 from lbrtrack.model.friction import LinkFriction
-from lbrtrack.model.params import JointParams, resolve_params
+from lbrtrack.model.params import JointParams
 from lbrtrack.recording import Log, make_log, write_log
-from lbrtrack.simulation import ARM_PARAMS
-from lbrtrack.trajectories import Trajectory
 
-#: What ``--robot`` accepts for the in-process emulator.
-EMULATOR_NAMES = ("emulator", "emulate")
-#: Ground-truth columns added to an emulated session's log (aligned to the log's rows).
-TRUTH_COLUMNS = ("theta_l_true", "omega_l_true", "theta_m_true", "tau_J_true")
-DEFAULT_PORT = 30200
-#: The ``controller`` name of the built-in position mode (:class:`PositionClient`).
-POSITION_MODE = "position-mode"
-#: The controllers an FSF design (``design=``) applies to (``fsf-aggressive`` is its own pole
-#: set).
-DESIGN_CONTROLLERS = _DESIGN_CONTROLLERS
-#: With a live target the emulated robot program starts commanding this many cycles after
-#: MONITORING_READY: the conditioner's Kalman filter has converged by then (at 120 Hz about
-#: 50 frames; its first few predictions jump by tenths of a mrad per cycle).
-LIVE_COMMAND_DELAY_CYCLES = 400
+__all__ = [
+    "DEFAULT_PORT",
+    "DESIGN_CONTROLLERS",
+    "EMULATOR_NAMES",
+    "POSITION_MODE",
+    "LinkSettings",
+    "LoopOutcome",
+    "RunSettings",
+    "SessionError",
+    "SessionResult",
+    "TargetSettings",
+    "is_emulator",
+    "parse_robot",
+    "quality_name",
+    "run_excitation_session",
+    "run_session",
+    "run_tracking_session",
+    "state_name",
+    "summarise",
+]
 
-
-class SessionError(LbrtrackError):
-    """The session could not run: no COMMANDING_ACTIVE in time, robot silent, bad setup."""
-
-
-# --- where the robot is ----------------------------------------------------------------
-
-
-def parse_robot(text: str, default_port: int = DEFAULT_PORT) -> tuple[str, int]:
-    """``HOST`` or ``HOST:PORT`` -> (host, port); errors name the argument."""
-    host, port = parse_address(text, default_port, "--robot")
-    return host, int(port)  # type: ignore[arg-type]
-
-
-def is_emulator(robot: str | None) -> bool:
-    """True for ``None`` or ``"emulator"``: run against the in-process emulator."""
-    return robot is None or robot.strip().lower() in EMULATOR_NAMES
-
-
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def default_emulator(
-    *, ideal: bool = False, seed: int = 0, command_delay_cycles: int = 50, **kwargs: Any
-) -> EmulatorConfig:
-    """The emulator template of ``--emulate``: torque mode, lockstep, A1 the paper's joint."""
-    return EmulatorConfig(
-        port=DEFAULT_PORT,
-        clock="lockstep",
-        arm=arm_config("torque", ideal=ideal, seed=seed),
-        command_delay_cycles=command_delay_cycles,
-        **kwargs,
-    )
-
-
-@dataclass(frozen=True)
-class LinkSettings:
-    """How to reach the robot (immutable). ``robot``: ``HOST[:PORT]`` or None/"emulator".
-    ``emulator``: the emulator template (ports and clock are filled in), default
-    :func:`default_emulator`. ``local_port``: the client's UDP port (default: the robot's FRI
-    port number, the vendor convention; 0 with the emulator). ``fri_version``; ``guard``;
-    ``realtime``: SCHED_FIFO/affinity/GC options for the loop; ``connect_timeout``: wall
-    seconds to reach COMMANDING_ACTIVE; ``gap_timeout_s``: silence that counts as a gap;
-    ``torque_sign``: +1 or -1, FRI's measured-torque sign (docs/conventions.md)."""
-
-    robot: str | None = None
-    emulator: EmulatorConfig | None = None
-    local_port: int | None = None
-    bind_host: str = "0.0.0.0"
-    fri_version: str = "1.15"
-    guard: GuardLimits = field(default_factory=GuardLimits)
-    realtime: RealtimeOptions = field(default_factory=RealtimeOptions)
-    connect_timeout: float = 30.0
-    gap_timeout_s: float = 0.1
-    torque_sign: float = 1.0
-
-    @property
-    def emulated(self) -> bool:
-        return is_emulator(self.robot)
-
-
-@dataclass
-class _Link:
-    """An open session (and the emulator behind it, if any)."""
-
-    session: FriSession
-    emulator: Emulator | None
-    period_guess: float = 1e-3
-
-    def close(self) -> dict[str, Any] | None:
-        """Stop the emulator (if any), close the socket; the emulator's statistics or None."""
-        try:
-            if self.emulator is None:
-                return None
-            return self.emulator.stop().as_dict(self.emulator.config.period_s)
-        finally:
-            self.session.close()
-
-
-def _open_link(
-    link: LinkSettings,
-    client: LBRClient,
-    *,
-    trace_seconds: float,
-    mode: str = "torque",
-    guard: GuardLimits | None = None,
-) -> _Link:
-    """Bind the client (and start the emulator, its arm in ``mode``); the session is open on
-    return."""
-    guard = link.guard if guard is None else guard
-
-    def client_config(host: str, robot_port: int, local_port: int) -> ClientConfig:
-        return ClientConfig(
-            robot_host=host,
-            robot_port=robot_port,
-            port=local_port,
-            bind_host="127.0.0.1",
-            version=link.fri_version,
-            mode=mode,
-            guard=guard,
-            realtime=link.realtime,
-            gap_timeout_s=link.gap_timeout_s,
-            torque_sign=link.torque_sign,
-        )
-
-    if not link.emulated:
-        host, port = parse_robot(link.robot)  # type: ignore[arg-type]
-        cfg = client_config(host, port, port if link.local_port is None else link.local_port)
-        session = FriSession(replace(cfg, bind_host=link.bind_host), client).open()
-        return _Link(session, None)
-    template = link.emulator or default_emulator()
-    if template.arm.mode != mode:
-        template = replace(template, arm=replace(template.arm, mode=mode))
-    last: Exception | None = None
-    for _ in range(3):  # the robot port is picked free, then bound by the emulator: retry a race
-        robot_port = _free_port()
-        cfg = client_config("127.0.0.1", robot_port, link.local_port or 0)
-        session = FriSession(cfg, client).open()
-        capacity = max(1000, round(trace_seconds / template.period_s) + 1000)
-        ecfg = replace(
-            template,
-            port=robot_port,
-            bind_host="127.0.0.1",
-            client_host="127.0.0.1",
-            client_port=session.local_address[1],
-            fri_version=link.fri_version,
-            trace_joint=0,
-            trace_capacity=capacity,
-            max_cycles=None,
-            duration_s=None,
-        )
-        emulator = Emulator(ecfg)
-        try:
-            emulator.start()
-        except EmulatorError as exc:
-            session.close()
-            last = exc
-            continue
-        return _Link(session, emulator, template.period_s)
-    raise SessionError(f"could not start the in-process emulator: {last}")
+#: The open-link type the loop steps (name kept for :func:`_run_loop`).
+_Link = OpenLink
 
 
 # --- the loop --------------------------------------------------------------------------
@@ -319,168 +193,7 @@ def _run_loop(
     return LoopOutcome(reason, time.monotonic() - t0, cycles)
 
 
-# --- results ---------------------------------------------------------------------------
-
-
-@dataclass
-class SessionResult:
-    """A live tracking session: the log, statistics, ground truth (emulator) and summary.
-
-    ``log``: the session log (project CSV format; with the emulator it includes
-    :data:`TRUTH_COLUMNS`); ``summary``: JSON-ready figures (see :func:`summarise`);
-    ``client_stats``: :meth:`lbrtrack.fri.stats.SessionStats.summary`; ``emulator_stats``:
-    the emulator's statistics or None; ``truth``: ground-truth arrays aligned to the log rows
-    or None; ``target``: the conditioner's statistics (track) or None; ``target_stream``: the
-    :class:`~lbrtrack.targets.sources.csv_source.SampleRecorder` (track) or None;
-    ``outcome``: why the loop ended; ``log_path``/``stream_path``: files written.
-    """
-
-    log: Log
-    summary: dict[str, Any]
-    client_stats: dict[str, Any]
-    emulator_stats: dict[str, Any] | None
-    truth: dict[str, np.ndarray] | None
-    target: dict[str, Any] | None
-    target_stream: Any
-    outcome: LoopOutcome
-    log_path: Path | None = None
-    stream_path: Path | None = None
-
-    def column(self, name: str) -> np.ndarray:
-        return self.log.column(name)
-
-    @property
-    def active(self) -> np.ndarray:
-        """Boolean mask of the COMMANDING_ACTIVE rows."""
-        return self.log.column("active") > 0.5
-
-
-def align_truth(
-    log_t: np.ndarray, log_theta_m: np.ndarray, trace: dict[str, np.ndarray], period: float
-) -> tuple[dict[str, np.ndarray], float]:
-    """Ground truth at the log's rows, and the fraction of the rows found in the trace whose
-    sensed ``theta_m`` equals the trace's exactly (1.0 when aligned).
-
-    The client's robot time of monitoring message ``k`` is ``(k + 1) x period`` (the session
-    counts the first message as one period); message ``k`` carries the state the emulator
-    reached after ``k`` periods of physics, which its trace stamps ``k x period``. So row
-    ``t`` is the trace's ``t - period``. Message 0 (the initial state) is not traced; rows
-    outside the trace take the nearest traced state.
-    """
-    tt = trace["t"]
-    if tt.size == 0:
-        raise SessionError("the emulator recorded no ground truth")
-    target = log_t - period
-    idx = np.clip(np.searchsorted(tt, target - 0.25 * period), 0, tt.size - 1)
-    ok = np.abs(tt[idx] - target) < 0.25 * period
-    same = trace["theta_m"][idx] == log_theta_m
-    match = float(np.mean(same[ok])) if np.any(ok) else 0.0
-    truth = {name: trace[name][idx].copy() for name in TRUTH_COLUMNS}
-    return truth, match
-
-
-def _stats(values: np.ndarray) -> dict[str, float | None]:
-    if values.size == 0:
-        return {"max": None, "rms": None}
-    return {
-        "max": float(np.max(np.abs(values))),
-        "rms": float(np.sqrt(np.mean(values * values))),
-    }
-
-
-def summarise(
-    log: Log,
-    client: TrackingClient,
-    client_stats: dict[str, Any],
-    outcome: LoopOutcome,
-    *,
-    truth: dict[str, np.ndarray] | None = None,
-    emulator_stats: dict[str, Any] | None = None,
-    tip_radius: float | None = None,
-) -> dict[str, Any]:
-    """JSON-ready figures of a session (SI units: rad, N m, s, m)."""
-    active = log.column("active") > 0.5
-    des = log.column("theta_l_des")[active]
-    est = log.column("theta_l_est")[active]
-    fault_bits = int(np.bitwise_or.reduce(log.column("fault").astype(int))) if len(log) else 0
-    other_bits = (
-        int(np.bitwise_or.reduce(log.column("faults_other").astype(int))) if len(log) else 0
-    )
-    codes = log.column("target")[active].astype(int)
-    names = {}
-    for name, code in TARGET_CODES.items():
-        names.setdefault(code, name)
-    target_share = {names[c]: float(np.mean(codes == c)) for c in sorted(set(codes.tolist()))}
-    out: dict[str, Any] = {
-        "ended": outcome.reason,
-        "wall_s": outcome.wall_s,
-        "cycles": client_stats["accepted"],
-        "active_cycles": int(np.sum(active)),
-        "active_s": float(np.ptp(log.t[active])) if np.any(active) else 0.0,
-        "late": client_stats["late"],
-        "late_fraction": client_stats["late_fraction"],
-        "missed": client_stats["missed"],
-        "resyncs": client_stats["resyncs"],
-        "anchors": client.anchors,
-        "quality_seen": {k: v for k, v in client_stats["quality_seen"].items() if v},
-        "state_seen": {k: v for k, v in client_stats["state_seen"].items() if v},
-        "response_p50_s": client_stats["latency"]["p50_s"],
-        "response_p99_s": client_stats["latency"]["p99_s"],
-        "period_p99_s": client_stats["period"]["p99_s"],
-        "tracking_error_est": _stats(des - est),
-        "peak_tau_d": float(np.max(np.abs(log.tau_d[active]))) if np.any(active) else 0.0,
-        "faults": describe_fault(fault_bits),
-        "faults_other_joints": describe_fault(other_bits),
-        "client_errors": client.errors,
-        "hook_errors": client_stats["hook_errors"],
-        "log_rows_dropped": client.log.dropped,
-        "target_status_share": target_share,
-    }
-    if truth is not None:
-        e = des - truth["theta_l_true"][active]
-        out["tracking_error_true"] = _stats(e)
-        if tip_radius is not None:
-            out["tip_error_true_m"] = _stats(2.0 * tip_radius * np.sin(0.5 * e))
-    if emulator_stats is not None:
-        out["emulator"] = {
-            k: emulator_stats.get(k)
-            for k in (
-                "cycles",
-                "commands_applied",
-                "replies_on_time",
-                "lost_cycles",
-                "malformed",
-                "rejected",
-                "safety_stops",
-            )
-        }
-    return out
-
-
 # --- tracking sessions -----------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TargetSettings:
-    """``track``'s target pipeline: source spec (``natnet:SERVER``, ``udp:PORT``, ``csv:PATH``,
-    ``synthetic[:SEED]``) or a :class:`~lbrtrack.targets.TargetSource`, the NatNet body, the
-    mapping (default :class:`~lbrtrack.targets.A1PointingMapping`), conditioning config,
-    ``latency`` of the synthetic/CSV source (s) and ``local`` address for NatNet/UDP."""
-
-    source: Any = "synthetic:0"
-    body: str | None = None
-    mapping: Any = None
-    conditioning: Any = None
-    latency: float = 0.012
-    local: str = "0.0.0.0"
-
-
-def _joint_params(params: JointParams | str | None, others: Sequence[JointParams] | None):
-    a1 = params if isinstance(params, JointParams) else resolve_params(params)
-    rest = tuple(others) if others is not None else tuple(ARM_PARAMS[1:])
-    if len(rest) != 6:
-        raise ParameterError(f"need 6 parameter sets for A2-A7, got {len(rest)}")
-    return (a1, *rest)
 
 
 def _a1_controller(
@@ -513,54 +226,43 @@ def _a1_controller(
     return make_controller(controller, params, limits=limits, design=design, **extra)
 
 
-def controller_gains(controller: TrackingController) -> dict[str, float]:
-    """The gains a built controller runs with (read back from it, SI units)."""
-    gains = controller.describe()["gains"]
-    assert isinstance(gains, dict)
-    return {k: float(v) for k, v in gains.items()}
-
-
-def run_tracking_session(
-    controller: str,
-    desired: Trajectory | TargetSettings,
+def run_session(
+    settings: RunSettings,
     *,
-    link: LinkSettings | None = None,
-    params: JointParams | str | None = "paper-a1",
-    other_params: Sequence[JointParams] | None = None,
-    duration: float | None = None,
-    settle: float = 0.5,
-    log_path: str | Path | None = None,
-    stream_path: str | Path | None = None,
     status: Callable[[TrackingClient, FriSession], None] | None = None,
-    status_period: float = 0.2,
-    blend: ReanchorBlend | None = None,
-    pace: bool | None = None,
-    handle_sigint: bool = True,
-    controller_options: dict[str, Any] | None = None,
     on_cycle: Callable[[TrackingClient], None] | None = None,
-    design: FSFDesign | None = None,
-    friction: LinkFriction | None = None,
 ) -> SessionResult:
-    """Run ``controller`` on A1 through FRI; A2-A7 hold (their params default to
-    :data:`lbrtrack.simulation.ARM_PARAMS`, replace them by identified values on a real robot).
+    """Run ``settings.controller`` on A1 through FRI; A2-A7 hold.
+
     ``controller`` is a step-4 name (torque mode) or ``"position-mode"`` (the robot's built-in
     position mode, :class:`~lbrtrack.live.client.PositionClient`; the emulator's arm then runs
     in position mode, the guard allows the data sheet's joint velocities).
 
-    ``desired``: a :class:`~lbrtrack.trajectories.Trajectory` (played relative to where A1 is
-    when commanding starts, for ``duration`` = its duration + ``settle`` s by default) or
-    :class:`TargetSettings` (a live target; ``duration`` default 20 s). ``link``: where the
-    robot is (default: the in-process lockstep emulator). ``status(client, session)`` is called
-    from a separate thread every ``status_period`` s (the status line). ``pace`` (default: on
-    for live targets) keeps robot time at the wall clock. ``on_cycle(client)`` is called after
-    every cycle from the loop thread (tests use it to inject faults; keep it cheap).
-    ``design``: the FSF design A1 runs with (``fsf`` and ``model-based``; default: each joint's
-    :func:`~lbrtrack.control.fsf.fsf_design`). The summary's ``"gains"`` are read back from
-    the A1 controller that ran. ``friction``: A1's identified link friction (a parameter file's
-    ``[friction]``) for the model-based controller's feedforward (default: the linear ``bl``).
+    Parameters
+    ----------
+    settings : RunSettings
+        What to run (:mod:`lbrtrack.live.settings`).
+    status : callable, optional
+        ``status(client, session)``, called from a separate thread every
+        ``settings.status_period`` s (the status line).
+    on_cycle : callable, optional
+        ``on_cycle(client)``, called after every cycle from the loop thread (tests use it to
+        inject faults; keep it cheap).
+
+    Returns
+    -------
+    SessionResult
+        The summary's ``"gains"`` are read back from the A1 controller that ran, ``"design"``
+        is the design handed in, ``"friction"`` the model-based feedforward's friction and
+        ``"other_params"`` where A2-A7 came from.
     """
-    link = link or LinkSettings()
-    params7 = _joint_params(params, other_params)
+    controller = settings.controller
+    desired = settings.desired
+    link = settings.link
+    duration, settle, pace = settings.duration, settings.settle, settings.pace
+    design, friction = settings.design, settings.friction
+    controller_options = dict(settings.controller_options or {})
+    params7, other_source = settings.joint_params()
     position = controller == POSITION_MODE
     if position:
         controllers = ()
@@ -600,15 +302,21 @@ def run_tracking_session(
         raise ParameterError(f"session duration must be > 0 s, got {run_s!r}")
     pace = live if pace is None else pace
     if live and link.emulated and link.emulator is None:
+        harness = emulator_harness()
         link = replace(
-            link, emulator=default_emulator(command_delay_cycles=LIVE_COMMAND_DELAY_CYCLES)
+            link,
+            emulator=harness.default_emulator(
+                command_delay_cycles=harness.LIVE_COMMAND_DELAY_CYCLES
+            ),
         )
     capacity = round((run_s + link.connect_timeout + 5.0) / 1e-3) + 1000
     if position:
-        client: TrackingClient = PositionClient(params7, feed, log_capacity=capacity, blend=blend)
+        client: TrackingClient = PositionClient(
+            params7, feed, log_capacity=capacity, blend=settings.blend
+        )
     else:
-        client = TrackingClient(controllers, feed, log_capacity=capacity, blend=blend)
-    opened = _open_link(
+        client = TrackingClient(controllers, feed, log_capacity=capacity, blend=settings.blend)
+    opened = open_link(
         link,
         client,
         trace_seconds=run_s + link.connect_timeout + 5.0,
@@ -641,7 +349,7 @@ def run_tracking_session(
     if status is not None:
 
         def status_loop() -> None:
-            while not status_stop.wait(status_period):
+            while not status_stop.wait(settings.status_period):
                 with contextlib.suppress(Exception):  # a status line never stops the session
                     status(client, session)
 
@@ -664,7 +372,7 @@ def run_tracking_session(
             wall_limit=wall_limit,
             pace=pace,
             on_cycle=cycle,
-            handle_sigint=handle_sigint,
+            handle_sigint=settings.handle_sigint,
         )
     finally:
         status_stop.set()
@@ -692,13 +400,16 @@ def run_tracking_session(
         "source": "lbrtrack track" if live else "lbrtrack run",
         "controller": controller,
         "params": params7[0].name,
+        "other_params": other_source,
         "robot": "emulator (lockstep)" if opened.emulator is not None else str(link.robot),
         "fri_version": link.fri_version,
         "ended": outcome.reason,
         "target_codes": " ".join(f"{k}={v}" for k, v in TARGET_CODES.items()),
     }
     if trace is not None:
-        truth, match = align_truth(columns["t"], columns["theta_m"], trace, opened.period_guess)
+        truth, match = emulator_harness().align_truth(
+            columns["t"], columns["theta_m"], trace, opened.period_guess
+        )
         columns.update(truth)
         metadata["truth_alignment"] = f"{match:.4f}"
     log = make_log(columns, metadata, sampling_tolerance=math.inf)
@@ -730,6 +441,8 @@ def run_tracking_session(
             "latency": target_stats["latency"],
             "counters": target_stats["counters"],
         }
+    summary["other_params"] = other_source
+    log_path, stream_path = settings.log_path, settings.stream_path
     out_log = Path(log_path) if log_path is not None else None
     if out_log is not None:
         log = write_log(out_log, log)
@@ -754,6 +467,39 @@ def run_tracking_session(
         outcome=outcome,
         log_path=out_log,
         stream_path=out_stream,
+    )
+
+
+def run_tracking_session(
+    controller: str,
+    desired: Any,
+    *,
+    status: Callable[[TrackingClient, FriSession], None] | None = None,
+    on_cycle: Callable[[TrackingClient], None] | None = None,
+    **options: Any,
+) -> SessionResult:
+    """:func:`run_session` of ``RunSettings(controller, desired, **options)``.
+
+    Parameters
+    ----------
+    controller, desired
+        As :class:`RunSettings`.
+    status, on_cycle
+        As :func:`run_session`.
+    **options
+        Any other field of :class:`RunSettings` (``link``, ``params``, ``duration``, ...).
+
+    Returns
+    -------
+    SessionResult
+    """
+    unknown = sorted(set(options) - set(RunSettings.__dataclass_fields__))
+    if unknown:
+        raise ParameterError(f"run_tracking_session: unknown option(s) {unknown}")
+    return run_session(
+        RunSettings(controller=controller, desired=desired, **options),
+        status=status,
+        on_cycle=on_cycle,
     )
 
 
@@ -783,7 +529,7 @@ def run_excitation_session(
     controller = ExcitationController(excitation, joint=joint, bounds=bounds, loop=loop)
     client = ControllerClient(controller)
     seconds = len(controller.run.excitation) * 1e-3
-    opened = _open_link(link, client, trace_seconds=seconds + link.connect_timeout + 5.0)
+    opened = open_link(link, client, trace_seconds=seconds + link.connect_timeout + 5.0)
     session = opened.session
     try:
         outcome = _run_loop(
@@ -819,19 +565,3 @@ def run_excitation_session(
             f"the excitation recorded {n} rows ({outcome.reason}); no COMMANDING_ACTIVE?"
         )
     return make_log(result.columns, meta, sampling_tolerance=math.inf)
-
-
-def quality_name(value: int) -> str:
-    """Connection quality number -> name (status line)."""
-    try:
-        return ConnectionQuality(value).name
-    except ValueError:
-        return str(value)
-
-
-def state_name(value: int) -> str:
-    """Session state number -> name (status line)."""
-    try:
-        return SessionState(value).name
-    except ValueError:
-        return str(value)

@@ -15,7 +15,7 @@ from typing import TextIO
 from lbrtrack.control.runtime import describe_fault
 from lbrtrack.fri.client import FriSession
 from lbrtrack.live.client import TrackingClient
-from lbrtrack.live.session import quality_name, state_name
+from lbrtrack.live.summary import quality_name, state_name
 
 _SHORT = {
     "COMMANDING_ACTIVE": "ACTIVE",

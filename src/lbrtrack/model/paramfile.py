@@ -44,17 +44,27 @@ from lbrtrack.model.friction import LinkFriction
 from lbrtrack.model.params import PRESETS, JointParams
 
 __all__ = [
+    "ARM_JOINTS",
+    "ARM_PRESETS",
     "DESIGN_MODELS",
     "TABLES",
     "DesignTable",
     "ParamFile",
+    "read_arm_file",
     "read_param_file",
+    "resolve_arm_params",
     "resolve_param_file",
     "write_param_file",
 ]
 
 #: Top-level tables a parameter file may hold.
 TABLES = ("joint", "friction", "simulation", "design", "identification", "meta")
+
+#: The joints of an arm parameter file (``[arm.A2]`` ... ``[arm.A7]``), A1 being ``[joint]``'s.
+ARM_JOINTS = ("A2", "A3", "A4", "A5", "A6", "A7")
+
+#: Named arm presets (``src/lbrtrack/presets/NAME.toml``, provenance in each file).
+ARM_PRESETS = ("iiwa14-a2a7",)
 
 #: Values of ``[design] model``.
 DESIGN_MODELS = ("table1", "paper")
@@ -324,3 +334,74 @@ def write_param_file(
     _parse(tomllib.loads(text), str(path))
     path.write_text(text, encoding="utf-8")
     return path
+
+
+def read_arm_file(path: str | Path) -> tuple[JointParams, ...]:
+    """A2-A7 from an arm parameter file: tables ``[arm.A2]`` ... ``[arm.A7]`` (``[joint]``
+    layout each) and an optional ``[meta]``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    tuple of JointParams
+        Six joints, A2 first.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read arm parameter file ({exc.strerror})") from exc
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{path}: not valid TOML ({exc})") from exc
+    return _parse_arm(data, str(path))
+
+
+def _parse_arm(data: dict[str, Any], source: str) -> tuple[JointParams, ...]:
+    unknown = sorted(set(data) - {"arm", "meta"})
+    if unknown:
+        raise ParameterError(
+            f"{source}: unknown top-level key(s) {unknown}; an arm file has [arm.A2] ... [arm.A7]"
+            " and optionally [meta]"
+        )
+    arm = data.get("arm")
+    if not isinstance(arm, dict):
+        raise ParameterError(f"{source}: missing the [arm] tables [arm.A2] ... [arm.A7]")
+    extra = sorted(set(arm) - set(ARM_JOINTS))
+    missing = [j for j in ARM_JOINTS if j not in arm]
+    if extra or missing:
+        raise ParameterError(
+            f"{source} [arm]: expected exactly {list(ARM_JOINTS)}; missing {missing},"
+            f" unknown {extra}"
+        )
+    return tuple(JointParams.from_mapping(arm[j], where=f"{source} [arm.{j}]") for j in ARM_JOINTS)
+
+
+def resolve_arm_params(spec: str | Path) -> tuple[JointParams, ...]:
+    """A2-A7 of a named preset (:data:`ARM_PRESETS`, case-insensitive) or an arm file.
+
+    Parameters
+    ----------
+    spec : str or Path
+        Preset name or path of a file in the :func:`read_arm_file` layout.
+
+    Returns
+    -------
+    tuple of JointParams
+        Six joints, A2 first.
+    """
+    key = str(spec).lower()
+    if key in ARM_PRESETS:
+        from importlib.resources import files
+
+        text = files("lbrtrack").joinpath("presets", f"{key}.toml").read_text(encoding="utf-8")
+        return _parse_arm(tomllib.loads(text), f"preset {key}")
+    path = Path(str(spec))
+    if not path.exists():
+        raise ParameterError(
+            f"{spec}: neither an arm preset ({', '.join(ARM_PRESETS)}) nor an existing file"
+        )
+    return read_arm_file(path)

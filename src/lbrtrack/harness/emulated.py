@@ -1,0 +1,148 @@
+"""The in-process emulator behind a live session, and its ground truth.
+
+An emulated link is an :class:`lbrtrack.emulator.Emulator` on 127.0.0.1 ephemeral ports with
+the **lockstep** clock (the physics advances one period per reply; the same UDP code as a
+robot). The session also gets the ground truth: the emulator's ``trace`` of A1's true link
+angle, recorded by the emulator (not read from the loop), aligned to the log's rows by
+:func:`align_truth`.
+"""
+
+from __future__ import annotations
+
+import socket
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from lbrtrack.emulator import Emulator, EmulatorConfig, EmulatorError, arm_config
+from lbrtrack.fri.client import ClientConfig, FriSession, LBRClient
+from lbrtrack.live.link import DEFAULT_PORT, LinkSettings, OpenLink, SessionError
+from lbrtrack.model.params import JointParams
+from lbrtrack.simulation import ARM_PARAMS
+
+__all__ = [
+    "LIVE_COMMAND_DELAY_CYCLES",
+    "TRUTH_COLUMNS",
+    "align_truth",
+    "default_emulator",
+    "emulated_arm_params",
+    "open_emulated_link",
+]
+
+#: Ground-truth columns added to an emulated session's log (aligned to the log's rows).
+TRUTH_COLUMNS = ("theta_l_true", "omega_l_true", "theta_m_true", "tau_J_true")
+#: With a live target the emulated robot program starts commanding this many cycles after
+#: MONITORING_READY: the conditioner's Kalman filter has converged by then (at 120 Hz about
+#: 50 frames; its first few predictions jump by tenths of a mrad per cycle).
+LIVE_COMMAND_DELAY_CYCLES = 400
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def default_emulator(
+    *, ideal: bool = False, seed: int = 0, command_delay_cycles: int = 50, **kwargs: Any
+) -> EmulatorConfig:
+    """The emulator template of ``--emulate``: torque mode, lockstep, A1 the paper's joint."""
+    return EmulatorConfig(
+        port=DEFAULT_PORT,
+        clock="lockstep",
+        arm=arm_config("torque", ideal=ideal, seed=seed),
+        command_delay_cycles=command_delay_cycles,
+        **kwargs,
+    )
+
+
+def emulated_arm_params() -> tuple[JointParams, ...]:
+    """A2-A7 of the emulated arm (:data:`lbrtrack.simulation.ARM_PARAMS`), the joints the
+    emulator simulates; a real robot's come from a file or a preset instead."""
+    return tuple(ARM_PARAMS[1:])
+
+
+def open_emulated_link(
+    link: LinkSettings,
+    client: LBRClient,
+    client_config: Callable[[str, int, int], ClientConfig],
+    *,
+    trace_seconds: float,
+    mode: str = "torque",
+) -> OpenLink:
+    """Bind the client and start the emulator (its arm in ``mode``) for ``link``.
+
+    Parameters
+    ----------
+    link : LinkSettings
+        An emulated link (``link.emulator`` the template, default :func:`default_emulator`).
+    client : LBRClient
+        The cycle's client.
+    client_config : callable
+        ``(host, robot_port, local_port) -> ClientConfig`` of :func:`lbrtrack.live.link.open_link`.
+    trace_seconds : float
+        Ground truth to keep, s.
+    mode : str
+        ``"torque"`` or ``"position"``.
+
+    Returns
+    -------
+    OpenLink
+        With the running emulator.
+    """
+    template = link.emulator or default_emulator()
+    if template.arm.mode != mode:
+        template = replace(template, arm=replace(template.arm, mode=mode))
+    last: Exception | None = None
+    for _ in range(3):  # the robot port is picked free, then bound by the emulator: retry a race
+        robot_port = _free_port()
+        cfg = client_config("127.0.0.1", robot_port, link.local_port or 0)
+        session = FriSession(cfg, client).open()
+        capacity = max(1000, round(trace_seconds / template.period_s) + 1000)
+        ecfg = replace(
+            template,
+            port=robot_port,
+            bind_host="127.0.0.1",
+            client_host="127.0.0.1",
+            client_port=session.local_address[1],
+            fri_version=link.fri_version,
+            trace_joint=0,
+            trace_capacity=capacity,
+            max_cycles=None,
+            duration_s=None,
+        )
+        emulator = Emulator(ecfg)
+        try:
+            emulator.start()
+        except EmulatorError as exc:
+            session.close()
+            last = exc
+            continue
+        return OpenLink(session, emulator, template.period_s)
+    raise SessionError(f"could not start the in-process emulator: {last}")
+
+
+def align_truth(
+    log_t: np.ndarray, log_theta_m: np.ndarray, trace: dict[str, np.ndarray], period: float
+) -> tuple[dict[str, np.ndarray], float]:
+    """Ground truth at the log's rows, and the fraction of the rows found in the trace whose
+    sensed ``theta_m`` equals the trace's exactly (1.0 when aligned).
+
+    The client's robot time of monitoring message ``k`` is ``(k + 1) x period`` (the session
+    counts the first message as one period); message ``k`` carries the state the emulator
+    reached after ``k`` periods of physics, which its trace stamps ``k x period``. So row
+    ``t`` is the trace's ``t - period``. Message 0 (the initial state) is not traced; rows
+    outside the trace take the nearest traced state.
+    """
+    tt = trace["t"]
+    if tt.size == 0:
+        raise SessionError("the emulator recorded no ground truth")
+    target = log_t - period
+    idx = np.clip(np.searchsorted(tt, target - 0.25 * period), 0, tt.size - 1)
+    ok = np.abs(tt[idx] - target) < 0.25 * period
+    same = trace["theta_m"][idx] == log_theta_m
+    match = float(np.mean(same[ok])) if np.any(ok) else 0.0
+    truth = {name: trace[name][idx].copy() for name in TRUTH_COLUMNS}
+    return truth, match

@@ -1,0 +1,170 @@
+"""What a live tracking run does: :class:`RunSettings` (one validated, frozen input object).
+
+``run_session(RunSettings(...))`` (:mod:`lbrtrack.live.session`) takes everything a run needs
+except the two callbacks (status line, per-cycle hook); :class:`TargetSettings` describes a live
+target pipeline (``track``).
+
+A2-A7 (they hold still while A1 tracks, but their gains are placed on their parameters) come
+from ``other_params``: six :class:`~lbrtrack.model.params.JointParams`, a named arm preset
+(``"iiwa14-a2a7"``, ``src/lbrtrack/presets/iiwa14-a2a7.toml`` with its provenance) or an arm
+parameter file (:func:`lbrtrack.model.paramfile.read_arm_file`). Left at None, an emulated
+link uses the emulator's own joints and a real robot the ``iiwa14-a2a7`` preset (named in the
+session's summary and log metadata), never the simulator's table implicitly.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lbrtrack.control.design import FSFDesign
+from lbrtrack.control.runtime.factory import CONTROLLER_NAMES
+from lbrtrack.errors import ParameterError
+from lbrtrack.live.desired import ReanchorBlend
+from lbrtrack.live.link import LinkSettings, emulator_harness
+from lbrtrack.model.friction import LinkFriction
+from lbrtrack.model.paramfile import resolve_arm_params
+from lbrtrack.model.params import JointParams, resolve_params
+from lbrtrack.trajectories import Trajectory
+
+__all__ = ["POSITION_MODE", "REAL_ROBOT_ARM_PRESET", "RunSettings", "TargetSettings"]
+
+#: The ``controller`` name of the built-in position mode
+#: (:class:`~lbrtrack.live.client.PositionClient`).
+POSITION_MODE = "position-mode"
+
+#: A2-A7 of a real robot when ``other_params`` is not given (a named, documented preset).
+REAL_ROBOT_ARM_PRESET = "iiwa14-a2a7"
+
+
+@dataclass(frozen=True)
+class TargetSettings:
+    """``track``'s target pipeline: source spec (``natnet:SERVER``, ``udp:PORT``, ``csv:PATH``,
+    ``synthetic[:SEED]``) or a :class:`~lbrtrack.targets.TargetSource`, the NatNet body, the
+    mapping (default :class:`~lbrtrack.targets.A1PointingMapping`), conditioning config,
+    ``latency`` of the synthetic/CSV source (s) and ``local`` address for NatNet/UDP."""
+
+    source: Any = "synthetic:0"
+    body: str | None = None
+    mapping: Any = None
+    conditioning: Any = None
+    latency: float = 0.012
+    local: str = "0.0.0.0"
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """One live tracking run (immutable, validated on construction).
+
+    Attributes
+    ----------
+    controller : str
+        A step-4 controller name (torque mode) or ``"position-mode"``.
+    desired : Trajectory or TargetSettings
+        A trajectory (played relative to where A1 is when commanding starts) or a live target.
+    link : LinkSettings
+        Where the robot is (default: the in-process lockstep emulator).
+    params : JointParams, str or None
+        A1's parameters (a preset name or a parameter file; default ``paper-a1``).
+    other_params : sequence of JointParams, str or None
+        A2-A7 (module docstring).
+    duration : float or None
+        Seconds of COMMANDING_ACTIVE (default: the trajectory + ``settle``; 20 s for a target).
+    settle : float
+        Seconds after the trajectory, s (>= 0).
+    log_path, stream_path : path or None
+        Session log (CSV) and, for a target, the target stream (default ``LOG.targets.csv``).
+    status_period : float
+        Seconds between status-line calls (> 0).
+    blend : ReanchorBlend or None
+        The re-anchoring blend.
+    pace : bool or None
+        Keep robot time at the wall clock (default: on for live targets).
+    handle_sigint : bool
+        Ctrl-C ends the run cleanly.
+    controller_options : mapping or None
+        Extra keyword arguments of :func:`~lbrtrack.control.runtime.make_controller` (all joints).
+    design : FSFDesign or None
+        A1's FSF design (``fsf``, ``model-based``; default each joint's
+        :func:`~lbrtrack.control.fsf.fsf_design`).
+    friction : LinkFriction or None
+        A1's identified link friction for the model-based feedforward (default the linear ``bl``).
+    """
+
+    controller: str
+    desired: Trajectory | TargetSettings
+    link: LinkSettings = field(default_factory=LinkSettings)
+    params: JointParams | str | None = "paper-a1"
+    other_params: Sequence[JointParams] | str | None = None
+    duration: float | None = None
+    settle: float = 0.5
+    log_path: str | Path | None = None
+    stream_path: str | Path | None = None
+    status_period: float = 0.2
+    blend: ReanchorBlend | None = None
+    pace: bool | None = None
+    handle_sigint: bool = True
+    controller_options: Mapping[str, Any] | None = None
+    design: FSFDesign | None = None
+    friction: LinkFriction | None = None
+
+    def __post_init__(self) -> None:
+        names = (*CONTROLLER_NAMES, POSITION_MODE)
+        if self.controller not in names:
+            raise ParameterError(
+                f"RunSettings: 'controller' must be one of {list(names)}, got {self.controller!r}"
+            )
+        if not isinstance(self.desired, TargetSettings) and not hasattr(self.desired, "sample"):
+            raise ParameterError("RunSettings: 'desired' must be a Trajectory or TargetSettings")
+        if not isinstance(self.link, LinkSettings):
+            raise ParameterError(f"RunSettings: 'link' must be LinkSettings, got {self.link!r}")
+        for key in ("settle", "status_period"):
+            value = getattr(self, key)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
+                raise ParameterError(f"RunSettings: '{key}' must be a number >= 0 s, got {value!r}")
+        if self.status_period == 0.0:
+            raise ParameterError("RunSettings: 'status_period' must be > 0 s")
+        if self.duration is not None and not (
+            isinstance(self.duration, int | float) and math.isfinite(self.duration)
+        ):
+            raise ParameterError(
+                f"RunSettings: 'duration' must be a number (s), got {self.duration!r}"
+            )
+        if self.design is not None and not isinstance(self.design, FSFDesign):
+            raise ParameterError(f"RunSettings: 'design' must be an FSFDesign, got {self.design!r}")
+        if self.friction is not None and not isinstance(self.friction, LinkFriction):
+            raise ParameterError(
+                f"RunSettings: 'friction' must be a LinkFriction, got {self.friction!r}"
+            )
+
+    @property
+    def live(self) -> bool:
+        """True for a live target (``track``), False for a trajectory (``run``)."""
+        return isinstance(self.desired, TargetSettings)
+
+    def joint_params(self) -> tuple[tuple[JointParams, ...], str]:
+        """The seven joints' parameters (A1 first) and where A2-A7 came from.
+
+        Returns
+        -------
+        tuple
+            ``(params7, source)``; ``source`` names the preset, the file or the emulator.
+        """
+        a1 = self.params if isinstance(self.params, JointParams) else resolve_params(self.params)
+        others = self.other_params
+        if others is None and self.link.emulated:
+            rest = tuple(emulator_harness().emulated_arm_params())
+            source = "emulator (its simulated joints)"
+        elif others is None or isinstance(others, str | Path):
+            spec = REAL_ROBOT_ARM_PRESET if others is None else others
+            rest = resolve_arm_params(spec)
+            source = f"preset {spec}" if str(spec).lower() == REAL_ROBOT_ARM_PRESET else str(spec)
+        else:
+            rest = tuple(others)
+            source = "given"
+        if len(rest) != 6 or not all(isinstance(p, JointParams) for p in rest):
+            raise ParameterError(f"need 6 parameter sets for A2-A7, got {len(rest)}")
+        return (a1, *rest), source

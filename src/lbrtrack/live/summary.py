@@ -1,0 +1,166 @@
+"""Summaries of live sessions: :class:`SessionResult` and the JSON-ready :func:`summarise`.
+
+The figures are computed from the session log after the run (never on the 1 kHz path):
+cycles and timing from the client's :meth:`~lbrtrack.fri.stats.SessionStats.summary`, link
+errors against the eq. 3 estimate and (emulator) the ground truth, faults, the emulator's
+counters and the share of active time per target status.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lbrtrack.control.runtime import TrackingController, describe_fault
+from lbrtrack.fri.schema import ConnectionQuality, SessionState
+from lbrtrack.live.client import TARGET_CODES, TrackingClient
+from lbrtrack.recording import Log
+
+if TYPE_CHECKING:
+    from lbrtrack.live.session import LoopOutcome
+
+__all__ = [
+    "SessionResult",
+    "controller_gains",
+    "quality_name",
+    "state_name",
+    "summarise",
+]
+
+
+@dataclass
+class SessionResult:
+    """A live tracking session: the log, statistics, ground truth (emulator) and summary.
+
+    ``log``: the session log (project CSV format; with the emulator it includes
+    :data:`lbrtrack.harness.emulated.TRUTH_COLUMNS`); ``summary``: JSON-ready figures (see
+    :func:`summarise`);
+    ``client_stats``: :meth:`lbrtrack.fri.stats.SessionStats.summary`; ``emulator_stats``:
+    the emulator's statistics or None; ``truth``: ground-truth arrays aligned to the log rows
+    or None; ``target``: the conditioner's statistics (track) or None; ``target_stream``: the
+    :class:`~lbrtrack.targets.sources.csv_source.SampleRecorder` (track) or None;
+    ``outcome``: why the loop ended; ``log_path``/``stream_path``: files written.
+    """
+
+    log: Log
+    summary: dict[str, Any]
+    client_stats: dict[str, Any]
+    emulator_stats: dict[str, Any] | None
+    truth: dict[str, np.ndarray] | None
+    target: dict[str, Any] | None
+    target_stream: Any
+    outcome: LoopOutcome
+    log_path: Path | None = None
+    stream_path: Path | None = None
+
+    def column(self, name: str) -> np.ndarray:
+        return self.log.column(name)
+
+    @property
+    def active(self) -> np.ndarray:
+        """Boolean mask of the COMMANDING_ACTIVE rows."""
+        return self.log.column("active") > 0.5
+
+
+def _stats(values: np.ndarray) -> dict[str, float | None]:
+    if values.size == 0:
+        return {"max": None, "rms": None}
+    return {
+        "max": float(np.max(np.abs(values))),
+        "rms": float(np.sqrt(np.mean(values * values))),
+    }
+
+
+def summarise(
+    log: Log,
+    client: TrackingClient,
+    client_stats: dict[str, Any],
+    outcome: LoopOutcome,
+    *,
+    truth: dict[str, np.ndarray] | None = None,
+    emulator_stats: dict[str, Any] | None = None,
+    tip_radius: float | None = None,
+) -> dict[str, Any]:
+    """JSON-ready figures of a session (SI units: rad, N m, s, m)."""
+    active = log.column("active") > 0.5
+    des = log.column("theta_l_des")[active]
+    est = log.column("theta_l_est")[active]
+    fault_bits = int(np.bitwise_or.reduce(log.column("fault").astype(int))) if len(log) else 0
+    other_bits = (
+        int(np.bitwise_or.reduce(log.column("faults_other").astype(int))) if len(log) else 0
+    )
+    codes = log.column("target")[active].astype(int)
+    names = {}
+    for name, code in TARGET_CODES.items():
+        names.setdefault(code, name)
+    target_share = {names[c]: float(np.mean(codes == c)) for c in sorted(set(codes.tolist()))}
+    out: dict[str, Any] = {
+        "ended": outcome.reason,
+        "wall_s": outcome.wall_s,
+        "cycles": client_stats["accepted"],
+        "active_cycles": int(np.sum(active)),
+        "active_s": float(np.ptp(log.t[active])) if np.any(active) else 0.0,
+        "late": client_stats["late"],
+        "late_fraction": client_stats["late_fraction"],
+        "missed": client_stats["missed"],
+        "resyncs": client_stats["resyncs"],
+        "anchors": client.anchors,
+        "quality_seen": {k: v for k, v in client_stats["quality_seen"].items() if v},
+        "state_seen": {k: v for k, v in client_stats["state_seen"].items() if v},
+        "response_p50_s": client_stats["latency"]["p50_s"],
+        "response_p99_s": client_stats["latency"]["p99_s"],
+        "period_p99_s": client_stats["period"]["p99_s"],
+        "tracking_error_est": _stats(des - est),
+        "peak_tau_d": float(np.max(np.abs(log.tau_d[active]))) if np.any(active) else 0.0,
+        "faults": describe_fault(fault_bits),
+        "faults_other_joints": describe_fault(other_bits),
+        "client_errors": client.errors,
+        "hook_errors": client_stats["hook_errors"],
+        "log_rows_dropped": client.log.dropped,
+        "target_status_share": target_share,
+    }
+    if truth is not None:
+        e = des - truth["theta_l_true"][active]
+        out["tracking_error_true"] = _stats(e)
+        if tip_radius is not None:
+            out["tip_error_true_m"] = _stats(2.0 * tip_radius * np.sin(0.5 * e))
+    if emulator_stats is not None:
+        out["emulator"] = {
+            k: emulator_stats.get(k)
+            for k in (
+                "cycles",
+                "commands_applied",
+                "replies_on_time",
+                "lost_cycles",
+                "malformed",
+                "rejected",
+                "safety_stops",
+            )
+        }
+    return out
+
+
+def controller_gains(controller: TrackingController) -> dict[str, float]:
+    """The gains a built controller runs with (read back from it, SI units)."""
+    gains = controller.describe()["gains"]
+    assert isinstance(gains, dict)
+    return {k: float(v) for k, v in gains.items()}
+
+
+def quality_name(value: int) -> str:
+    """Connection quality number -> name (status line)."""
+    try:
+        return ConnectionQuality(value).name
+    except ValueError:
+        return str(value)
+
+
+def state_name(value: int) -> str:
+    """Session state number -> name (status line)."""
+    try:
+        return SessionState(value).name
+    except ValueError:
+        return str(value)
