@@ -12,7 +12,7 @@ import statistics
 import time
 
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.model import PAPER_A1
 from lbrtrack.trajectories import AccelSquareWave
 

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.targets.conditioning import ConditioningConfig, TargetConditioner
 from lbrtrack.targets.handoff import LatestTarget
 from lbrtrack.targets.mapping import A1PointingMapping

@@ -40,7 +40,7 @@ class ZOHPlant:
 
 def run_closed_loop(controller, trajectory, duration: float, dt: float = 1e-3):
     """Run ``controller`` on the ZOH plant; return arrays t, theta_l_des, theta_l, tau_d."""
-    from lbrtrack.control.runtime.reference import Reference
+    from lbrtrack.core.reference import Reference
 
     plant = ZOHPlant(controller.params, dt)
     ref = Reference()
@@ -63,7 +63,7 @@ def closed_loop_matrix(controller, dt: float = 1e-3) -> np.ndarray:
 
     Identified column by column from the controller's own step (reference at rest at 0).
     """
-    from lbrtrack.control.runtime.reference import Reference
+    from lbrtrack.core.reference import Reference
 
     plant = ZOHPlant(controller.params, dt)
     ref = Reference()

@@ -10,8 +10,8 @@ from lbrtrack.control.gains import PAPER_FSF_POLES_HZ, PAPER_PD
 from lbrtrack.control.runtime.controller import link_position
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
 from lbrtrack.control.runtime.laws import FullStateFeedback, ModelBased, PDInertial
-from lbrtrack.control.runtime.reference import Reference
 from lbrtrack.control.sampled import sampled_closed_loop_poles
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.model import PAPER_A1, describe_roots
 from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Sinusoid

@@ -15,7 +15,7 @@ from lbrtrack.control.runtime.limits import (
     JointLimits,
     describe_fault,
 )
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.model import PAPER_A1
 

@@ -7,7 +7,7 @@ import pytest
 
 from lbrtrack.control.filters import DerivativeFilter, lowpass_alpha
 from lbrtrack.control.runtime.factory import make_controller
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.model import PAPER_A1
 

@@ -14,8 +14,8 @@ from lbrtrack.control.runtime.factory import (
     stuck_link_stiffness,
 )
 from lbrtrack.control.runtime.limits import IIWA14_LIMITS
-from lbrtrack.control.runtime.reference import Reference
 from lbrtrack.control.sampled import sampled_closed_loop_poles
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import DesignError
 from lbrtrack.model import PAPER_A1
 from lbrtrack.simulation import ARM_PARAMS, JointSimulator, default_arm_configs

@@ -56,7 +56,7 @@ def test_concurrent_publications_are_never_torn():
 
 
 def test_sample_fills_a_controller_reference_like_read():
-    from lbrtrack.control.runtime.reference import Reference
+    from lbrtrack.core.reference import Reference
 
     lt = LatestTarget(max_age=0.05)
     lt.publish((2.0, 0.1, 0.2, 0.3, 4.0, "velocity limited"))

@@ -19,10 +19,10 @@ from lbrtrack.cli.designargs import add_design_arguments, design_from_args
 from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
+from lbrtrack.core.modes import POSITION_MODE
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.live.link import LinkSettings, is_emulator, parse_robot
-from lbrtrack.live.settings import POSITION_MODE
 from lbrtrack.model.paramfile import ParamFile, resolve_param_file
 from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Sinusoid, load_csv_trajectory
 

@@ -18,9 +18,9 @@ from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_jso
 from lbrtrack.cli.designargs import add_design_arguments
 from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary, session_design
 from lbrtrack.control.runtime import CONTROLLER_NAMES
+from lbrtrack.core.modes import POSITION_MODE
 from lbrtrack.errors import ParameterError
 from lbrtrack.harness.emulated import LIVE_COMMAND_DELAY_CYCLES
-from lbrtrack.live.settings import POSITION_MODE
 
 
 def register(sub: argparse._SubParsersAction) -> None:

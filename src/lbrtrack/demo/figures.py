@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.demo.report import Figure, Section, Table, write_report
 from lbrtrack.model.params import PAPER_A1
 
@@ -31,8 +32,8 @@ def plot_fig2(result: DemoResult, path: Path) -> Path:
     best = result.best
     ax_path.plot(best.t, best.theta_hand, "k", lw=1.0, label="hand (A1 angle)")
     shown = [best]
-    if any(run.name == "position-mode" for run in result.runs):
-        shown.insert(0, result.run("position-mode"))
+    if any(is_position_mode(run.name) for run in result.runs):
+        shown.insert(0, result.run(POSITION_MODE))
     for run, color in zip(shown, ("tab:orange", "tab:blue")[-len(shown) :], strict=True):
         ax_path.plot(run.t, run.theta_link, color=color, lw=1.0, label=f"{run.name} link")
         ax_err.plot(run.t, 1e3 * run.endpoint_series(r), color=color, lw=1.0, label=run.name)

@@ -40,6 +40,7 @@ from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.fsf import DEFAULT_DESIGN_CUTOFF_HZ, fsf_design
 from lbrtrack.control.gains import PAPER_FSF_POLES_HZ
 from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
+from lbrtrack.core.modes import POSITION_MODE, command_mode, is_position_mode
 from lbrtrack.demo.metrics import EndpointError, endpoint_error, response_latency
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, band_rms
@@ -61,7 +62,7 @@ CHIRP_ATTEMPTS = 3
 ACTIVE = 4.0
 
 #: Controllers of the demo, in the order of Fig. 8, and the built-in position mode.
-DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", "position-mode")
+DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", POSITION_MODE)
 
 
 @dataclass(frozen=True)
@@ -178,7 +179,7 @@ class DemoResult:
         """The torque-mode controller with the smallest RMS endpoint error (the accuracy over the
         whole motion; maxima of the FSF variants are set by the same few reaches and tie), among
         the runs that stayed commanding for the whole motion (all of them if none did)."""
-        torque = [r for r in self.runs if r.name != "position-mode"]
+        torque = [r for r in self.runs if not is_position_mode(r.name)]
         if not torque:
             raise ParameterError("demo: no torque-mode controller was run")
         complete = [r for r in torque if r.dropouts == 0] or torque
@@ -373,7 +374,7 @@ def follow_hand(
     """
     from lbrtrack.live.session import run_tracking_session
 
-    mode = "position" if name == "position-mode" else "torque"
+    mode = command_mode(name)
     with robot(config, name, mode) as (link, trace):
         result = run_tracking_session(
             name,

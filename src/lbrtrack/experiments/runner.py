@@ -21,16 +21,14 @@ import numpy as np
 
 from lbrtrack.control.runtime.controller import TrackingController
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.modes import POSITION_MODE, is_position_mode
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, TrackingMetrics, tracking_metrics
 from lbrtrack.experiments.tracker import OpticalTracker
 from lbrtrack.model.friction import LinkFriction
 from lbrtrack.simulation import JointSimConfig, JointSimulator
 from lbrtrack.trajectories import AccelSquareWave, Trajectory
-
-#: The built-in position mode's name in the experiment.
-POSITION_MODE = "position-mode"
 
 #: Every name :func:`run_tracking` accepts, in report order.
 EXPERIMENT_CONTROLLERS = (*CONTROLLER_NAMES, POSITION_MODE)
@@ -133,7 +131,7 @@ def run_controller(
     ref = Reference()
     trajectory.sample(0.0, ref)
     sim.reset(theta=ref.pos)
-    posmode = controller == POSITION_MODE
+    posmode = isinstance(controller, str) and is_position_mode(controller)
     if not posmode and not isinstance(controller, TrackingController):
         raise ParameterError(f"unknown controller {controller!r}")
     state = None if posmode else controller.new_state()
@@ -234,7 +232,7 @@ def run_tracking(
     for name in names:
         ctrl: TrackingController | str = (
             POSITION_MODE
-            if name == POSITION_MODE
+            if is_position_mode(name)
             else make_controller(
                 name,
                 params,

@@ -21,12 +21,10 @@ See ``docs/live.md``.
 
 from lbrtrack.live.client import (
     LOG_EXTRA,
-    TARGET_CODES,
     PositionClient,
     TrackingClient,
     build_controllers,
     guarded_limits,
-    target_code,
 )
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
 from lbrtrack.live.link import LinkSettings, SessionError, is_emulator, open_link, parse_robot
@@ -38,6 +36,7 @@ from lbrtrack.live.session import (
 )
 from lbrtrack.live.settings import POSITION_MODE, RunSettings, TargetSettings
 from lbrtrack.live.summary import SessionResult, summarise
+from lbrtrack.targets.status import TARGET_CODES, TargetStatus, target_code
 
 __all__ = [
     "LOG_EXTRA",
@@ -53,6 +52,7 @@ __all__ = [
     "SessionError",
     "SessionResult",
     "TargetSettings",
+    "TargetStatus",
     "TrackingClient",
     "build_controllers",
     "guarded_limits",

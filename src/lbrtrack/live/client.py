@@ -49,10 +49,10 @@ from lbrtrack.control.runtime import (
     FAULT_REF_NONFINITE,
     IIWA14_LIMITS,
     ControllerState,
-    Reference,
     TrackingController,
     make_controller,
 )
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.client import LBRClient, RobotCommand, RobotState
 from lbrtrack.fri.guard import GuardLimits
@@ -60,6 +60,7 @@ from lbrtrack.fri.schema import ClientCommandMode, SessionState
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
 from lbrtrack.model.params import JointParams
 from lbrtrack.recording import LogBuffer
+from lbrtrack.targets.status import target_code
 
 N_JOINTS = 7
 #: Longest gap (s) across which the rate filters are primed with the mean rates over the gap
@@ -84,38 +85,6 @@ LOG_EXTRA = (
     "blend",
     "t_local",
 )
-
-#: Numeric codes of the desired motion's status in the log's ``target`` column.
-TARGET_CODES = {
-    "ok": 0,
-    "done": 0,
-    "not started": 1,
-    "no target yet": 1,
-    "stale": 2,
-    "rejected": 3,
-    "reacquiring": 4,
-    "limited": 5,
-    "publisher": 6,
-}
-_LIMITED = ("velocity limited", "acceleration limited", "at joint limit")
-_REJECTED = ("nan rejected", "jump rejected", "tracking lost", "out-of-order sample")
-
-
-def target_code(status: str) -> int:
-    """The :data:`TARGET_CODES` number of a desired-motion status string."""
-    if status in TARGET_CODES:
-        return TARGET_CODES[status]
-    if status.startswith("stale: target"):
-        return TARGET_CODES["publisher"]
-    if status.startswith("stale"):
-        return TARGET_CODES["stale"]
-    if status in _REJECTED:
-        return TARGET_CODES["rejected"]
-    if status.startswith("reacquir"):
-        return TARGET_CODES["reacquiring"]
-    if status in _LIMITED:
-        return TARGET_CODES["limited"]
-    return TARGET_CODES["stale"]
 
 
 def guarded_limits(guard: GuardLimits) -> tuple:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.targets.handoff import LatestTarget
 from lbrtrack.trajectories import Trajectory

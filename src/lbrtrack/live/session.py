@@ -36,13 +36,13 @@ import numpy as np
 from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.runtime import IIWA14_LIMITS, TrackingController, make_controller
 from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
+from lbrtrack.core.modes import POSITION_MODE, command_mode, is_position_mode
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.client import ControllerClient, FriSession
 from lbrtrack.fri.guard import GuardLimits
 from lbrtrack.fri.rt import realtime
 from lbrtrack.fri.schema import SessionState
 from lbrtrack.live.client import (
-    TARGET_CODES,
     PositionClient,
     TrackingClient,
     build_controllers,
@@ -60,7 +60,7 @@ from lbrtrack.live.link import (
     open_link,
     parse_robot,
 )
-from lbrtrack.live.settings import POSITION_MODE, RunSettings, TargetSettings
+from lbrtrack.live.settings import RunSettings, TargetSettings
 from lbrtrack.live.summary import (
     SessionResult,
     controller_gains,
@@ -71,6 +71,7 @@ from lbrtrack.live.summary import (
 from lbrtrack.model.friction import LinkFriction
 from lbrtrack.model.params import JointParams
 from lbrtrack.recording import Log, make_log, write_log
+from lbrtrack.targets.status import TARGET_CODES
 
 __all__ = [
     "DEFAULT_PORT",
@@ -263,7 +264,7 @@ def run_session(
     design, friction = settings.design, settings.friction
     controller_options = dict(settings.controller_options or {})
     params7, other_source = settings.joint_params()
-    position = controller == POSITION_MODE
+    position = is_position_mode(controller)
     if position:
         controllers = ()
         guard = link.guard
@@ -320,7 +321,7 @@ def run_session(
         link,
         client,
         trace_seconds=run_s + link.connect_timeout + 5.0,
-        mode="position" if position else "torque",
+        mode=command_mode(controller),
         guard=guard,
     )
     session = opened.session

@@ -22,6 +22,7 @@ from typing import Any
 
 from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES
+from lbrtrack.core.modes import POSITION_MODE
 from lbrtrack.errors import ParameterError
 from lbrtrack.live.desired import ReanchorBlend
 from lbrtrack.live.link import LinkSettings, emulator_harness
@@ -32,9 +33,6 @@ from lbrtrack.trajectories import Trajectory
 
 __all__ = ["POSITION_MODE", "REAL_ROBOT_ARM_PRESET", "RunSettings", "TargetSettings"]
 
-#: The ``controller`` name of the built-in position mode
-#: (:class:`~lbrtrack.live.client.PositionClient`).
-POSITION_MODE = "position-mode"
 
 #: A2-A7 of a real robot when ``other_params`` is not given (a named, documented preset).
 REAL_ROBOT_ARM_PRESET = "iiwa14-a2a7"

@@ -16,8 +16,9 @@ import numpy as np
 
 from lbrtrack.control.runtime import TrackingController, describe_fault
 from lbrtrack.fri.schema import ConnectionQuality, SessionState
-from lbrtrack.live.client import TARGET_CODES, TrackingClient
+from lbrtrack.live.client import TrackingClient
 from lbrtrack.recording import Log
+from lbrtrack.targets.status import TargetStatus
 
 if TYPE_CHECKING:
     from lbrtrack.live.session import LoopOutcome
@@ -93,10 +94,9 @@ def summarise(
         int(np.bitwise_or.reduce(log.column("faults_other").astype(int))) if len(log) else 0
     )
     codes = log.column("target")[active].astype(int)
-    names = {}
-    for name, code in TARGET_CODES.items():
-        names.setdefault(code, name)
-    target_share = {names[c]: float(np.mean(codes == c)) for c in sorted(set(codes.tolist()))}
+    target_share = {
+        TargetStatus(c).label: float(np.mean(codes == c)) for c in sorted(set(codes.tolist()))
+    }
     out: dict[str, Any] = {
         "ended": outcome.reason,
         "wall_s": outcome.wall_s,

@@ -11,8 +11,10 @@ from lbrtrack.targets.mapping import (
     UnmappableTargetError,
 )
 from lbrtrack.targets.sample import TargetSample, TargetSource
+from lbrtrack.targets.status import TARGET_CODES, TargetStatus, target_code
 
 __all__ = [
+    "TARGET_CODES",
     "A1PointingMapping",
     "ConditioningConfig",
     "FrameTransform",
@@ -22,5 +24,7 @@ __all__ = [
     "TargetPump",
     "TargetSample",
     "TargetSource",
+    "TargetStatus",
     "UnmappableTargetError",
+    "target_code",
 ]

@@ -19,7 +19,7 @@ import math
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from lbrtrack.control.runtime.reference import Reference
+    from lbrtrack.core.reference import Reference
 
 Segment = tuple[float, float, float, float, float, str]
 
@@ -79,7 +79,7 @@ class LatestTarget:
         """Fill ``ref`` (``pos, vel, acc, jerk``; ``snap = 0``) at local time ``t``; return it.
 
         The allocation-free form of :meth:`read` for the 1 kHz loop, with the same signature as
-        a trajectory's ``sample`` (``lbrtrack.control.runtime.reference.Reference``); the status
+        a trajectory's ``sample`` (``lbrtrack.core.reference.Reference``); the status
         of this read is left in ``self.status``.
         """
         t0, th, om, al, je, status = self._segment

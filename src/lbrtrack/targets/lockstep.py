@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.targets.conditioning import TargetConditioner
 from lbrtrack.targets.sample import TargetSample
 from lbrtrack.trajectories import Trajectory

@@ -1,6 +1,6 @@
 """Desired link trajectories theta_l,des(t) with consistent derivatives up to snap.
 
-Each trajectory fills a preallocated :class:`~lbrtrack.control.runtime.reference.Reference` in
+Each trajectory fills a preallocated :class:`~lbrtrack.core.reference.Reference` in
 place (:meth:`Trajectory.sample`, for the 1 kHz loop) and evaluates on arrays offline
 (:meth:`Trajectory.evaluate`).
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 
 #: Row order of :meth:`Trajectory.evaluate`.

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.trajectories.base import Trajectory, check_number
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy import interpolate
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import LogError, ParameterError
 from lbrtrack.trajectories.base import Trajectory, check_number
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.trajectories.base import Trajectory, check_number
 
 

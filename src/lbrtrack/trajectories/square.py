@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.trajectories.base import Trajectory, check_number
 

@@ -9,7 +9,8 @@
 Modules: :mod:`.controller` (the common step, :func:`link_position`), :mod:`.laws` (PD eq. 11,
 PD-stiffness eq. 12-13, FSF eq. 14, model-based), :mod:`.factory` (by name; FSF pole sets
 checked against a stuck link, :func:`fsf_poles_for`), :mod:`.limits` (joint limits, fault
-codes), :mod:`.friction` (nonlinear link friction), :mod:`.reference`, :mod:`.arm` (seven joints
+codes), :mod:`.friction` (re-export of :class:`lbrtrack.model.friction.LinkFriction`),
+``Reference`` (re-export of :class:`lbrtrack.core.reference.Reference`), :mod:`.arm` (seven joints
 behind FRI's ``TorqueController`` shape).
 """
 
@@ -36,7 +37,7 @@ from lbrtrack.control.runtime.limits import (
     JointLimits,
     describe_fault,
 )
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 
 __all__ = [
     "A1_LIMITS",

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from lbrtrack.control.runtime.controller import ControllerState, TrackingController
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 
 

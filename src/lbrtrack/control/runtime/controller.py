@@ -40,7 +40,7 @@ from lbrtrack.control.runtime.limits import (
     FAULT_REF_VELOCITY,
     JointLimits,
 )
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.model.params import JointParams
 

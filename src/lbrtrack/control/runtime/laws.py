@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 from lbrtrack.control.gains import PAPER_PD, FSFGains, PDGains
 from lbrtrack.control.runtime.controller import ControllerState, TrackingController
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.model.friction import LinkFriction
 

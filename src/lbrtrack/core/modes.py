@@ -1,0 +1,35 @@
+"""The built-in position mode as one named strategy instead of a string compared everywhere.
+
+A run's ``controller`` is either a step-4 torque controller (``"pd"``, ``"fsf"``, ...) or the
+robot's built-in position mode (:data:`POSITION_MODE`, FRI's POSITION client command mode: the
+robot's own interpolator and stiff joint loop, the paper's Fig. 2 baseline).
+:func:`command_mode` is the FRI command mode a controller name needs.
+"""
+
+from __future__ import annotations
+
+__all__ = ["POSITION_MODE", "command_mode", "is_position_mode"]
+
+#: The ``controller`` name of the robot's built-in position mode.
+POSITION_MODE = "position-mode"
+
+
+def is_position_mode(controller: str) -> bool:
+    """True when ``controller`` names the built-in position mode."""
+    return controller == POSITION_MODE
+
+
+def command_mode(controller: str) -> str:
+    """FRI command mode of a controller name: ``"position"`` or ``"torque"``.
+
+    Parameters
+    ----------
+    controller : str
+        A step-4 controller name or :data:`POSITION_MODE`.
+
+    Returns
+    -------
+    str
+        ``"position"`` for the built-in position mode, ``"torque"`` otherwise.
+    """
+    return "position" if is_position_mode(controller) else "torque"
