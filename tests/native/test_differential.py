@@ -13,7 +13,6 @@ from lbrtrack.control.runtime import make_controller
 from lbrtrack.control.runtime.friction import LinkFriction
 from lbrtrack.control.runtime.reference import Reference
 from lbrtrack.fri.client import ClientConfig, FriSession
-from lbrtrack.testing.fuzz import _random_datagram, mutate, seed_datagrams
 from lbrtrack.fri.protocol import (
     CommandData,
     FriDecodeError,
@@ -26,6 +25,7 @@ from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget
 from lbrtrack.model.params import PAPER_A1
 from lbrtrack.simulation import ARM_PARAMS
 from lbrtrack.targets.handoff import LatestTarget
+from lbrtrack.testing.fuzz import _random_datagram, mutate, seed_datagrams
 from lbrtrack.trajectories import MinimumJerk, SampledTrajectory, Sinusoid
 from tests.native.conftest import requires_core
 from tests.native.harness import LoopbackRobot, ScriptedRobot, script

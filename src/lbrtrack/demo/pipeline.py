@@ -6,7 +6,9 @@
    robot do not share one interpreter; its ground-truth trace is read back from its CSV.
 2. Play a periodic exponential chirp on A1 through FRI (torque mode) and record it.
 3. Identify ``Jc, bc, Jl, bl, K`` from the log (Sec. IV) and draw Fig. 7.
-4. Design the full-state-feedback gains for the identified joint (Sec. V.C).
+4. Design the full-state-feedback gains for the identified joint (Sec. V.C); this design (poles
+   ``DemoConfig.poles_hz``, by default the filter-aware placement) is the one the ``fsf`` and
+   ``model-based`` runs use.
 5. Condition a synthetic hand (human-like reaches, pauses, tremor, seen by a tracker with
    latency and noise) into the A1 target, and have the arm follow it through FRI with every
    controller and with the built-in position mode (the paper's Fig. 2 baseline).
@@ -34,8 +36,11 @@ from typing import Any
 
 import numpy as np
 
-from lbrtrack.control.design import design_fsf
+from lbrtrack.control.design import FSFDesign
+from lbrtrack.control.fsf import DEFAULT_DESIGN_CUTOFF_HZ, fsf_design
 from lbrtrack.control.gains import PAPER_FSF_POLES_HZ
+from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
+from lbrtrack.core.modes import POSITION_MODE, command_mode, is_position_mode
 from lbrtrack.demo.metrics import EndpointError, endpoint_error, response_latency
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, band_rms
@@ -59,7 +64,7 @@ RUN_ATTEMPTS = 3
 ACTIVE = 4.0
 
 #: Controllers of the demo, in the order of Fig. 8, and the built-in position mode.
-DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", "position-mode")
+DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", POSITION_MODE)
 
 
 @dataclass(frozen=True)
@@ -70,6 +75,8 @@ class DemoConfig:
     on the 1 kHz wall clock. ``chirp_s``/``hand_s``: chirp log and hand motion lengths (s; None:
     16/6 quick, 24/20 otherwise). ``tip_radius``: m (A1 to the tip). ``tracker_latency``,
     ``tracker_processing``, ``tracker_noise``: the emulated optical tracker (s, s, m).
+    ``poles_hz``, ``design_model``, ``design_cutoff_hz``: the FSF design placed on the
+    identified joint (Hz; ``"table1"``/``"paper"``; Hz or None for ideal derivatives).
     """
 
     out_dir: Path = Path("lbrtrack-report")
@@ -84,6 +91,9 @@ class DemoConfig:
     tracker_noise: float = 1e-4
     fri_version: str = "1.15"
     band_hz: tuple[float, float] = DEFAULT_BAND_HZ
+    poles_hz: tuple[float | complex, ...] = PAPER_FSF_POLES_HZ
+    design_model: str = "table1"
+    design_cutoff_hz: float | None = DEFAULT_DESIGN_CUTOFF_HZ
 
     @property
     def chirp_seconds(self) -> float:
@@ -161,7 +171,7 @@ class DemoResult:
     config: DemoConfig
     identified: JointParams
     identification: Any
-    fsf: Any
+    fsf: FSFDesign
     runs: list[HandRun] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     report: Path | None = None
@@ -177,7 +187,7 @@ class DemoResult:
         """The torque-mode controller with the smallest RMS endpoint error (the accuracy over the
         whole motion; maxima of the FSF variants are set by the same few reaches and tie), among
         the runs that stayed commanding for the whole motion (all of them if none did)."""
-        torque = [r for r in self.runs if r.name != "position-mode"]
+        torque = [r for r in self.runs if not is_position_mode(r.name)]
         if not torque:
             raise ParameterError("demo: no torque-mode controller was run")
         complete = [r for r in torque if r.dropouts == 0] or torque
@@ -193,7 +203,9 @@ class DemoResult:
                 k: ident[k] / truth[k] - 1.0 for k in ("Jc", "bc", "Jl", "bl", "K")
             },
             "fsf_gains": self.fsf.gains.as_dict(),
-            "fsf_poles_hz": list(PAPER_FSF_POLES_HZ),
+            "fsf_poles_hz": list(self.fsf.poles_hz),
+            "design": self.fsf.as_dict(),
+            "gains": {r.name: r.session.get("gains") for r in self.runs},
             "controllers": {r.name: r.figures() for r in self.runs},
             "best": self.best.name,
             "timings_s": self.timings,
@@ -221,7 +233,8 @@ def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple
     writes its trace (the returned path, readable after the ``with`` block) and its statistics
     (``emulator-NAME.json`` beside it).
     """
-    from lbrtrack.live.session import LinkSettings, default_emulator
+    from lbrtrack.harness.emulated import default_emulator
+    from lbrtrack.live.link import LinkSettings
 
     if config.quick:
         yield (
@@ -275,7 +288,7 @@ def truth_from_trace(trace: Path, log: Log, period: float = 1e-3) -> dict[str, n
     the trace rows whose sensed ``theta_m`` equals the log's at its fastest-moving sample are the
     candidates, and the offset under which the whole log matches the trace exactly wins.
     """
-    from lbrtrack.live.session import align_truth
+    from lbrtrack.harness.emulated import align_truth
 
     recorded = read_log(trace, sampling_tolerance=math.inf)
     truth, match = align_truth(log.t, log.theta_m, recorded.columns, period)
@@ -360,11 +373,16 @@ def follow_hand(
     params: JointParams,
     target: Any,
     true_angle: Callable[[np.ndarray], np.ndarray],
+    design: FSFDesign | None = None,
 ) -> HandRun:
-    """Run controller ``name`` on the hand target through FRI and measure it against the hand."""
+    """Run controller ``name`` on the hand target through FRI and measure it against the hand.
+
+    ``design`` is the FSF design the ``fsf`` and ``model-based`` runs use (other controllers
+    ignore it).
+    """
     from lbrtrack.live.session import run_tracking_session
 
-    mode = "position" if name == "position-mode" else "torque"
+    mode = command_mode(name)
     with robot(config, name, mode) as (link, trace):
         result = run_tracking_session(
             name,
@@ -373,6 +391,7 @@ def follow_hand(
             params=params,
             log_path=config.out_dir / f"hand-{name}.csv",
             handle_sigint=False,
+            design=design if name in DESIGN_CONTROLLERS else None,
         )
     if trace is None:
         truth = result.truth
@@ -440,8 +459,18 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
         f"        Jc={params.Jc:.3g} bc={params.bc:.3g} Jl={params.Jl:.3g} bl={params.bl:.3g}"
         f" K={params.K:.4g}"
     )
-    say(f"[3/{steps}] full-state-feedback design at {list(PAPER_FSF_POLES_HZ)} Hz")
-    fsf = design_fsf(params, PAPER_FSF_POLES_HZ)
+    fsf = fsf_design(
+        params,
+        config.poles_hz,
+        model=config.design_model,
+        derivative_cutoff_hz=config.design_cutoff_hz,
+    )
+    filt = (
+        "ideal derivatives"
+        if fsf.derivative_cutoff_hz is None
+        else f"{fsf.derivative_cutoff_hz:g} Hz filter"
+    )
+    say(f"[3/{steps}] full-state-feedback design at {list(fsf.poles_hz)} Hz ({filt})")
     g = fsf.gains
     say(f"        Cp={g.Cp:.4g} Cd={g.Cd:.4g} Ct={g.Ct:.4g} Cu={g.Cu:.4g}")
     result = DemoResult(config=config, identified=params, identification=ident, fsf=fsf)
@@ -454,7 +483,7 @@ def run_demo(config: DemoConfig, progress: Callable[[str], None] | None = None) 
         t0 = time.monotonic()
         earlier = 0
         for attempt in range(1, RUN_ATTEMPTS + 1):
-            run = follow_hand(name, config, params, target, true_angle)
+            run = follow_hand(name, config, params, target, true_angle, design=fsf)
             if run.dropouts == 0 or attempt == RUN_ATTEMPTS:
                 break
             earlier += run.dropouts

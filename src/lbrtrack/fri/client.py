@@ -83,7 +83,7 @@ _MODES = {"torque": _TORQUE, "position": _POSITION}
 
 
 class TorqueController(Protocol):
-    """A joint-torque controller the session can run (the step-4 controllers, adapted).
+    """A joint-torque controller the session can run (the tracking controllers, adapted).
 
     Units: ``t`` s (robot time), ``theta_m`` measured motor-side joint positions rad,
     ``tau_J`` measured joint torques N m (docs/conventions.md sign), ``tau_d`` commanded
