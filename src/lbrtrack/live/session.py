@@ -316,9 +316,10 @@ def run_session(
 ) -> SessionResult:
     """Run ``settings.controller`` on A1 through FRI; A2-A7 hold.
 
-    ``controller`` is a tracking controller name (torque mode) or ``"position-mode"`` (the robot's built-in
-    position mode, :class:`~lbrtrack.live.client.PositionClient`; the emulator's arm then runs
-    in position mode, the guard allows the data sheet's joint velocities).
+    ``controller`` is a tracking controller name (torque mode) or ``"position-mode"`` (the
+    robot's built-in position mode, :class:`~lbrtrack.live.client.PositionClient`; the
+    emulator's arm then runs in position mode, the guard allows the data sheet's joint
+    velocities).
 
     Parameters
     ----------

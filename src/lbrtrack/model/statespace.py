@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-import control
 from lbrtrack.model.params import JointParams
 from lbrtrack.model.transfer import Environment, _link_terms
 

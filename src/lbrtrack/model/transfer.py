@@ -25,7 +25,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-import control
 from lbrtrack.errors import ParameterError
 from lbrtrack.model.params import JointParams
 

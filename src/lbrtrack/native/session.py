@@ -21,13 +21,14 @@ from lbrtrack.control.runtime.controller import TrackingController
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.client import ClientConfig
 from lbrtrack.fri.stats import SessionStats
-from lbrtrack.live.client import LOG_EXTRA, TARGET_CODES, target_code
+from lbrtrack.live.client import LOG_EXTRA
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
 from lbrtrack.model.params import JointParams
 from lbrtrack.native import core
 from lbrtrack.native.build import controller_config, session_config
 from lbrtrack.recording.log import REQUIRED_COLUMNS
 from lbrtrack.targets.handoff import PUBLISHER_LATE, LatestTarget
+from lbrtrack.targets.status import TARGET_CODES, target_code
 from lbrtrack.trajectories.sampled import SampledTrajectory
 
 __all__ = [

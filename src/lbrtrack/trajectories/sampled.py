@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from lbrtrack.control.runtime.reference import Reference
+from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.trajectories.base import Trajectory
 
