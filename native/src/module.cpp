@@ -228,6 +228,10 @@ NB_MODULE(_core, m) {
       .def_rw("default_send_period_s", &SessionConfig::default_send_period_s)
       .def_rw("dither_rad", &SessionConfig::dither_rad)
       .def_rw("dither_hz", &SessionConfig::dither_hz)
+      .def_rw("max_jump", &SessionConfig::max_jump)
+      .def_rw("confirm", &SessionConfig::confirm)
+      .def_rw("max_abs_position", &SessionConfig::max_abs_position)
+      .def_rw("max_abs_torque", &SessionConfig::max_abs_torque)
       .def_rw("fifo_priority", &SessionConfig::fifo_priority)
       .def_rw("cpus", &SessionConfig::cpus)
       .def_rw("mlock", &SessionConfig::mlock)
@@ -365,6 +369,7 @@ NB_MODULE(_core, m) {
              d["encode_errors"] = st.encode_errors;
              d["send_errors"] = st.send_errors;
              d["mode_mismatch"] = st.mode_mismatch;
+             d["implausible"] = st.implausible;
              nb::dict rej;
              for (int r = 1; r < kRejectCount; ++r) rej[reject_name(r)] = st.rejected[r];
              d["rejected"] = rej;

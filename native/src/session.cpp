@@ -196,11 +196,38 @@ void Session::prefill(int mode) {
   }
 }
 
+bool Session::plausible(const Monitoring& m, uint32_t delta) {
+  const double lq = cfg_.max_abs_position, lt = cfg_.max_abs_torque;
+  for (int i = 0; i < kJoints; ++i) {
+    if (m.mjp.v[i] > lq || m.mjp.v[i] < -lq) return false;
+    if (m.mt.v[i] > lt || m.mt.v[i] < -lt) return false;
+    if (m.has_ct && (m.ct.v[i] > lt || m.ct.v[i] < -lt)) return false;
+  }
+  bool jump = has_last_seq_ && delta > uint32_t(cfg_.max_jump);
+  bool skipped_wait = m.session_state == kActive && (prev_state_ == 1 || prev_state_ == 2);
+  if (!(jump || skipped_wait)) {
+    has_suspect_ = false;
+    suspect_count_ = 0;
+    return true;
+  }
+  uint32_t seq = m.sequence_counter;
+  if (has_suspect_ && seq == suspect_seq_ + 1u)
+    suspect_count_ += 1;
+  else
+    suspect_count_ = 1;
+  has_suspect_ = true;
+  suspect_seq_ = seq;
+  if (suspect_count_ < cfg_.confirm) return false;
+  has_suspect_ = false;
+  suspect_count_ = 0;
+  return true;
+}
+
 void Session::resync_all() {
   stats.resyncs += 1;
   need_resync_ = false;
   rm_count_ = 1 << 30;
-  guard.anchor_torque(has_commanded_ ? commanded_ : nullptr);
+  guard.anchor_torque(has_commanded_ ? commanded_ : nullptr, has_sent_ ? t - t_sent_ : -1.0);
   guard.anchor_position(has_ipo_ ? ipo_ : theta_m);
 }
 
@@ -220,9 +247,21 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
       stats.skipped_stale += 1;
       return 0;
     }
-    if (int64_t(delta) - 1 > cfg_.max_missed || delta >= (1u << 31)) gap = true;
+  }
+  if (!plausible(m, delta)) {
+    stats.implausible += 1;
+    return 0;
+  }
+  if (has_last_seq_) {
+    uint32_t raw = delta;
+    if (raw > uint32_t(cfg_.max_jump)) {
+      delta = 1;  // a confirmed restart or outage: robot time advances one period
+      gap = true;
+    } else if (int64_t(raw) - 1 > cfg_.max_missed) {
+      gap = true;
+    }
     if (double(t_recv - last_accept_ns_) > cfg_.gap_timeout_s * 1e9) gap = true;
-    if (delta < (1u << 31)) stats.missed += delta - 1;
+    if (raw < (1u << 31)) stats.missed += raw - 1;
     if (!gap) stats.period.record(t_recv - last_recv_ns_);
   }
   stats.accepted += 1;
@@ -230,7 +269,7 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
   last_seq_ = seq;
   last_recv_ns_ = t_recv;
   last_accept_ns_ = t_recv;
-  t += double(delta < (1u << 31) ? delta : 1u) * period;
+  t += double(delta) * period;
   int state = m.session_state;
   session_state = state;
   int rm = (m.receive_multiplier.has && m.receive_multiplier.v > 0) ? int(m.receive_multiplier.v)
@@ -315,6 +354,8 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
     stats.encode_errors += 1;
     return 0;
   }
+  has_sent_ = true;
+  t_sent_ = t;
   return n;
 }
 

@@ -245,8 +245,12 @@ def test_robot_restart_resets_counters_and_resyncs(pair_factory) -> None:
         cycle(session, robot)
     resets = len(controller.resets)
     robot.seq = 0  # the emulator restarts its counter
+    # a counter that runs backwards is not trusted on one message (it could be forged) ...
+    assert cycle(session, robot) is None
+    assert session.stats.implausible == 1 and len(controller.resets) == resets
+    # ... the next one confirms the restart: answered, and the session resyncs
     cmd = cycle(session, robot)
-    assert cmd is not None and cmd.reflected_sequence_counter == 0
+    assert cmd is not None and cmd.reflected_sequence_counter == 1
     assert len(controller.resets) == resets + 1
 
 
@@ -445,7 +449,7 @@ def test_session_survives_fuzzed_datagrams_and_counts_them(pair_factory) -> None
             assert all(math.isfinite(x) for x in cmd.joint_torque + cmd.joint_position)
     s = session.stats
     assert s.received == 300
-    assert s.accepted + s.rejected_total + s.skipped_stale == 300
+    assert s.accepted + s.rejected_total + s.skipped_stale + s.implausible == 300
     assert s.rejected_total > 150
     # a valid message after the storm is answered (a fresh counter: mutations may have moved it)
     robot.seq = (session.state.sequence_counter + 100) & 0xFFFFFFFF

@@ -30,10 +30,18 @@ struct Guard {
   bool q_anchored = false;
   GuardCounts n;
 
-  void anchor_torque(const double* tau) {
+  // Restart the rate limiter from the robot's reported torque (or 0), clamped to the limit
+  // and, when a command was sent `since_s` seconds ago (>= 0), to what the slew limit allows
+  // from it: a forged report moves the command by at most max_torque_rate * since_s.
+  void anchor_torque(const double* tau, double since_s) {
     for (int i = 0; i < kJoints; ++i) {
       double x = tau ? tau[i] : 0.0;
       if (!std::isfinite(x)) x = 0.0;
+      if (since_s >= 0.0) {
+        double hi = tau_prev[i] + lim.max_torque_rate[i] * since_s;
+        double lo = tau_prev[i] - lim.max_torque_rate[i] * since_s;
+        x = x > hi ? hi : (x < lo ? lo : x);
+      }
       double m = lim.max_torque[i];
       tau_prev[i] = x > m ? m : (x < -m ? -m : x);
     }

@@ -44,7 +44,7 @@ struct Stats {
   Histogram latency{5000, 2000};
   uint64_t received = 0, accepted = 0, sent = 0, late = 0, missed = 0, skipped_stale = 0,
            resyncs = 0, foreign = 0, hook_errors = 0, encode_errors = 0, send_errors = 0,
-           mode_mismatch = 0;
+           mode_mismatch = 0, implausible = 0;
   uint64_t rejected[kRejectCount] = {};
   uint64_t quality[4] = {};
   uint64_t state[5] = {};
@@ -63,6 +63,10 @@ struct SessionConfig {
   double gap_timeout_s = 0.1;
   double default_send_period_s = 1e-3;
   double dither_rad = 0.0, dither_hz = 0.15915494309189535;
+  // plausibility (lbrtrack.fri.client.ClientConfig)
+  int max_jump = 100;
+  int confirm = 2;
+  double max_abs_position = 3.5, max_abs_torque = 1000.0;
   GuardLimits guard{};
   // real-time options
   int fifo_priority = 0;  // 0 = off
@@ -143,6 +147,7 @@ class Session {
   void resync_all();
   double local_clock() const;
   void publish_snapshot();
+  bool plausible(const Monitoring& m, uint32_t delta);
 
   SessionConfig cfg_;
   int fd_ = -1;
@@ -158,6 +163,10 @@ class Session {
   bool need_resync_ = true;
   int prev_state_ = 0;
   bool ever_active_ = false;
+  bool has_sent_ = false, has_suspect_ = false;
+  double t_sent_ = 0.0;
+  uint32_t suspect_seq_ = 0;
+  int suspect_count_ = 0;
   double commanded_[kJoints] = {}, ipo_[kJoints] = {};
   bool has_commanded_ = false, has_ipo_ = false;
   int ccm_ = -1;

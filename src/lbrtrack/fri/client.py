@@ -23,9 +23,9 @@ Pluggable controllers (:class:`TorqueController`): ``reset(t, theta_m, tau_J)`` 
 ``step(t, theta_m, tau_J, tau_d)`` writing seven torques (N m) into the preallocated ``tau_d``.
 :class:`ControllerClient` calls them from the hooks.
 
-Per cycle the session: takes the newest valid datagram from the robot address (older queued
-ones are skipped as stale, foreign ones and rejected ones counted), detects gaps (sequence
-counter jump of more than ``max_missed`` + 1, a counter that runs backwards by more than the
+Per cycle the session: takes the newest valid datagram (by sequence counter) from the robot
+address (the other queued ones are skipped as stale, foreign ones and rejected ones counted),
+checks it is plausible (:meth:`FriSession._plausible`), detects gaps (sequence counter jump of more than ``max_missed`` + 1, a counter that runs backwards by more than the
 reorder window, a silence over ``gap_timeout_s``, (re-)entry into COMMANDING_*), on a gap
 re-starts the hooks and the guard from the measured state (``resync``), applies
 ``receiveMultiplier`` (hooks every message, a reply every n-th one), guards the command
@@ -73,6 +73,7 @@ _IDLE = SessionState.IDLE
 _WAIT = SessionState.COMMANDING_WAIT
 _ACTIVE = SessionState.COMMANDING_ACTIVE
 _COMMANDING_STATES = (_WAIT, _ACTIVE)
+_MONITORING_STATES = (SessionState.MONITORING_WAIT, SessionState.MONITORING_READY)
 _TORQUE = ClientCommandMode.TORQUE
 _POSITION = ClientCommandMode.POSITION
 _WRENCH = ClientCommandMode.WRENCH
@@ -113,6 +114,16 @@ class ClientConfig:
     robot omits ``sendPeriod``. ``dither_rad`` / ``dither_hz``: torque-mode joint-position dither
     amplitude and frequency (0.1 rad at 1/(2 pi) Hz restores the friction compensation).
     ``poll_timeout_s``: longest wait in :meth:`FriSession.run` between stop-flag checks.
+
+    Plausibility (nothing in FRI authenticates the robot, so a message is checked before it is
+    trusted; see :meth:`FriSession._plausible`): a counter that jumps ahead by more than
+    ``max_jump`` messages or runs backwards beyond the reorder window, and a step from
+    MONITORING_* straight into COMMANDING_ACTIVE (a robot passes COMMANDING_WAIT; a client
+    that starts while the robot commands sees COMMANDING_ACTIVE first, which is accepted), are
+    acted on only once ``confirm``
+    consecutive messages continue them (a real robot's restart or long outage does); a measured
+    position beyond ``max_abs_position`` rad or a measured or reported commanded torque beyond
+    ``max_abs_torque`` N m is never acted on. Such messages are counted ``implausible``.
     """
 
     robot_host: str
@@ -130,6 +141,10 @@ class ClientConfig:
     dither_rad: float = 0.0
     dither_hz: float = 1.0 / (2.0 * math.pi)
     poll_timeout_s: float = 0.05
+    max_jump: int = 100
+    confirm: int = 2
+    max_abs_position: float = 3.5
+    max_abs_torque: float = 1000.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "version", FriVersion.parse(self.version))
@@ -149,6 +164,15 @@ class ClientConfig:
                 raise ParameterError(f"{name} must be a positive number of seconds/Hz")
         if not (math.isfinite(self.dither_rad) and self.dither_rad >= 0.0):
             raise ParameterError(f"dither_rad must be >= 0, got {self.dither_rad!r}")
+        if int(self.max_jump) < int(self.max_missed) + 1 or int(self.confirm) < 1:
+            raise ParameterError(
+                f"max_jump must be > max_missed and confirm >= 1, got {self.max_jump!r},"
+                f" {self.confirm!r}"
+            )
+        for name in ("max_abs_position", "max_abs_torque"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ParameterError(f"{name} must be a positive number, got {value!r}")
 
     @property
     def command_mode(self) -> int:
@@ -266,6 +290,9 @@ class FriSession:
         self._rm_count = 0
         self._need_resync = True
         self._prev_state = SessionState.IDLE
+        self._t_sent: float | None = None
+        self._suspect_seq: int | None = None
+        self._suspect_count = 0
         self._stop = threading.Event()
 
     # --- socket -------------------------------------------------------------------------
@@ -368,11 +395,15 @@ class FriSession:
                 except FriDecodeError as exc:
                     stats.rejected[exc.reason] += 1
                 else:
+                    newer = True
                     if t_recv >= 0:
                         stats.skipped_stale += 1
-                    # the newest valid message becomes current; the old one the next scratch
-                    self.state.monitoring, self._scratch = self._scratch, self.state.monitoring
-                    t_recv = now
+                        d = self._scratch.sequence_counter - self.state.monitoring.sequence_counter
+                        newer = 0 < d & _U32 < 1 << 31  # answer the newest of a batch
+                    if newer:
+                        # the newest valid message becomes current; the old one the next scratch
+                        self.state.monitoring, self._scratch = self._scratch, self.state.monitoring
+                        t_recv = now
             if not poll(0):
                 return t_recv
 
@@ -392,19 +423,27 @@ class FriSession:
             if delta == 0 or delta >= (1 << 32) - REORDER_WINDOW:
                 stats.skipped_stale += 1  # duplicate or reordered: already answered
                 return
-            if delta - 1 > cfg.max_missed or delta >= 1 << 31:
+        if not self._plausible(m, delta):
+            stats.implausible += 1
+            return
+        if self._last_seq is not None:
+            raw = delta
+            if raw > cfg.max_jump:
+                delta = 1  # a confirmed restart or outage: robot time advances one period
+                gap = True
+            elif raw - 1 > cfg.max_missed:
                 gap = True
             if t_recv - self._last_accept_ns > cfg.gap_timeout_s * 1e9:
                 gap = True
-            if delta < 1 << 31:
-                stats.missed += delta - 1
+            if raw < 1 << 31:
+                stats.missed += raw - 1
             if not gap:
                 stats.period.record(t_recv - self._last_recv_ns)
         stats.accepted += 1
         self._last_seq = seq
         self._last_recv_ns = t_recv
         self._last_accept_ns = t_recv
-        st.t += (delta if delta < 1 << 31 else 1) * period
+        st.t += delta * period
         state = m.session_state
         st.session_state = state
         st.quality = m.quality
@@ -504,9 +543,49 @@ class FriSession:
         latency = time.perf_counter_ns() - t_recv
         stats.latency.record(latency)
         stats.sent += 1
+        self._t_sent = st.t
         if latency > period * 1e9:
             stats.late += 1
         self._seq = (self._seq + 1) & _U32
+
+    def _plausible(self, m: MonitoringData, delta: int) -> bool:
+        """Whether the newest message may be acted on (see :class:`ClientConfig`).
+
+        A suspicious counter jump or an entry into COMMANDING_ACTIVE that skipped
+        COMMANDING_WAIT is accepted only when ``confirm`` consecutive messages (counters one
+        apart) carry it; non-physical values never are.
+        """
+        cfg = self.config
+        lim_q = cfg.max_abs_position
+        lim_t = cfg.max_abs_torque
+        for x in m.measured_joint_position:
+            if x > lim_q or x < -lim_q:
+                return False
+        for x in m.measured_torque:
+            if x > lim_t or x < -lim_t:
+                return False
+        ct = m.commanded_torque
+        if ct is not None:
+            for x in ct:
+                if x > lim_t or x < -lim_t:
+                    return False
+        jump = self._last_seq is not None and delta > cfg.max_jump
+        skipped_wait = m.session_state == _ACTIVE and self._prev_state in _MONITORING_STATES
+        if not (jump or skipped_wait):
+            self._suspect_seq = None
+            self._suspect_count = 0
+            return True
+        seq = m.sequence_counter
+        if self._suspect_seq is not None and seq == (self._suspect_seq + 1) & _U32:
+            self._suspect_count += 1
+        else:
+            self._suspect_count = 1
+        self._suspect_seq = seq
+        if self._suspect_count < cfg.confirm:
+            return False
+        self._suspect_seq = None
+        self._suspect_count = 0
+        return True
 
     def _prefill(self, st: RobotState, mode: int | None) -> None:
         """The safe default command of this cycle (hold), overwritten by the hooks."""
@@ -530,7 +609,8 @@ class FriSession:
         self.stats.resyncs += 1
         self._need_resync = False
         self._rm_count = 1 << 30  # answer the first message after a resync
-        self.guard.anchor_torque(st.commanded_torque)
+        since = None if self._t_sent is None else st.t - self._t_sent
+        self.guard.anchor_torque(st.commanded_torque, since)
         ipo = st.ipo_joint_position
         self.guard.anchor_position(ipo if ipo is not None else st.theta_m)
         try:

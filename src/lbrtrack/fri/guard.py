@@ -87,15 +87,22 @@ class CommandGuard:
             "step_limited": self.step_limited,
         }
 
-    def anchor_torque(self, tau: list[float] | None) -> None:
+    def anchor_torque(self, tau: list[float] | None, since_s: float | None = None) -> None:
         """Restart the rate limiter from ``tau`` (what the robot reports it applies) or from
-        zero, clamped to the torque limit: a reported torque is not trusted past the limit, so
-        no anchor can carry the rate-limited command beyond it."""
+        zero, clamped to the torque limit and, when a command was sent ``since_s`` seconds ago,
+        to what the slew limit allows from that command: a reported torque is not trusted
+        beyond what the robot can have done since, so a forged report cannot carry the command
+        away (it can move it by at most ``max_torque_rate * since_s``)."""
         prev = self._tau_prev
         tmax = self.limits.max_torque
+        rate = self.limits.max_torque_rate
         for i in range(NUMBER_OF_JOINTS):
             x = tau[i] if tau is not None else 0.0
             x = x if _isfinite(x) else 0.0
+            if since_s is not None and since_s >= 0.0:
+                hi = prev[i] + rate[i] * since_s
+                lo = prev[i] - rate[i] * since_s
+                x = hi if x > hi else (lo if x < lo else x)
             m = tmax[i]
             prev[i] = m if x > m else (-m if x < -m else x)
 

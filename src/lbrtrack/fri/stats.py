@@ -102,6 +102,7 @@ class SessionStats:
         self.encode_errors = 0
         self.send_errors = 0
         self.mode_mismatch = 0
+        self.implausible = 0
         self.rejected = dict.fromkeys(REJECT_REASONS, 0)
         self.quality = [0] * len(ConnectionQuality)
         self.state = [0] * len(SessionState)
@@ -126,6 +127,7 @@ class SessionStats:
             "encode_errors": self.encode_errors,
             "send_errors": self.send_errors,
             "mode_mismatch": self.mode_mismatch,
+            "implausible": self.implausible,
             "rejected": dict(self.rejected),
             "rejected_total": self.rejected_total,
             "quality_seen": {q.name: self.quality[q] for q in ConnectionQuality},

@@ -123,6 +123,10 @@ def session_config(
     sc.default_send_period_s = float(config.default_send_period_s)
     sc.dither_rad = float(config.dither_rad)
     sc.dither_hz = float(config.dither_hz)
+    sc.max_jump = int(config.max_jump)
+    sc.confirm = int(config.confirm)
+    sc.max_abs_position = float(config.max_abs_position)
+    sc.max_abs_torque = float(config.max_abs_torque)
     sc.set_guard(*guard_lists(config.guard))
     rt = config.realtime
     sc.fifo_priority = int(rt.fifo_priority) if rt.fifo_priority is not None else 0

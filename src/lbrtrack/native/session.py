@@ -89,6 +89,7 @@ def stats_from_core(d: dict[str, Any]) -> SessionStats:
         "encode_errors",
         "send_errors",
         "mode_mismatch",
+        "implausible",
     ):
         setattr(stats, key, int(d[key]))
     for reason, n in d["rejected"].items():
