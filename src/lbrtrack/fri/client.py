@@ -25,15 +25,17 @@ Pluggable controllers (:class:`TorqueController`): ``reset(t, theta_m, tau_J)`` 
 
 Per cycle the session: takes the newest valid datagram (by sequence counter) from the robot
 address (the other queued ones are skipped as stale, foreign ones and rejected ones counted),
-checks it is plausible (:meth:`FriSession._plausible`), detects gaps (sequence counter jump of more than ``max_missed`` + 1, a counter that runs backwards by more than the
-reorder window, a silence over ``gap_timeout_s``, (re-)entry into COMMANDING_*), on a gap
+checks it is plausible (:meth:`FriSession._plausible`), detects gaps (sequence counter jump
+of more than ``max_missed`` + 1, a counter that runs backwards by more than the reorder
+window, a silence over ``gap_timeout_s``, (re-)entry into COMMANDING_*), on a gap
 re-starts the hooks and the guard from the measured state (``resync``), applies
 ``receiveMultiplier`` (hooks every message, a reply every n-th one), guards the command
 (:mod:`lbrtrack.fri.guard`), encodes and replies to the address the datagram came from, and
 records the statistics (:mod:`lbrtrack.fri.stats`). Duplicated or late reordered datagrams are
 not answered (the robot has its answer already). Hook exceptions are caught: the safe default
 command is sent and the next cycle resyncs. Robot time ``t`` advances by the sequence-counter
-difference times the send period, so it is the same in real time and in a lockstep emulator.
+difference times the send period (one period after a confirmed jump beyond ``max_jump``), so
+it is the same in real time and in a lockstep emulator.
 """
 
 from __future__ import annotations
