@@ -7,8 +7,10 @@ import pytest
 
 from lbrtrack.cli.designargs import parse_pole_tokens
 from lbrtrack.cli.main import main
-from lbrtrack.control.gains import PAPER_FSF_PUBLISHED
+from lbrtrack.control.fsf import fsf_design
+from lbrtrack.control.gains import PAPER_FSF_AGGRESSIVE_POLES_HZ, PAPER_FSF_PUBLISHED
 from lbrtrack.errors import DesignError
+from lbrtrack.model import PAPER_A1
 from lbrtrack.model.paramfile import read_param_file
 
 POLES = ["9.5", "9.0", "7.5", "7.0"]
@@ -123,3 +125,14 @@ def test_a_bad_design_table_names_the_key(tmp_path, capsys):
     assert main(["experiment", "tracking", "--controllers", "fsf", "--params", str(out)]) == 2
     err = capsys.readouterr().err
     assert "[design]" in err and "'gains.Cp'" in err
+
+
+def test_design_options_reach_fsf_aggressive(capsys):
+    args = ["run", "--emulate", "--controller", "fsf-aggressive", "--design-cutoff-hz", "0"]
+    assert main([*args, "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    ideal = fsf_design(PAPER_A1, PAPER_FSF_AGGRESSIVE_POLES_HZ, derivative_cutoff_hz=None)
+    assert summary["gains"] == ideal.gains.as_dict()  # Cp 7223.7, Ct 0.558 (docs/design.md)
+    assert summary["design"] is None  # fsf-aggressive is its own pole set
+    assert main(["run", "--emulate", "--controller", "pd", "--poles-hz", *POLES]) == 2
+    assert "--poles-hz applies to" in capsys.readouterr().err

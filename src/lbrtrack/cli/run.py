@@ -15,11 +15,11 @@ import sys
 from pathlib import Path
 
 from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
-from lbrtrack.cli.designargs import add_design_arguments, design_from_args
+from lbrtrack.cli.designargs import add_design_arguments, design_from_args, design_options
 from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
-from lbrtrack.core.modes import POSITION_MODE
+from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.live.link import LinkSettings, is_emulator, parse_robot
@@ -176,21 +176,30 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def session_design(args: argparse.Namespace) -> tuple[ParamFile, FSFDesign | None]:
-    """The ``--params`` file and the FSF design A1 runs with (``--poles-hz`` or ``[design]``).
+def session_design(
+    args: argparse.Namespace,
+) -> tuple[ParamFile, FSFDesign | None, dict[str, object]]:
+    """The ``--params`` file, the FSF design A1 runs with (``--poles-hz`` or ``[design]``) and
+    the controller options of the other FSF placements.
 
-    A file's ``[design]`` is used by ``fsf`` and ``model-based`` only; ``--poles-hz`` with another
-    controller is an error.
+    A design is used by ``fsf`` and ``model-based``; ``--poles-hz`` with another controller is
+    an error. ``fsf-aggressive`` (its own pole set) and A2-A7 are placed with
+    ``--design-model`` and ``--design-cutoff-hz``.
     """
     source = resolve_param_file(args.params)
+    options = design_options(args)
+    controller_options: dict[str, object] = {
+        "design_model": options["model"],
+        "design_cutoff_hz": options["derivative_cutoff_hz"],
+    }
     if args.controller not in DESIGN_CONTROLLERS:
         if args.poles_hz:
             raise ParameterError(
                 f"--poles-hz applies to {list(DESIGN_CONTROLLERS)}, not to --controller"
                 f" {args.controller}"
             )
-        return source, None
-    return source, design_from_args(args, source)
+        return source, None, controller_options
+    return source, design_from_args(args, source), controller_options
 
 
 def print_summary(summary: dict, out=sys.stdout) -> None:
@@ -251,7 +260,7 @@ def run(args: argparse.Namespace) -> int:
 
     link = link_from_args(args)
     trajectory = build_trajectory(args)
-    source, design = session_design(args)
+    source, design, controller_options = session_design(args)
     printer = None if (args.quiet or link.emulated) else StatusPrinter()
     try:
         result = run_tracking_session(
@@ -261,6 +270,7 @@ def run(args: argparse.Namespace) -> int:
             params=source.joint,
             other_params=args.other_params,
             design=design,
+            controller_options=None if is_position_mode(args.controller) else controller_options,
             friction=source.friction,
             duration=args.duration,
             log_path=args.log,

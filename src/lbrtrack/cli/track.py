@@ -18,7 +18,7 @@ from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_jso
 from lbrtrack.cli.designargs import add_design_arguments
 from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary, session_design
 from lbrtrack.control.runtime import CONTROLLER_NAMES
-from lbrtrack.core.modes import POSITION_MODE
+from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.errors import ParameterError
 from lbrtrack.harness.emulated import LIVE_COMMAND_DELAY_CYCLES
 
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.duration > 0:
         raise ParameterError("--duration must be > 0 s")
     link = link_from_args(args, command_delay_cycles=LIVE_COMMAND_DELAY_CYCLES)
-    source, design = session_design(args)
+    source, design, controller_options = session_design(args)
     mapping = A1PointingMapping(tip_radius=args.tip_radius)
     settings = TargetSettings(
         source=args.source, body=args.body, mapping=mapping, latency=args.latency, local=args.local
@@ -83,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
             params=source.joint,
             other_params=args.other_params,
             design=design,
+            controller_options=None if is_position_mode(args.controller) else controller_options,
             friction=source.friction,
             duration=args.duration,
             log_path=args.log,
