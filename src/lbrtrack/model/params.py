@@ -40,9 +40,6 @@ from typing import Any
 
 from lbrtrack.errors import ParameterError
 
-#: Top-level TOML tables a parameter file may hold besides ``[joint]``.
-OTHER_SECTIONS = frozenset({"friction", "simulation", "design", "identification", "meta"})
-
 _REQUIRED = ("Jc", "bc", "Jl", "bl", "K")
 _OPTIONAL = ("Jl_fixed", "Ke")
 _POSITIVE = frozenset({"Jc", "bc", "Jl", "K", "Jl_fixed", "Ke"})  # bl may be zero
