@@ -37,20 +37,29 @@ RADIUS = 0.8
 MAX_PACE_LAG = 0.02
 
 
-def _pace_lag(log) -> float:
-    """How far robot time fell behind the local clock over the active rows of a paced run, s."""
+#: Longest single stall of a paced run (local clock step minus robot time step), s: the live
+#: target lives in local time, so a stall makes it jump by that much in one robot cycle.
+MAX_PACE_STALL = 0.004
+
+
+def _pace_lag(log) -> tuple[float, float]:
+    """How far robot time fell behind the local clock over the active rows of a paced run, and
+    its longest single stall (s)."""
     active = log.column("active") > 0.5
     t_local = log.column("t_local")[active]
     t_robot = log.t[active]
-    return float((t_local[-1] - t_local[0]) - (t_robot[-1] - t_robot[0]))
+    stall = np.diff(t_local) - np.diff(t_robot)
+    lag = float((t_local[-1] - t_local[0]) - (t_robot[-1] - t_robot[0]))
+    return lag, float(stall.max(initial=0.0))
 
 
 def _require_pace(log) -> None:
-    lag = _pace_lag(log)
-    if lag > MAX_PACE_LAG:
+    lag, stall = _pace_lag(log)
+    if lag > MAX_PACE_LAG or stall > MAX_PACE_STALL:
         pytest.skip(
-            f"the loop fell {lag:.3f} s behind the wall clock (loaded machine): the paced run's"
-            " timing-dependent figures are not meaningful; the simulated-time test checks them"
+            f"the loop fell {lag:.3f} s behind the wall clock, {stall * 1e3:.1f} ms at once"
+            " (loaded machine): the paced run's timing-dependent figures are not meaningful;"
+            " the simulated-time test checks them"
         )
 
 
