@@ -14,6 +14,7 @@ from lbrtrack.cli.main import main
 from lbrtrack.control.fsf import fsf_design
 from lbrtrack.control.runtime import Reference
 from lbrtrack.emulator import default_joint_configs
+from lbrtrack.emulator.faults import FaultConfig
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.runner import run_controller
 from lbrtrack.fri.guard import GuardLimits
@@ -27,7 +28,7 @@ from lbrtrack.live import (
 from lbrtrack.model import PAPER_A1
 from lbrtrack.recording import read_log
 from lbrtrack.simulation import ARM_PARAMS
-from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Trajectory
+from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Sinusoid, Trajectory
 
 MOVE = MinimumJerk(0.0, 0.5, 1.5, start=0.2)
 
@@ -240,3 +241,28 @@ def test_excitation_through_fri_matches_the_simulator_experiment(tmp_path) -> No
     args = ["excite", "chirp", "--robot", "emulator", "--duration", "2", "--period", "1"]
     code = main([*args, "-o", str(path)])
     assert code == 0 and read_log(path).metadata["robot"].startswith("emulator")
+
+
+def test_reentry_after_an_emulator_restart_starts_from_rest_without_a_torque_step() -> None:
+    """The emulator restarts while A1 moves at 0.94 rad/s: the desired motion restarts at the
+    arm's state and blends into the trajectory. Before the velocity blend the re-entry
+    asked the trajectory's velocity of an arm at rest: 176 N m (the limit) and 177 mrad."""
+    emu = default_emulator(faults=FaultConfig(restart_at_cycles=(1800,)), rearm=True)
+    r = run_tracking_session(
+        "fsf",
+        Sinusoid(0.3, 0.5, phase=math.pi / 2, start=0.2),
+        link=LinkSettings(emulator=emu),
+        duration=5.0,
+    )
+    a = r.active
+    rows = np.flatnonzero(a)
+    reentry = rows[np.flatnonzero(np.diff(rows) > 1)[0] + 1]
+    tau = r.log.tau_d
+    after = slice(reentry, reentry + 1500)
+    assert np.max(np.abs(tau[after])) < 120.0  # 176 N m before
+    assert np.sum(np.abs(np.diff(tau[after])) >= 9.99) == 0  # never at the slew limit
+    err = (r.column("theta_l_des") - r.truth["theta_l_true"])[after]
+    assert np.max(np.abs(err)) < 0.04  # 0.177 rad before
+    # the desired motion starts at the arm's velocity (its mean rate across the 81 ms gap, as
+    # the arm stopped), not at the trajectory's 0.9 rad/s
+    assert abs(r.log.column("omega_l_des")[reentry]) < 0.2

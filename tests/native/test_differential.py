@@ -237,7 +237,7 @@ def test_tracking_session_gives_the_same_commands_and_log(name):
 
     client, native, cols = _run_both("1.15", "torque", desired, controllers=controllers)
     assert client.anchors == native.anchors >= 3  # entry, gap, re-entry
-    assert np.ptp(cols["theta_l_des"]) > 0.3  # it moved
+    assert np.ptp(cols["theta_l_des"]) > 0.2  # it moved
 
 
 def test_position_mode_session_gives_the_same_commands_and_log():

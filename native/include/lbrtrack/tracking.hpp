@@ -104,19 +104,23 @@ class LogRing {
   std::atomic<uint64_t> head_{0}, tail_{0}, dropped_{0};
 };
 
-// ReanchorBlend (lbrtrack.live.desired): a quintic offset decaying to zero after a resync.
+// ReanchorBlend (lbrtrack.live.desired): a quintic offset decaying to zero after a resync, in
+// position and (quintic Hermite terms) in velocity and acceleration.
 struct Blend {
   double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0;
   bool active = false;
-  double p0 = 0.0, t0 = 0.0, duration = 0.3;
+  double p0 = 0.0, v0 = 0.0, a0 = 0.0, t0 = 0.0, duration = 0.3;
 
-  void start(double t, double offset) {
+  void start(double t, double offset, double velocity, double acceleration) {
     double a = std::fabs(offset);
     p0 = offset;
+    v0 = velocity;
+    a0 = acceleration;
     t0 = t;
     duration = std::max({min_time, 1.875 * a / max_velocity,
-                         std::sqrt(10.0 / std::sqrt(3.0) * a / max_acceleration)});
-    active = offset != 0.0;
+                         std::sqrt(10.0 / std::sqrt(3.0) * a / max_acceleration),
+                         3.94 * std::fabs(velocity) / max_acceleration});
+    active = offset != 0.0 || velocity != 0.0 || acceleration != 0.0;
   }
   void apply(double t, Reference& ref) {
     if (!active) return;
@@ -133,6 +137,20 @@ struct Blend {
     ref.acc -= p0 / (T * T) * s * (60.0 - 180.0 * s + 120.0 * s2);
     ref.jerk -= p0 / (T * T * T) * (60.0 - 360.0 * s + 360.0 * s2);
     ref.snap -= p0 / (T * T * T * T) * (-360.0 + 720.0 * s);
+    if (v0 != 0.0) {
+      ref.pos += v0 * T * (s - s2 * s * (6.0 - 8.0 * s + 3.0 * s2));
+      ref.vel += v0 * (1.0 - s2 * (18.0 - 32.0 * s + 15.0 * s2));
+      ref.acc += v0 / T * s * (-36.0 + 96.0 * s - 60.0 * s2);
+      ref.jerk += v0 / (T * T) * (-36.0 + 192.0 * s - 180.0 * s2);
+      ref.snap += v0 / (T * T * T) * (192.0 - 360.0 * s);
+    }
+    if (a0 != 0.0) {
+      ref.pos += a0 * T * T * 0.5 * s2 * (1.0 - 3.0 * s + 3.0 * s2 - s2 * s);
+      ref.vel += a0 * T * s * (1.0 - 4.5 * s + 6.0 * s2 - 2.5 * s2 * s);
+      ref.acc += a0 * (1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s2 * s);
+      ref.jerk += a0 / T * (-9.0 + 36.0 * s - 30.0 * s2);
+      ref.snap += a0 / (T * T) * (36.0 - 60.0 * s);
+    }
   }
 };
 
@@ -439,17 +457,21 @@ struct TrackingCycle {
     }
     double theta_l = q[0] - tj[0] * inv_K[0];
     double carried = bridge ? last_error : 0.0;
-    start_desired(t, theta_l, carried, local);
+    double omega_l = bridge ? (q[0] - last_q[0]) / span : 0.0;
+    start_desired(t, theta_l, carried, local, omega_l, !bridge);
   }
 
-  void start_desired(double t, double anchor_pos, double carried, double local) {
+  // Anchor the desired motion at `anchor_pos` (+ the carried error) moving at `omega` (rad/s);
+  // `at_rest`: the arm's acceleration is zero (after a stop), else the trajectory's is kept.
+  void start_desired(double t, double anchor_pos, double carried, double local, double omega,
+                     bool at_rest) {
     if (!desired.live && !desired.started) {
       desired.anchor(t, anchor_pos);
       blend.active = false;
     } else {
       if (!desired.started) desired.anchor(t, anchor_pos);
       desired.sample(t, local, ref);
-      blend.start(t, anchor_pos + carried - ref.pos);
+      blend.start(t, anchor_pos + carried - ref.pos, omega - ref.vel, at_rest ? -ref.acc : 0.0);
     }
     if (std::isnan(t_active)) t_active = t;
     anchors += 1;
@@ -501,7 +523,7 @@ struct TrackingCycle {
     double t = in.t;
     if (need_anchor) {
       double anchor_pos = in.ipo ? in.ipo[0] : in.theta_m[0];
-      start_desired(t, anchor_pos, 0.0, local);
+      start_desired(t, anchor_pos, 0.0, local, 0.0, true);
       q_last = anchor_pos;
     }
     remember(in);

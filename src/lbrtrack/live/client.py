@@ -238,6 +238,8 @@ class TrackingClient(LBRClient):
         # across a short gap in COMMANDING_ACTIVE keep the tracking error the controller was
         # correcting (its Cp term continues; a step of Cp * error otherwise), else none
         carried = self._last_error if bridge else 0.0
+        # the arm's link velocity: the mean rate across a short gap, else at rest
+        omega_l = (q[0] - self._last_q[0]) / span if bridge else 0.0
         desired = self.desired
         if desired.relative and not desired.started:
             desired.anchor(t, theta_l)
@@ -247,7 +249,9 @@ class TrackingClient(LBRClient):
                 desired.anchor(t, theta_l)
             ref = self._ref
             desired.sample(t, ref)
-            self.blend.start(t, theta_l + carried - ref.pos)
+            self.blend.start(
+                t, theta_l + carried - ref.pos, omega_l - ref.vel, 0.0 if bridge else -ref.acc
+            )
         if self.t_active is None:
             self.t_active = t
         self.anchors += 1
@@ -412,7 +416,7 @@ class PositionClient(TrackingClient):
                 if not desired.started:
                     desired.anchor(t, anchor)
                 desired.sample(t, ref)
-                self.blend.start(t, anchor - ref.pos)
+                self.blend.start(t, anchor - ref.pos, -ref.vel, -ref.acc)  # from rest
             self._q_last = anchor
             if self.t_active is None:
                 self.t_active = t

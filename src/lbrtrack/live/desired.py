@@ -14,7 +14,12 @@ Two kinds of desired link motion feed the loop (both fill a preallocated
 at the resync the desired position is moved onto the measured link estimate
 ``theta_l = theta_m - tau_J/K`` (eq. 3) and the offset ``p0 = theta_l - theta_base`` decays to
 zero along a quintic ``p(s) = p0 (1 - 10 s^3 + 15 s^4 - 6 s^5)``, ``s = tau/T``, whose
-velocity and acceleration vanish at both ends. ``T`` is long enough that the blend itself
+velocity and acceleration vanish at both ends. The desired motion also starts at the arm's
+velocity and acceleration: after a stop or a restart the arm is at rest, so velocity and
+acceleration offsets ``v0 = -omega_base``, ``a0 = -alpha_base`` decay along the quintic Hermite
+terms ``v0 T (s - 6 s^3 + 8 s^4 - 3 s^5)`` and ``a0 T^2 (s^2 - 3 s^3 + 3 s^4 - s^5)/2`` (the
+trajectory's velocity is not asked of an arm at rest: no torque step at re-entry); across a
+short gap inside COMMANDING_ACTIVE the arm's velocity is the mean rate over the gap. ``T`` is long enough that the blend itself
 stays within ``max_velocity`` (peak ``1.875 |p0| / T``) and ``max_acceleration`` (peak
 ``5.774 |p0| / T^2``). The desired motion is then continuous in position at every resync, and
 rejoins the original trajectory (or the live target) after ``T``.
@@ -33,6 +38,9 @@ from lbrtrack.trajectories import Trajectory
 _PEAK_VEL = 1.875
 #: Peak |acceleration| of the quintic blend per unit offset and blend time squared (10/sqrt(3)).
 _PEAK_ACC = 10.0 / math.sqrt(3.0)
+#: Peak |acceleration| of the velocity term per unit velocity offset over the blend time
+#: (max |H1''| on [0, 1], at s = 0.2428).
+_PEAK_ACC_PER_VEL = 3.94
 
 
 class ReanchorBlend:
@@ -44,7 +52,17 @@ class ReanchorBlend:
         max_acceleration: bound on the blend's own acceleration, rad/s^2.
     """
 
-    __slots__ = ("active", "duration", "max_acceleration", "max_velocity", "min_time", "p0", "t0")
+    __slots__ = (
+        "a0",
+        "active",
+        "duration",
+        "max_acceleration",
+        "max_velocity",
+        "min_time",
+        "p0",
+        "t0",
+        "v0",
+    )
 
     def __init__(
         self, min_time: float = 0.3, max_velocity: float = 0.3, max_acceleration: float = 2.0
@@ -61,20 +79,30 @@ class ReanchorBlend:
         self.max_acceleration = float(max_acceleration)
         self.active = False
         self.p0 = 0.0
+        self.v0 = 0.0
+        self.a0 = 0.0
         self.t0 = 0.0
         self.duration = self.min_time
 
-    def start(self, t: float, offset: float) -> None:
-        """Begin a blend of ``offset`` rad (measured minus base desired) at time ``t`` (s)."""
+    def start(
+        self, t: float, offset: float, velocity: float = 0.0, acceleration: float = 0.0
+    ) -> None:
+        """Begin a blend at time ``t`` (s) of ``offset`` rad (measured minus base desired), and
+        of the velocity and acceleration offsets (rad/s, rad/s^2) the desired motion must start
+        with so that it starts at the arm's state: the offset ``p(s) = p0 H0(s) + v0 T H1(s) +
+        a0 T^2 H2(s)`` (quintic Hermite, zero value, velocity and acceleration at ``s = 1``)."""
         a = abs(offset)
         self.p0 = offset
+        self.v0 = velocity
+        self.a0 = acceleration
         self.t0 = t
         self.duration = max(
             self.min_time,
             _PEAK_VEL * a / self.max_velocity,
             math.sqrt(_PEAK_ACC * a / self.max_acceleration),
+            _PEAK_ACC_PER_VEL * abs(velocity) / self.max_acceleration,
         )
-        self.active = offset != 0.0
+        self.active = offset != 0.0 or velocity != 0.0 or acceleration != 0.0
 
     def apply(self, t: float, ref: Reference) -> None:
         """Add the blend's offset and its derivatives at ``t`` to ``ref`` (in place)."""
@@ -94,6 +122,20 @@ class ReanchorBlend:
         ref.acc -= p0 / (T * T) * s * (60.0 - 180.0 * s + 120.0 * s2)
         ref.jerk -= p0 / (T * T * T) * (60.0 - 360.0 * s + 360.0 * s2)
         ref.snap -= p0 / (T * T * T * T) * (-360.0 + 720.0 * s)
+        v0 = self.v0
+        if v0 != 0.0:
+            ref.pos += v0 * T * (s - s2 * s * (6.0 - 8.0 * s + 3.0 * s2))
+            ref.vel += v0 * (1.0 - s2 * (18.0 - 32.0 * s + 15.0 * s2))
+            ref.acc += v0 / T * s * (-36.0 + 96.0 * s - 60.0 * s2)
+            ref.jerk += v0 / (T * T) * (-36.0 + 192.0 * s - 180.0 * s2)
+            ref.snap += v0 / (T * T * T) * (192.0 - 360.0 * s)
+        a0 = self.a0
+        if a0 != 0.0:
+            ref.pos += a0 * T * T * 0.5 * s2 * (1.0 - 3.0 * s + 3.0 * s2 - s2 * s)
+            ref.vel += a0 * T * s * (1.0 - 4.5 * s + 6.0 * s2 - 2.5 * s2 * s)
+            ref.acc += a0 * (1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s2 * s)
+            ref.jerk += a0 / T * (-9.0 + 36.0 * s - 30.0 * s2)
+            ref.snap += a0 / (T * T) * (36.0 - 60.0 * s)
 
 
 class AnchoredTrajectory:
