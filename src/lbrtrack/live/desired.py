@@ -19,9 +19,10 @@ velocity and acceleration: after a stop or a restart the arm is at rest, so velo
 acceleration offsets ``v0 = -omega_base``, ``a0 = -alpha_base`` decay along the quintic Hermite
 terms ``v0 T (s - 6 s^3 + 8 s^4 - 3 s^5)`` and ``a0 T^2 (s^2 - 3 s^3 + 3 s^4 - s^5)/2`` (the
 trajectory's velocity is not asked of an arm at rest: no torque step at re-entry); across a
-short gap inside COMMANDING_ACTIVE the arm's velocity is the mean rate over the gap. ``T`` is long enough that the blend itself
-stays within ``max_velocity`` (peak ``1.875 |p0| / T``) and ``max_acceleration`` (peak
-``5.774 |p0| / T^2``). The desired motion is then continuous in position at every resync, and
+short gap inside COMMANDING_ACTIVE the arm's velocity is the mean rate over the gap. ``T``
+is long enough that the blend itself stays within ``max_velocity`` (peak ``1.875 |p0| / T``)
+and ``max_acceleration`` (peak ``5.774 |p0| / T^2``, and ``3.94 |v0| / T`` for the velocity
+term). The desired motion is then continuous in position at every resync, and
 rejoins the original trajectory (or the live target) after ``T``.
 """
 
