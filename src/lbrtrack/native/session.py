@@ -52,6 +52,11 @@ _END_REASONS = {
 }
 
 
+def _snapshot_field(key: str, cast: type, doc: str) -> property:
+    """A read-only attribute that reads ``key`` of the loop's snapshot."""
+    return property(lambda self: cast(self._s.snapshot()[key]), doc=doc)
+
+
 class NativeLatestTarget(LatestTarget):
     """A :class:`LatestTarget` whose publications also reach the native loop's slot."""
 
@@ -126,7 +131,87 @@ class _LogView:
         return {name: data[:, j].copy() for j, name in enumerate(self.names)}
 
 
-class NativeTrackingSession:
+class _NativeLoop:
+    """What every native session shares: the core session, its socket, thread and figures."""
+
+    _s: Any
+    config: ClientConfig
+
+    def _init_loop(self, config: ClientConfig, session: Any) -> None:
+        self.config = config
+        self._s = session
+        self._stats: SessionStats | None = None
+        self.realtime_report: dict[str, Any] | None = None
+
+    def drain(self) -> int:
+        """Move the rows the loop logged so far to Python; returns how many."""
+        raise NotImplementedError
+
+    # --- the loop ---------------------------------------------------------------------
+    def open(self) -> _NativeLoop:
+        """Bind (and connect) the socket; raises ParameterError naming the address."""
+        try:
+            self._s.open()
+        except RuntimeError as exc:
+            raise ParameterError(str(exc)) from None
+        return self
+
+    @property
+    def local_address(self) -> tuple[str, int]:
+        return (self.config.bind_host, int(self._s.local_port))
+
+    def start(self) -> None:
+        """Start the loop thread (it applies the real-time options to itself)."""
+        self.open()
+        self._s.start()
+
+    def stop(self) -> None:
+        """Ask the loop to end after the current cycle; :meth:`join` waits for it."""
+        self._s.stop()
+
+    def join(self) -> None:
+        self._s.join()
+        self.drain()
+        self.realtime_report = dict(self._s.realtime_report())
+
+    def close(self) -> None:
+        self.stop()
+        self.join()
+        self._s.close()
+
+    @property
+    def running(self) -> bool:
+        return bool(self._s.running)
+
+    @property
+    def end_reason(self) -> str:
+        return _END_REASONS.get(int(self._s.end_reason), "socket error")
+
+    def process(self, datagram: bytes, t_recv_ns: int) -> bytes | None:
+        """Run one cycle on ``datagram`` without the socket (lockstep tests); the reply."""
+        return self._s.process(datagram, int(t_recv_ns))
+
+    # --- what the loop reports --------------------------------------------------------
+    @property
+    def stats(self) -> SessionStats:
+        """The session statistics (after the loop; a snapshot view while it runs)."""
+        if self._s.running:
+            snap = self._s.snapshot()
+            live = SessionStats()
+            live.accepted = int(snap["accepted"])
+            return live
+        if self._stats is None or self._stats.accepted != self._s.snapshot()["accepted"]:
+            self._stats = stats_from_core(self._s.stats())
+        return self._stats
+
+    def guard_counts(self) -> dict[str, int]:
+        return {k: int(v) for k, v in self._s.stats()["guard"].items()}
+
+    def snapshot(self) -> dict[str, Any]:
+        return dict(self._s.snapshot())
+
+
+class NativeTrackingSession(_NativeLoop):
     """A1 follows ``desired`` on the native loop (A2-A7 hold), configured once.
 
     Parameters
@@ -169,7 +254,6 @@ class NativeTrackingSession:
         mlock: bool = False,
         busy_poll: bool = False,
     ) -> None:
-        self.config = config
         self.desired = desired
         mod = core()
         sc = session_config(
@@ -182,7 +266,7 @@ class NativeTrackingSession:
             busy_poll=busy_poll,
         )
         pow2 = 1 << max(10, int(log_rows - 1).bit_length())
-        self._s = mod.Session(sc, pow2)
+        self._init_loop(config, mod.Session(sc, pow2))
         position = controllers is None
         if position:
             if params is None or len(params) != 7:
@@ -217,48 +301,6 @@ class NativeTrackingSession:
         else:
             raise ParameterError("desired must be an AnchoredTrajectory or a LiveTarget")
         self.log = _LogView()
-        self._stats: SessionStats | None = None
-        self.realtime_report: dict[str, Any] | None = None
-
-    # --- the loop ---------------------------------------------------------------------
-    def open(self) -> NativeTrackingSession:
-        """Bind (and connect) the socket; raises ParameterError naming the address."""
-        try:
-            self._s.open()
-        except RuntimeError as exc:
-            raise ParameterError(str(exc)) from None
-        return self
-
-    @property
-    def local_address(self) -> tuple[str, int]:
-        return (self.config.bind_host, int(self._s.local_port))
-
-    def start(self) -> None:
-        """Start the loop thread (it applies the real-time options to itself)."""
-        self.open()
-        self._s.start()
-
-    def stop(self) -> None:
-        """Ask the loop to end after the current cycle; :meth:`join` waits for it."""
-        self._s.stop()
-
-    def join(self) -> None:
-        self._s.join()
-        self.drain()
-        self.realtime_report = dict(self._s.realtime_report())
-
-    def close(self) -> None:
-        self.stop()
-        self.join()
-        self._s.close()
-
-    @property
-    def running(self) -> bool:
-        return bool(self._s.running)
-
-    @property
-    def end_reason(self) -> str:
-        return _END_REASONS.get(int(self._s.end_reason), "socket error")
 
     def drain(self) -> int:
         """Move the rows the loop logged so far into :attr:`log`; returns how many."""
@@ -266,29 +308,6 @@ class NativeTrackingSession:
         self.log.add(rows)
         self.log.dropped = int(self._s.log_dropped)
         return len(rows)
-
-    def process(self, datagram: bytes, t_recv_ns: int) -> bytes | None:
-        """Run one cycle on ``datagram`` without the socket (lockstep tests); the reply."""
-        return self._s.process(datagram, int(t_recv_ns))
-
-    # --- what the loop reports --------------------------------------------------------
-    @property
-    def stats(self) -> SessionStats:
-        """The session statistics (after the loop; a snapshot view while it runs)."""
-        if self._s.running:
-            snap = self._s.snapshot()
-            live = SessionStats()
-            live.accepted = int(snap["accepted"])
-            return live
-        if self._stats is None or self._stats.accepted != self._s.snapshot()["accepted"]:
-            self._stats = stats_from_core(self._s.stats())
-        return self._stats
-
-    def guard_counts(self) -> dict[str, int]:
-        return {k: int(v) for k, v in self._s.stats()["guard"].items()}
-
-    def snapshot(self) -> dict[str, Any]:
-        return dict(self._s.snapshot())
 
     # the TrackingClient view (summaries and the status line read these)
     @property
@@ -306,29 +325,14 @@ class NativeTrackingSession:
         ta = snap["t_active"]
         return 0.0 if math.isnan(ta) else snap["t"] - ta
 
-    @property
-    def theta_l_est(self) -> float:
-        return float(self._s.snapshot()["theta_l_est"])
-
-    @property
-    def theta_l_des(self) -> float:
-        return float(self._s.snapshot()["theta_l_des"])
-
-    @property
-    def tau_d(self) -> float:
-        return float(self._s.snapshot()["tau_d"])
-
-    @property
-    def state(self) -> int:
-        return int(self._s.snapshot()["state"])
-
-    @property
-    def quality(self) -> int:
-        return int(self._s.snapshot()["quality"])
-
-    @property
-    def fault(self) -> int:
-        return int(self._s.snapshot()["fault"])
+    theta_l_est = _snapshot_field("theta_l_est", float, "A1's eq. 3 link estimate, rad.")
+    theta_l_des = _snapshot_field("theta_l_des", float, "A1's desired link position, rad.")
+    tau_d = _snapshot_field("tau_d", float, "A1's last command, N m.")
+    state = _snapshot_field("state", int, "FRI session state number.")
+    quality = _snapshot_field("quality", int, "Connection quality number.")
+    fault = _snapshot_field("fault", int, "A1's latched fault bits.")
+    anchors = _snapshot_field("anchors", int, "Re-anchorings so far.")
+    active_cycles = _snapshot_field("active_cycles", int, "COMMANDING_ACTIVE cycles so far.")
 
     @property
     def target_status(self) -> str:
@@ -346,14 +350,6 @@ class NativeTrackingSession:
         return _TARGET_LABELS.get(code, "stale")
 
     @property
-    def anchors(self) -> int:
-        return int(self._s.snapshot()["anchors"])
-
-    @property
-    def active_cycles(self) -> int:
-        return int(self._s.snapshot()["active_cycles"])
-
-    @property
     def faults(self) -> list[int]:
         return [int(f) for f in self._s.controller_faults()]
 
@@ -365,7 +361,7 @@ class NativeTrackingSession:
         return describe_fault(self.fault)
 
 
-class NativeExcitationSession:
+class NativeExcitationSession(_NativeLoop):
     """An identification experiment (chirp or steps on one joint) on the native loop.
 
     The core plays ``controller``'s excitation table with its weak position loop and safety
@@ -379,14 +375,13 @@ class NativeExcitationSession:
 
         if not isinstance(controller, ExcitationController):
             raise ParameterError("NativeExcitationSession needs an ExcitationController")
-        self.config = config
         self.controller = controller
         run = controller.run
         sc = session_config(config)
         sc.end_on_dropout = bool(end_on_dropout)
         rows = len(run.excitation) + run.n_ramp
         pow2 = 1 << max(10, int(min(rows, 1 << 16) - 1).bit_length())
-        self._s = core().Session(sc, pow2)
+        self._init_loop(config, core().Session(sc, pow2))
         self._s.set_excitation(
             list(run.excitation),
             controller.joint,
@@ -400,37 +395,12 @@ class NativeExcitationSession:
             run.n_ramp,
         )
         self._chunks: list[np.ndarray] = []
-        self._stats: SessionStats | None = None
-        self.realtime_report: dict[str, Any] | None = None
-
-    open = NativeTrackingSession.open
-    local_address = NativeTrackingSession.local_address
-    stop = NativeTrackingSession.stop
-    running = NativeTrackingSession.running
-    end_reason = NativeTrackingSession.end_reason
-    stats = NativeTrackingSession.stats
-    snapshot = NativeTrackingSession.snapshot
-    process = NativeTrackingSession.process
-
-    def start(self) -> None:
-        self.open()
-        self._s.start()
 
     def drain(self) -> int:
         rows = self._s.drain_log()
         if len(rows):
             self._chunks.append(rows[:, :6].copy())
         return len(rows)
-
-    def join(self) -> None:
-        self._s.join()
-        self.drain()
-        self.realtime_report = dict(self._s.realtime_report())
-
-    def close(self) -> None:
-        self.stop()
-        self.join()
-        self._s.close()
 
     @property
     def done(self) -> bool:
