@@ -93,19 +93,20 @@ def test_position_mode_through_fri_is_the_baseline_fsf_beats() -> None:
 
 
 def test_reanchoring_after_a_gap_does_not_jump() -> None:
-    """The client stalls 400 ms mid-move; the emulator misses cycles (holding the last
+    """The client stalls 1 s mid-move; the emulator misses cycles (holding the last
     command), the client resyncs on the silence and re-anchors at the eq. 3 estimate.
 
-    The lockstep timeout (50 ms) is the only wall-clock element: it ends the cycles the stalled
-    client does not answer, and is far above a reply's turnaround on a loaded machine."""
+    The lockstep timeout (0.2 s) is the only wall-clock element: it ends the cycles the stalled
+    client does not answer, and is far above a reply's turnaround on a loaded machine (at
+    50 ms a loaded machine's stall added a resync now and then)."""
     stalled = []
 
     def stall(client) -> None:
         if not stalled and client.elapsed > 0.9:
             stalled.append(client.t)
-            time.sleep(0.4)
+            time.sleep(1.0)
 
-    template = replace(default_emulator(), lockstep_timeout_s=0.05)
+    template = replace(default_emulator(), lockstep_timeout_s=0.2)
     link = LinkSettings(emulator=template)
     result = run_tracking_session("fsf", MOVE, link=link, on_cycle=stall, handle_sigint=False)
     s = result.summary

@@ -26,6 +26,7 @@ struct GuardCounts {
 struct Guard {
   GuardLimits lim{};
   double tau_prev[kJoints] = {};
+  double tau_out[kJoints] = {};  // the last guarded torque: the anchors' centre
   double q_prev[kJoints] = {};
   bool q_anchored = false;
   GuardCounts n;
@@ -38,8 +39,8 @@ struct Guard {
       double x = tau ? tau[i] : 0.0;
       if (!std::isfinite(x)) x = 0.0;
       if (since_s >= 0.0) {
-        double hi = tau_prev[i] + lim.max_torque_rate[i] * since_s;
-        double lo = tau_prev[i] - lim.max_torque_rate[i] * since_s;
+        double hi = tau_out[i] + lim.max_torque_rate[i] * since_s;
+        double lo = tau_out[i] - lim.max_torque_rate[i] * since_s;
         x = x > hi ? hi : (x < lo ? lo : x);
       }
       double m = lim.max_torque[i];
@@ -78,6 +79,7 @@ struct Guard {
       }
       tau[i] = x;
       tau_prev[i] = x;
+      tau_out[i] = x;
     }
   }
 

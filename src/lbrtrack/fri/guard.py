@@ -69,6 +69,7 @@ class CommandGuard:
     def __init__(self, limits: GuardLimits | None = None) -> None:
         self.limits = limits or GuardLimits()
         self._tau_prev = [0.0] * NUMBER_OF_JOINTS
+        self._tau_out = [0.0] * NUMBER_OF_JOINTS  # the last guarded torque (the anchors' centre)
         self._q_prev = [0.0] * NUMBER_OF_JOINTS
         self._q_anchored = False
         self.non_finite = 0
@@ -90,18 +91,20 @@ class CommandGuard:
     def anchor_torque(self, tau: list[float] | None, since_s: float | None = None) -> None:
         """Restart the rate limiter from ``tau`` (what the robot reports it applies) or from
         zero, clamped to the torque limit and, when a command was sent ``since_s`` seconds ago,
-        to what the slew limit allows from that command: a reported torque is not trusted
+        to what the slew limit allows from that command (the last guarded torque, whatever
+        anchors came between): a reported torque is not trusted
         beyond what the robot can have done since, so a forged report cannot carry the command
         away (it can move it by at most ``max_torque_rate * since_s``)."""
         prev = self._tau_prev
+        sent = self._tau_out
         tmax = self.limits.max_torque
         rate = self.limits.max_torque_rate
         for i in range(NUMBER_OF_JOINTS):
             x = tau[i] if tau is not None else 0.0
             x = x if _isfinite(x) else 0.0
             if since_s is not None and since_s >= 0.0:
-                hi = prev[i] + rate[i] * since_s
-                lo = prev[i] - rate[i] * since_s
+                hi = sent[i] + rate[i] * since_s
+                lo = sent[i] - rate[i] * since_s
                 x = hi if x > hi else (lo if x < lo else x)
             m = tmax[i]
             prev[i] = m if x > m else (-m if x < -m else x)
@@ -117,6 +120,7 @@ class CommandGuard:
         tmax = lim.max_torque
         rate = lim.max_torque_rate
         prev = self._tau_prev
+        out = self._tau_out
         for i in range(NUMBER_OF_JOINTS):
             x = tau[i]
             if not _isfinite(x):
@@ -139,6 +143,7 @@ class CommandGuard:
                 self.rate_limited += 1
             tau[i] = x
             prev[i] = x
+            out[i] = x
 
     def position_offset(self, q: list[float], measured: list[float]) -> None:
         """Keep the torque-mode joint position ``q`` within the offset limit of ``measured``."""
