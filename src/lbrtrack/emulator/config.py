@@ -59,7 +59,9 @@ class EmulatorConfig:
     send_period_ms: int = 1
     receive_multiplier: int = 1
     clock: str = "realtime"
-    lockstep_timeout_s: float = 0.5
+    #: lockstep: wall seconds a cycle waits for a reply that may still come; a guard against a
+    #: stopped client, far above a reply's turnaround on a loaded machine (under 1 ms idle)
+    lockstep_timeout_s: float = 2.0
     spin_s: float = 0.0
     arm: ArmConfig = field(default_factory=ArmConfig)
     quality: QualityThresholds = field(default_factory=QualityThresholds)

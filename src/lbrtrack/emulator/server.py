@@ -80,6 +80,8 @@ _RECV_SIZE = 2048
 _PENDING = 0
 _ANSWERED = 1
 _LOST = 2
+#: Longest single wait for a datagram (s): how soon ``stop()`` ends a long lockstep wait.
+_STOP_POLL_S = 0.05
 _COMMANDING_WAIT = SessionState.COMMANDING_WAIT
 _COMMANDING_ACTIVE = SessionState.COMMANDING_ACTIVE
 
@@ -391,8 +393,11 @@ class Emulator:
                 if remaining <= 0.0:
                     break
                 if remaining > spin:
-                    ready, _, _ = select.select((sock,), (), (), remaining - spin)
+                    wait = remaining - spin
+                    ready, _, _ = select.select((sock,), (), (), min(wait, _STOP_POLL_S))
                     if not ready:
+                        if stop.is_set():
+                            break  # stop() ends a long lockstep wait within _STOP_POLL_S
                         continue
                 while True:
                     try:
