@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import brentq
 
 from lbrtrack.control.gains import FSFGains, PDGains
 from lbrtrack.control.plants import LoopPlant, PlantModel, loop_plant
@@ -236,6 +235,8 @@ def frequency_response(loop: LoopMatrices, omega: np.ndarray) -> np.ndarray:
 
 def _crossings(f, grid: np.ndarray, values: np.ndarray) -> list[float]:
     """Roots of ``f`` where its ``values`` on ``grid`` change sign (refined by brentq)."""
+    from scipy.optimize import brentq  # here, not at import: the controller factory imports us
+
     roots = []
     for i in np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)[0]:
         roots.append(float(brentq(f, grid[i], grid[i + 1], xtol=1e-12, rtol=1e-12)))

@@ -16,7 +16,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy import interpolate
 
 from lbrtrack.control.runtime.reference import Reference
 from lbrtrack.errors import LogError, ParameterError
@@ -101,6 +100,8 @@ def replay_from_samples(
             f"{where}: times must increase strictly; sample {int(bad[0]) + 1} "
             f"(t={times[bad[0] + 1]!r}) follows t={times[bad[0]]!r}"
         )
+    from scipy import interpolate  # here, not at import: the real-time modules import this one
+
     if noise_std > 0.0:
         spline = interpolate.UnivariateSpline(times, values, k=5, s=times.size * noise_std**2)
         derivs = [spline.derivative(n) if n else spline for n in range(5)]
