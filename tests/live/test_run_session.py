@@ -27,10 +27,13 @@ from lbrtrack.simulation import ARM_PARAMS
 from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Trajectory
 
 MOVE = MinimumJerk(0.0, 0.5, 1.5, start=0.2)
+#: The in-process lockstep emulator with no wall-clock gap detection: robot time waits for the
+#: client, so a process stalled on a loaded machine is no gap (a real one shows in the counter).
+LOCKSTEP = LinkSettings(gap_timeout_s=30.0)
 
 
 def test_fsf_tracks_minimum_jerk_on_the_emulated_a1() -> None:
-    result = run_tracking_session("fsf", MOVE, handle_sigint=False)
+    result = run_tracking_session("fsf", MOVE, link=LOCKSTEP, handle_sigint=False)
     s = result.summary
     assert s["ended"] == "done" and s["faults"] == [] and s["faults_other_joints"] == []
     assert s["emulator"]["rejected"] == 0 and s["emulator"]["safety_stops"] == 0
@@ -58,14 +61,14 @@ def test_fsf_tracks_minimum_jerk_on_the_emulated_a1() -> None:
 def test_position_mode_through_fri_is_the_baseline_fsf_beats() -> None:
     """The built-in position mode on the paper's square wave (Sec. V: 0.003 rad)."""
     square = AccelSquareWave(1.2, 0.5, start=0.2)
-    pos = run_tracking_session("position-mode", square, handle_sigint=False).summary
+    pos = run_tracking_session("position-mode", square, link=LOCKSTEP, handle_sigint=False).summary
     assert pos["ended"] == "done" and pos["emulator"]["rejected"] == 0
     offline = run_controller("position-mode", square, default_joint_configs()[0], seed=0)
     e_off = np.max(np.abs(offline.theta_l_des - offline.theta_l_true))
     assert pos["tracking_error_true"]["max"] == pytest.approx(e_off, rel=0.02)
     assert 2e-3 < pos["tracking_error_true"]["max"] < 5e-3  # the paper's 0.003 rad, in order
     assert pos["peak_tau_d"] == 0.0  # nothing commanded in torque
-    fsf = run_tracking_session("fsf", square, handle_sigint=False).summary
+    fsf = run_tracking_session("fsf", square, link=LOCKSTEP, handle_sigint=False).summary
     # FSF's link error is below the position mode's (paper Sec. V-C; docs/controllers.md: -55 %)
     assert fsf["tracking_error_true"]["max"] < 0.6 * pos["tracking_error_true"]["max"]
 
@@ -139,7 +142,7 @@ class _BreaksAt(Trajectory):
 
 
 def test_nan_reference_latches_a_fault_and_holds() -> None:
-    result = run_tracking_session("fsf", _BreaksAt(0.8), handle_sigint=False)
+    result = run_tracking_session("fsf", _BreaksAt(0.8), link=LOCKSTEP, handle_sigint=False)
     s = result.summary
     assert s["faults"] == ["reference-nonfinite"] and s["client_errors"] == 0
     log = result.log
@@ -204,7 +207,9 @@ def test_excitation_through_fri_matches_the_simulator_experiment(tmp_path) -> No
     chirp = ChirpSpec(f0_hz=1.0, f1_hz=40.0, duration=1.0, amplitude=20.0, repeats=2)
     excitation = chirp.signal(1e-3)
     loop, bounds = WeakPositionLoop(), SafetyBounds()
-    log = run_excitation_session(excitation, bounds=bounds, loop=loop, handle_sigint=False)
+    log = run_excitation_session(
+        excitation, bounds=bounds, loop=loop, link=LOCKSTEP, handle_sigint=False
+    )
     assert log.metadata["completed"] == "yes" and len(log) == excitation.size
     sim = JointSimulator(default_joint_configs()[0], seed=0)
     sim.reset()

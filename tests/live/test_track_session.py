@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from lbrtrack.cli.main import main
-from lbrtrack.live import TARGET_CODES, TargetSettings, run_tracking_session
+from lbrtrack.live import TARGET_CODES, LinkSettings, TargetSettings, run_tracking_session
 from lbrtrack.live.status import StatusPrinter
 from lbrtrack.recording import read_log
 from lbrtrack.targets import A1PointingMapping, ConditioningConfig, TargetConditioner
@@ -31,6 +31,8 @@ from lbrtrack.targets.sources.paced import PathSource
 from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
 
 RADIUS = 0.8
+#: The lockstep emulator without wall-clock gap detection (as in test_run_session).
+LOCKSTEP = LinkSettings(gap_timeout_s=30.0)
 #: Lag of robot time behind the local clock (s) above which a paced run did not keep pace.
 MAX_PACE_LAG = 0.02
 
@@ -116,7 +118,7 @@ def test_synthetic_hand_conditioned_in_simulated_time_is_tracked_within_a_centim
     run = condition_lockstep(source.pending, conditioner, duration + 0.6)
     assert np.ptp(run.theta) > 0.5  # the hand sweeps, rad
     result = run_tracking_session(
-        "fsf", run.as_trajectory(), duration=duration, handle_sigint=False
+        "fsf", run.as_trajectory(), duration=duration, link=LOCKSTEP, handle_sigint=False
     )
     s = result.summary
     assert s["ended"] == "done" and s["faults"] == []
@@ -184,7 +186,9 @@ def test_nan_target_holds_in_simulated_time() -> None:
     assert np.ptp(run.theta[run.t > t_nan + 0.6]) < 1e-12
     assert abs(held[0] - 0.3) < 2e-3  # where the hand came to rest
     # played to the lockstep emulator (relative to where A1 starts): the link ends at rest there
-    result = run_tracking_session("fsf", run.as_trajectory(), duration=2.6, handle_sigint=False)
+    result = run_tracking_session(
+        "fsf", run.as_trajectory(), duration=2.6, link=LOCKSTEP, handle_sigint=False
+    )
     assert result.summary["ended"] == "done" and result.summary["faults"] == []
     link = result.column("theta_l_true")[result.active]
     assert abs(result.column("omega_l_true")[result.active][-1]) < 5e-3

@@ -204,6 +204,10 @@ def _free_ports(n: int) -> list[int]:
         return [int(sock.getsockname()[1]) for sock in socks]
 
 
+#: Quick mode's FRI gap timeout (s): only a process stalled this long resyncs the client.
+LOCKSTEP_GAP_TIMEOUT_S = 30.0
+
+
 @contextlib.contextmanager
 def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple[Any, Path | None]]:
     """The link to the emulated robot for one session, and where its ground truth will be.
@@ -216,9 +220,13 @@ def robot(config: DemoConfig, name: str, mode: str = "torque") -> Iterator[tuple
     from lbrtrack.live.session import LinkSettings, default_emulator
 
     if config.quick:
+        # lockstep: robot time waits for the client, so wall-clock silence (a stalled process on
+        # a loaded machine) is no gap; a real one shows in the sequence counter
         yield (
             LinkSettings(
-                emulator=default_emulator(seed=config.seed), fri_version=config.fri_version
+                emulator=default_emulator(seed=config.seed),
+                fri_version=config.fri_version,
+                gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S,
             ),
             None,
         )
