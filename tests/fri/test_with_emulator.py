@@ -12,6 +12,10 @@ from lbrtrack.emulator.config import EmulatorConfig, arm_config
 from lbrtrack.emulator.server import Emulator
 from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession
 
+#: Against the lockstep emulator robot time waits for the client: wall-clock silence (a process
+#: stalled on a loaded machine) is no gap; gaps show in the sequence counter.
+LOCKSTEP_GAP_TIMEOUT_S = 30.0
+
 
 class HoldJoint1:
     """A stiff PD on joint 1 around the measured start position (tau_d in N m)."""
@@ -50,6 +54,7 @@ def test_torque_session_with_emulator(version: str) -> None:
         port=client_port,
         bind_host="127.0.0.1",
         version=version,
+        gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S,
     )
     emulator = Emulator(
         EmulatorConfig(
@@ -105,6 +110,7 @@ def test_faults_and_restart_keep_commands_consistent() -> None:
         port=client_port,
         bind_host="127.0.0.1",
         version="2.7",
+        gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S,
     )
     with FriSession(config, ControllerClient(controller)) as session:
         emulator.start()
