@@ -33,16 +33,18 @@ from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfi
 RADIUS = 0.8
 #: The lockstep emulator without wall-clock gap detection (as in test_run_session).
 LOCKSTEP = LinkSettings(gap_timeout_s=30.0)
-#: Lag of robot time behind the local clock (s) above which a paced run did not keep pace.
-MAX_PACE_LAG = 0.02
+#: Lag of robot time behind the local clock (s) above which a paced run did not keep pace: at
+#: the hand's speed (up to about 1 rad/s) 5 ms of lag is up to 4 mm at the tip.
+MAX_PACE_LAG = 0.005
 
 
 def _pace_lag(log) -> float:
-    """How far robot time fell behind the local clock over the active rows of a paced run, s."""
+    """The largest lag of robot time behind the local clock over the active rows of a paced run
+    (s; the loop catches up after a stall, so the lag at the end says little)."""
     active = log.column("active") > 0.5
     t_local = log.column("t_local")[active]
     t_robot = log.t[active]
-    return float((t_local[-1] - t_local[0]) - (t_robot[-1] - t_robot[0]))
+    return float(np.max((t_local - t_local[0]) - (t_robot - t_robot[0])))
 
 
 def _require_pace(log) -> None:
