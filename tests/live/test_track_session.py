@@ -22,7 +22,7 @@ import pytest
 
 from lbrtrack.cli.main import main
 from lbrtrack.control.fsf import fsf_design
-from lbrtrack.live import TARGET_CODES, TargetSettings, run_tracking_session
+from lbrtrack.live import TARGET_CODES, LinkSettings, TargetSettings, run_tracking_session
 from lbrtrack.live.status import StatusPrinter
 from lbrtrack.model import PAPER_A1
 from lbrtrack.recording import read_log
@@ -33,33 +33,29 @@ from lbrtrack.targets.sources.paced import PathSource
 from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
 
 RADIUS = 0.8
-#: Lag of robot time behind the local clock (s) above which a paced run did not keep pace.
-MAX_PACE_LAG = 0.02
+#: The lockstep emulator without wall-clock gap detection (as in test_run_session).
+LOCKSTEP = LinkSettings(gap_timeout_s=30.0)
+#: Lag of robot time behind the local clock (s) above which a paced run did not keep pace: at
+#: the hand's speed (up to about 1 rad/s) 5 ms of lag is up to 4 mm at the tip.
+MAX_PACE_LAG = 0.005
 
 
-#: Longest single stall of a paced run (local clock step minus robot time step), s: the live
-#: target lives in local time, so a stall makes it jump by that much in one robot cycle.
-MAX_PACE_STALL = 0.004
-
-
-def _pace_lag(log) -> tuple[float, float]:
-    """How far robot time fell behind the local clock over the active rows of a paced run, and
-    its longest single stall (s)."""
+def _pace_lag(log) -> float:
+    """The largest lag of robot time behind the local clock over the active rows of a paced run
+    (s; the loop catches up after a stall, so the lag at the end says little)."""
     active = log.column("active") > 0.5
     t_local = log.column("t_local")[active]
     t_robot = log.t[active]
-    stall = np.diff(t_local) - np.diff(t_robot)
-    lag = float((t_local[-1] - t_local[0]) - (t_robot[-1] - t_robot[0]))
-    return lag, float(stall.max(initial=0.0))
+    return float(np.max((t_local - t_local[0]) - (t_robot - t_robot[0])))
 
 
 def _require_pace(log) -> None:
-    lag, stall = _pace_lag(log)
-    if lag > MAX_PACE_LAG or stall > MAX_PACE_STALL:
+    lag = _pace_lag(log)
+    if lag > MAX_PACE_LAG:
         pytest.skip(
-            f"the loop fell {lag:.3f} s behind the wall clock, {stall * 1e3:.1f} ms at once"
-            " (loaded machine): the paced run's timing-dependent figures are not meaningful;"
-            " the simulated-time test checks them"
+            f"the loop fell {lag * 1e3:.1f} ms behind the wall clock (loaded machine): the paced"
+            " run's timing-dependent figures are not meaningful; the simulated-time test checks"
+            " them"
         )
 
 
@@ -132,7 +128,7 @@ def test_synthetic_hand_conditioned_in_simulated_time_is_tracked_within_a_centim
     run = condition_lockstep(source.pending, conditioner, duration + 0.6)
     assert np.ptp(run.theta) > 0.5  # the hand sweeps, rad
     result = run_tracking_session(
-        "fsf", run.as_trajectory(), duration=duration, handle_sigint=False
+        "fsf", run.as_trajectory(), duration=duration, link=LOCKSTEP, handle_sigint=False
     )
     s = result.summary
     assert s["ended"] == "done" and s["faults"] == []
@@ -200,7 +196,9 @@ def test_nan_target_holds_in_simulated_time() -> None:
     assert np.ptp(run.theta[run.t > t_nan + 0.6]) < 1e-12
     assert abs(held[0] - 0.3) < 2e-3  # where the hand came to rest
     # played to the lockstep emulator (relative to where A1 starts): the link ends at rest there
-    result = run_tracking_session("fsf", run.as_trajectory(), duration=2.6, handle_sigint=False)
+    result = run_tracking_session(
+        "fsf", run.as_trajectory(), duration=2.6, link=LOCKSTEP, handle_sigint=False
+    )
     assert result.summary["ended"] == "done" and result.summary["faults"] == []
     link = result.column("theta_l_true")[result.active]
     assert abs(result.column("omega_l_true")[result.active][-1]) < 5e-3
