@@ -225,6 +225,60 @@ def test_a_real_relocation_is_reacquired_within_the_limits():
     assert out["status"][-1] == "ok"
 
 
+def test_a_far_future_capture_time_is_rejected_not_adopted():
+    """One forged sample 1e6 s ahead: counted, and the hand is followed afterwards."""
+    path = ArcPath(lambda t: 0.3 + 0.3 * np.clip(t - 2.5, 0.0, 1.0), duration=5.0)
+    src = hand_source(path, latency=0.01)
+
+    def samples_by(t):
+        return [
+            replace(s, t_capture=s.t_capture + 1e6, t_send=s.t_send + 1e6) if s.seq == 240 else s
+            for s in src.pending(t)
+        ]
+
+    cond = conditioner()
+    out = run_lockstep(samples_by, cond, 5.0)
+    assert cond.counters.future == 1
+    assert cond.counters.out_of_order == 0
+    assert "capture time in the future" in out["status"]
+    assert out["theta"][-1] == pytest.approx(0.6, abs=1e-3)
+    assert out["status"][-1] == "ok"
+
+
+def test_a_capture_time_within_the_clock_lead_is_accepted():
+    cond = conditioner(max_clock_lead=0.05)
+    out = run_lockstep(
+        steady_samples(
+            lambda s: (
+                replace(s, t_capture=s.t_capture + 0.012, t_send=s.t_send + 0.012)
+                if s.seq == 240
+                else None
+            )
+        ),
+        cond,
+        3.0,
+    )
+    assert cond.counters.future == 0
+    assert out["status"][-1] == "ok"
+
+
+def test_a_hand_that_circled_behind_the_robot_is_followed_when_it_comes_back():
+    """Azimuth 2.6 -> 2 pi - 0.5 the long way round (past +170 deg), then it stays there."""
+    lap = ArcPath(
+        lambda t: 2.6 + (2.0 * math.pi - 3.1) * np.clip((t - 1.0) / 4.0, 0.0, 1.0),
+        duration=12.0,
+    )
+    cond = conditioner(theta0=2.6)
+    out = run_lockstep(hand_source(lap).pending, cond, 12.0)
+    cfg = cond.config
+    assert np.max(out["theta"]) <= cfg.theta_max + 1e-3
+    assert "at joint limit" in out["status"]
+    # the hand at -0.5 rad is reachable: the arm slews there instead of staying pinned
+    assert out["theta"][-1] == pytest.approx(-0.5, abs=1e-3)
+    assert out["status"][-1] == "ok"
+    assert np.max(np.abs(out["omega"])) <= cfg.max_velocity * V_TOL
+
+
 # -- watchdog -------------------------------------------------------------------------------
 def test_watchdog_holds_a_moving_target_when_the_stream_stops():
     moving = ArcPath(lambda t: 0.8 * np.sin(0.8 * t), duration=6.0)  # up to 0.64 rad/s

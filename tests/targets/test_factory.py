@@ -56,3 +56,14 @@ def test_natnet_spec_connects_to_the_given_port():
 def test_bad_specs_say_what_was_expected(spec, body, match):
     with pytest.raises(ParameterError, match=match):
         open_source(spec, body=body)
+
+
+def test_allow_binds_a_udp_source_and_is_refused_elsewhere():
+    udp = open_source("udp:127.0.0.1:0", allowed_sender="127.0.0.1")
+    try:
+        assert udp.allowed is not None and udp.allowed.admits(("127.0.0.1", 5000))
+        assert not udp.allowed.admits(("10.0.0.9", 5000))
+    finally:
+        udp.close()
+    with pytest.raises(ParameterError, match="--allow applies to a udp: source"):
+        open_source("synthetic:1", allowed_sender="127.0.0.1")

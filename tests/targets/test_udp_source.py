@@ -119,3 +119,33 @@ def test_read_returns_none_after_the_timeout(link):
     assert source.read(0.05) is None
     assert 0.04 < time.monotonic() - t0 < 0.5
     assert source.read(0.0) is None
+
+
+def test_a_source_bound_to_one_sender_drops_and_counts_the_others():
+    mine = UdpTargetSender("127.0.0.1", 9, local=("127.0.0.1", 0))
+    source = UdpTargetSource(0, "127.0.0.1", allowed_sender=f"127.0.0.1:{mine.local[1]}")
+    mine.target = ("127.0.0.1", source.address[1])
+    intruder = UdpTargetSender("127.0.0.1", source.address[1])
+    try:
+        intruder.send(1.0, 9.0, 9.0, 9.0)
+        assert source.read(0.2) is None
+        assert source.foreign == 1 and source.received == 0
+        assert "not the allowed sender 127.0.0.1:" in source.status
+        mine.send(2.0, 0.5, 0.0, 0.0)
+        s = source.read(1.0)
+        assert s is not None and s.x == 0.5 and source.status == "ok"
+        assert source.foreign == 1
+    finally:
+        for c in (intruder, mine, source):
+            c.close()
+
+
+@pytest.mark.parametrize(
+    ("spec", "match"),
+    [("127.0.0.1:x", "port 'x' is not a number"), (":5", "expected HOST or HOST:PORT")],
+)
+def test_a_bad_allowed_sender_is_refused(spec, match):
+    from lbrtrack.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=match):
+        UdpTargetSource(0, "127.0.0.1", allowed_sender=spec)

@@ -33,6 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--body", help="NatNet rigid body name or id (UDP: body id)")
     p.add_argument(
+        "--allow",
+        metavar="HOST[:PORT]",
+        help="udp: accept datagrams only from this sender (others are dropped and counted)",
+    )
+    p.add_argument(
         "--controller",
         choices=(*CONTROLLER_NAMES, POSITION_MODE),
         default="fsf",
@@ -61,6 +66,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _target_source(args: argparse.Namespace) -> object:
+    """The ``--source`` spec, or the UDP source opened here when ``--allow`` binds a sender."""
+    if args.allow is None:
+        return args.source
+    from lbrtrack.targets.sources.factory import open_source
+
+    return open_source(args.source, body=args.body, local=args.local, allowed_sender=args.allow)
+
+
 def run(args: argparse.Namespace) -> int:
     from lbrtrack.live.session import TargetSettings, run_tracking_session
     from lbrtrack.live.status import StatusPrinter
@@ -72,7 +86,11 @@ def run(args: argparse.Namespace) -> int:
     source, design = session_design(args)
     mapping = A1PointingMapping(tip_radius=args.tip_radius)
     settings = TargetSettings(
-        source=args.source, body=args.body, mapping=mapping, latency=args.latency, local=args.local
+        source=_target_source(args),
+        body=args.body,
+        mapping=mapping,
+        latency=args.latency,
+        local=args.local,
     )
     printer = None if args.quiet else StatusPrinter(tip_radius=args.tip_radius)
     try:

@@ -3,8 +3,15 @@
 Pipeline, per hand sample (``TargetConditioner.add_sample``):
 
 1. **Reject** NaN/inf positions or times (``"nan rejected"``), samples the tracker itself flags
-   as not tracked (``"tracking lost"``), repeated or out-of-order capture times, and hands that
-   have no joint target (on the A1 axis).
+   as not tracked (``"tracking lost"``), capture (or send) times ahead of the local clock by more
+   than ``max_clock_lead`` once the clock offset is known (``"capture time in the future"``:
+   such a sample is counted and never adopted, so one forged far-future time cannot make every
+   later sample look out of order), repeated or out-of-order capture times, and hands that
+   have no joint target (on the A1 axis). The A1 angle is unwrapped to the last target
+   *clamped to the joint range*, and an azimuth reachable inside the range is taken there
+   whichever way round the hand came, so a hand that went behind the robot and comes back is
+   followed again; an angle more than pi from the last one restarts the filter (the limiting
+   follower slews the arm there).
 2. **Latency**: the capture time is mapped to the local clock and the latency measured from
    the stream's timestamps (:mod:`lbrtrack.targets.latency`).
 3. **Jump rejection**: a hand that moved faster than ``max_hand_speed`` (plus a noise margin)
@@ -70,6 +77,7 @@ NAN_REJECTED = "nan rejected"
 JUMP_REJECTED = "jump rejected"
 TRACKING_LOST = "tracking lost"
 OUT_OF_ORDER = "out-of-order sample"
+FUTURE_CAPTURE = "capture time in the future"
 REACQUIRED = "reacquired after jump"
 REACQUIRING = "reacquiring"
 AT_LIMIT = "at joint limit"
@@ -90,6 +98,7 @@ _POSITIVE_FIELDS = (
     "follower_bandwidth_hz",
     "latency_window",
     "reacquired_tolerance",
+    "max_clock_lead",
 )
 
 
@@ -116,6 +125,9 @@ class ConditioningConfig:
         transit_floor: assumed fastest delivery, s (see :mod:`lbrtrack.targets.latency`).
         reacquired_tolerance: follower error (rad; 10x in rad/s, 200x in rad/s^2) below which
             the prediction takes over from the follower.
+        max_clock_lead: how far (s) a sample's capture or send time, mapped to the local clock
+            with the current offset, may lie ahead of its receive time before it is rejected
+            as ``"capture time in the future"`` (clock drift and jitter allowance).
     """
 
     tick_period: float = 0.004
@@ -136,6 +148,7 @@ class ConditioningConfig:
     latency_window: float = 10.0
     transit_floor: float = 0.0
     reacquired_tolerance: float = 0.001
+    max_clock_lead: float = 0.05
 
     def __post_init__(self) -> None:
         for name in _POSITIVE_FIELDS:
@@ -231,6 +244,7 @@ class ConditionerCounters:
     jump: int = 0
     tracking_lost: int = 0
     out_of_order: int = 0
+    future: int = 0
     unmappable: int = 0
     reacquired: int = 0
     stale_events: int = 0
@@ -317,15 +331,23 @@ class TargetConditioner:
         if not sample.valid:
             c.tracking_lost += 1
             return self._reject(TRACKING_LOST, sample.t_receive)
+        if self._from_the_future(sample):
+            c.future += 1
+            return self._reject(FUTURE_CAPTURE, sample.t_receive)
         if sample.t_capture <= self._last_t_capture:
             c.out_of_order += 1
             return self._reject(OUT_OF_ORDER, sample.t_receive)
         try:
-            previous = None if self._last_theta is None else (self._last_theta,)
-            theta = self.mapping.joint_targets(sample.position, previous)[self.joint]
+            reference = self._unwrap_reference()
+            theta = self.mapping.joint_targets(sample.position, reference)[self.joint]
+            theta = self._reachable_turn(theta)
         except UnmappableTargetError as exc:
             c.unmappable += 1
             return self._reject(str(exc), sample.t_receive)
+        if self._last_theta is not None and abs(theta - self._last_theta) > math.pi:
+            # the hand came back round: restart the filter, the follower slews the target
+            self.kalman.initialised = False
+            self._tracking = False
         _, latency = self.latency.update(sample)
         self._last_t_capture = t_cap = sample.t_capture
         position = sample.position
@@ -357,6 +379,49 @@ class TargetConditioner:
         self.last_latency = latency
         c.accepted += 1
         return OK
+
+    def _from_the_future(self, sample: TargetSample) -> bool:
+        """True when the sample's capture/send time maps ahead of its receive time.
+
+        Judged with the clock offset of the samples accepted so far (the first sample sets
+        it, so it cannot be judged); the lead allowed is ``max_clock_lead`` s.
+        """
+        offset = self.latency.offset
+        if math.isnan(offset):
+            return False
+        t_ref = sample.t_capture if sample.t_send is None else max(sample.t_capture, sample.t_send)
+        return t_ref + offset > sample.t_receive + self.config.max_clock_lead
+
+    def _unwrap_reference(self) -> tuple[float, ...] | None:
+        """The last target clamped to the joint range (rad), the reference of the unwrapping.
+
+        Unwrapping to the raw last angle would let a hand that circled behind the robot wind
+        the reference past the range for good (A1 pinned at its limit when the hand returns).
+        """
+        if self._last_theta is None:
+            return None
+        cfg = self.config
+        return (min(max(self._last_theta, cfg.theta_min), cfg.theta_max),)
+
+    def _reachable_turn(self, theta: float) -> float:
+        """``theta`` (rad), or the turn ``theta + 2 pi k`` nearest to it inside the joint range.
+
+        An azimuth reachable inside ``[theta_min, theta_max]`` is followed there whatever way
+        round the hand came; only a hand in the range's dead zone keeps the unwrapped angle
+        (which the limits clamp to the nearer end).
+        """
+        cfg = self.config
+        if cfg.theta_min <= theta <= cfg.theta_max:
+            return theta
+        turn = 2.0 * math.pi
+        candidates = [
+            theta + turn * k
+            for k in range(
+                math.ceil((cfg.theta_min - theta) / turn),
+                math.floor((cfg.theta_max - theta) / turn) + 1,
+            )
+        ]
+        return min(candidates, key=lambda c: abs(c - theta)) if candidates else theta
 
     def _consistent(
         self, p0: tuple[float, float, float], p1: tuple[float, float, float], dt: float

@@ -10,7 +10,8 @@ spec                            source
 ``synthetic[:SEED]``            the synthetic hand (reaches, pauses, tremor)
 =============================== ==========================================================
 
-``body`` selects the NatNet rigid body (name or id) or the UDP body id.
+``body`` selects the NatNet rigid body (name or id) or the UDP body id; ``allowed_sender``
+(``HOST`` or ``HOST:PORT``, the command line's ``--allow``) binds a UDP source to one sender.
 """
 
 from __future__ import annotations
@@ -41,16 +42,20 @@ def open_source(
     local: str = "0.0.0.0",
     duration: float = 60.0,
     latency: float = 0.010,
+    allowed_sender: str | None = None,
 ) -> TargetSource:
     """Open the source ``spec`` (see the module doc); bad specs raise ParameterError.
 
     ``local`` is this machine's address on the tracker network (NatNet multicast/UDP bind);
-    ``duration`` and ``latency`` apply to the synthetic hand and the CSV replay (s).
+    ``duration`` and ``latency`` apply to the synthetic hand and the CSV replay (s);
+    ``allowed_sender`` applies to ``udp`` only (any other kind with it is refused).
     """
     kind, _, rest = spec.partition(":")
     kind = kind.strip().lower()
     if kind not in KINDS:
         raise ParameterError(f"--source {spec!r}: unknown kind {kind!r}; expected one of {KINDS}")
+    if allowed_sender is not None and kind != "udp":
+        raise ParameterError(f"--allow applies to a udp: source, not {spec!r}")
     if kind.startswith("natnet"):
         from lbrtrack.targets.sources.natnet_source import NatNetSource
 
@@ -79,7 +84,13 @@ def open_source(
             if not body.isdigit():
                 raise ParameterError(f"--body {body!r}: a UDP body id is a number 0-65535")
             body_id = int(body)
-        return UdpTargetSource(_port(port, spec), host or local, body=body_id, clock=clock)
+        return UdpTargetSource(
+            _port(port, spec),
+            host or local,
+            body=body_id,
+            clock=clock,
+            allowed_sender=allowed_sender,
+        )
     if kind == "csv":
         from lbrtrack.targets.sources.csv_source import csv_replay_source
 

@@ -23,6 +23,11 @@ The sender's clock may have any epoch (Unix time, a monotonic clock): the receiv
 the latency from the timestamps (:mod:`lbrtrack.targets.latency`). A receiver drops, counts and
 reports (in ``status``) a datagram of the wrong length, magic or CRC, and reports an unknown
 version as such; positions or times that are NaN are passed on for the conditioner to reject.
+
+A receiver bound to an allowed sender (``allowed_sender="HOST"`` or ``"HOST:PORT"``; the
+command line's ``--allow HOST[:PORT]``) drops and counts (``foreign``) every datagram from any
+other address, before decoding it: a bare UDP port would otherwise let anyone on the network
+steer the arm.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from lbrtrack.errors import ParameterError
 from lbrtrack.targets.sample import TargetSample
 
 MAGIC = b"LBRT"
@@ -105,6 +111,42 @@ def decode_datagram(data: bytes) -> TargetDatagram:
     )
 
 
+@dataclass(frozen=True, slots=True)
+class AllowedSender:
+    """The one sender a :class:`UdpTargetSource` accepts: IPv4 addresses and an optional port."""
+
+    spec: str
+    addresses: frozenset[str]
+    port: int | None = None
+
+    @classmethod
+    def parse(cls, spec: str) -> AllowedSender:
+        """``"HOST"`` or ``"HOST:PORT"`` (HOST a name or an IPv4 address, resolved now)."""
+        host, sep, port_text = spec.strip().rpartition(":")
+        if not sep:
+            host, port_text = port_text, ""
+        port = None
+        if port_text:
+            if not port_text.isdigit() or not 0 < int(port_text) <= 65535:
+                raise ParameterError(
+                    f"allowed sender {spec!r}: port {port_text!r} is not a number 1-65535"
+                )
+            port = int(port_text)
+        if not host:
+            raise ParameterError(f"allowed sender {spec!r}: expected HOST or HOST:PORT")
+        try:
+            infos = socket.getaddrinfo(host, None, socket.AF_INET, socket.SOCK_DGRAM)
+        except OSError as exc:
+            raise ParameterError(
+                f"allowed sender {spec!r}: cannot resolve {host!r} ({exc})"
+            ) from exc
+        return cls(spec, frozenset(str(info[4][0]) for info in infos), port)
+
+    def admits(self, address: tuple[str, int]) -> bool:
+        """True when a datagram from ``(ip, port)`` comes from this sender."""
+        return address[0] in self.addresses and (self.port is None or address[1] == self.port)
+
+
 class UdpTargetSource:
     """Receives target datagrams on ``host:port`` (see the module doc).
 
@@ -113,6 +155,8 @@ class UdpTargetSource:
         host: local address to bind.
         body: accept only this body id (None: any).
         clock: local monotonic clock for ``t_receive``.
+        allowed_sender: accept datagrams only from ``"HOST"`` or ``"HOST:PORT"`` (None: any
+            sender); others are dropped and counted in ``foreign``.
     """
 
     def __init__(
@@ -121,21 +165,25 @@ class UdpTargetSource:
         host: str = "0.0.0.0",
         body: int | None = None,
         clock: Callable[[], float] = time.monotonic,
+        allowed_sender: str | None = None,
     ):
         self.body = body
         self.clock = clock
+        self.allowed = None if allowed_sender is None else AllowedSender.parse(allowed_sender)
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._sock.bind((host, port))
         self.address: tuple[str, int] = self._sock.getsockname()
         self.bad = 0
         self.other_body = 0
+        self.foreign = 0
         self.received = 0
         self._status = "waiting for datagrams"
         self._timeout = -1.0
 
     @property
     def status(self) -> str:
-        """``"ok"``, ``"waiting for datagrams"`` or ``"bad datagram: <why>"``."""
+        """``"ok"``, ``"waiting for datagrams"``, ``"bad datagram: <why>"`` or
+        ``"dropped datagram from <ip>:<port>: not the allowed sender <spec>"``."""
         return self._status
 
     def read(self, timeout: float) -> TargetSample | None:
@@ -151,12 +199,19 @@ class UdpTargetSource:
             else:
                 sock.settimeout(remaining)
             try:
-                data = sock.recv(2048)
+                data, sender = sock.recvfrom(2048)
             except (BlockingIOError, TimeoutError, InterruptedError):
                 return None
             except OSError:
                 return None
             t_receive = self.clock()
+            if self.allowed is not None and not self.allowed.admits(sender):
+                self.foreign += 1
+                self._status = (
+                    f"dropped datagram from {sender[0]}:{sender[1]}: "
+                    f"not the allowed sender {self.allowed.spec}"
+                )
+                continue
             try:
                 d = decode_datagram(data)
             except DatagramError as exc:
@@ -178,11 +233,14 @@ class UdpTargetSource:
 class UdpTargetSender:
     """Sends target datagrams to ``(host, port)``; for trackers without NatNet and for tests."""
 
-    def __init__(self, host: str, port: int, body: int = 0):
+    def __init__(self, host: str, port: int, body: int = 0, local: tuple[str, int] | None = None):
         self.target = (host, port)
         self.body = body
         self.seq = 0
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        if local is not None:
+            self._sock.bind(local)
+        self.local: tuple[str, int] | None = self._sock.getsockname() if local else None
 
     def send(
         self,
