@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
-from typing import Any
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -60,3 +63,59 @@ def add_json_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--json", action="store_true", help="print one JSON object (SI units) and nothing else"
     )
+
+
+def finish(
+    command: str,
+    summary: dict[str, Any],
+    failures: Sequence[str],
+    *,
+    as_json: bool,
+    printer: Any = None,
+    err: TextIO | None = None,
+) -> int:
+    """Report a job's outcome; the exit status: 0 when it was done, 1 when it was not.
+
+    ``summary`` gains ``"completed"`` (bool) and ``"failures"`` (the reasons, strings); it is
+    printed as JSON (``as_json``) or by ``printer(summary)``; each failure goes to stderr as
+    ``lbrtrack COMMAND: failed: REASON`` either way.
+    """
+    summary["completed"] = not failures
+    summary["failures"] = list(failures)
+    if as_json:
+        emit_json(summary)
+    elif printer is not None:
+        printer(summary)
+    stream = sys.stderr if err is None else err
+    for reason in failures:
+        print(f"lbrtrack {command}: failed: {reason}", file=stream)
+    return 1 if failures else 0
+
+
+def _fingerprint(path: Path) -> tuple[int, int] | None:
+    """``(mtime_ns, size)`` of ``path``, or None when it does not exist."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (st.st_mtime_ns, st.st_size)
+
+
+@contextlib.contextmanager
+def outputs_removed_on_failure(*paths: str | Path | None) -> Iterator[None]:
+    """Delete the output files the block wrote (or changed) when it raises.
+
+    A command that fails leaves no output file behind: a parameter file written before a
+    failing ``--plot`` would otherwise look like the result of a successful run. Files that were
+    there before and that the block did not touch are kept.
+    """
+    targets = [Path(p) for p in paths if p is not None]
+    before = {p: _fingerprint(p) for p in targets}
+    try:
+        yield
+    except BaseException:
+        for p in targets:
+            now = _fingerprint(p)
+            if now is not None and now != before[p]:
+                p.unlink(missing_ok=True)
+        raise

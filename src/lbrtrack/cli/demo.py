@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lbrtrack.cli.common import add_json_argument, emit_json
+from lbrtrack.cli.common import add_json_argument, finish
 from lbrtrack.cli.designargs import add_design_arguments, design_options, parse_pole_tokens
-from lbrtrack.demo.pipeline import DEMO_CONTROLLERS, DemoConfig, run_demo
+from lbrtrack.demo.pipeline import DEMO_CONTROLLERS, DemoConfig, DemoResult, run_demo
 from lbrtrack.errors import ParameterError
+from lbrtrack.live.verdict import session_failures
 from lbrtrack.model.paramfile import resolve_param_file
 
 
@@ -47,9 +48,19 @@ def run(args: argparse.Namespace) -> int:
     )
     result = run_demo(config)
     summary = result.summary()
-    if args.json:
-        emit_json(summary)
-        return 0
+    failures = demo_failures(result)
+    return finish("demo", summary, failures, as_json=args.json, printer=_print_summary)
+
+
+def demo_failures(result: DemoResult) -> list[str]:
+    """Every reason a controller's hand run did not complete, prefixed with its name."""
+    return [
+        f"{run.name}: {reason}" for run in result.runs for reason in session_failures(run.session)
+    ]
+
+
+def _print_summary(summary: dict) -> None:
+    """The identified joint, the design and one table row per controller."""
     identified = ", ".join(f"{k}={v:.4g}" for k, v in summary["identified"].items() if k != "name")
     print(f"identified A1: {identified}")
     design = summary["design"]
@@ -66,7 +77,6 @@ def run(args: argparse.Namespace) -> int:
             f"{1e3 * f['latency_s']:>14.1f}"
         )
     print(f"best: {summary['best']}; report: {summary['report']}")
-    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.cli.common import add_json_argument, add_params_argument, finish
 from lbrtrack.errors import ParameterError
 from lbrtrack.identification.excitation import (
     ChirpSpec,
@@ -120,12 +120,16 @@ def run(args: argparse.Namespace) -> int:
         "theta_m_range": [float(log.theta_m.min()), float(log.theta_m.max())],
         "tau_J_range": [float(log.tau_J.min()), float(log.tau_J.max())],
     }
-    if args.json:
-        emit_json(summary)
-    else:
-        state = "completed" if completed else f"STOPPED ({reason})"
-        print(f"wrote {args.output}: {len(log)} rows, {log.duration:.1f} s, {state}")
-    return 0 if completed else 1
+    failures = [] if completed else [f"the {args.kind} did not complete: {reason}"]
+    return finish("excite", summary, failures, as_json=args.json, printer=_print_summary)
+
+
+def _print_summary(summary: dict) -> None:
+    """One line: the log written, its length (s) and whether the experiment completed."""
+    state = "completed" if summary["completed"] else f"STOPPED ({summary['reason']})"
+    print(
+        f"wrote {summary['output']}: {summary['rows']} rows, {summary['duration']:.1f} s, {state}"
+    )
 
 
 def _excite_through_fri(args, config, excitation, bounds, loop, metadata):

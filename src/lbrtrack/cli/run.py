@@ -13,18 +13,29 @@ import argparse
 import math
 import sys
 from pathlib import Path
+from typing import TextIO
 
-from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.cli.common import add_json_argument, add_params_argument, finish
 from lbrtrack.cli.designargs import add_design_arguments, design_from_args
 from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
+from lbrtrack.control.runtime.limits import A1_LIMITS
 from lbrtrack.core.modes import POSITION_MODE
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.live.link import LinkSettings, is_emulator, parse_robot
+from lbrtrack.live.settings import RunSettings
+from lbrtrack.live.verdict import session_failures
 from lbrtrack.model.paramfile import ParamFile, resolve_param_file
-from lbrtrack.trajectories import AccelSquareWave, MinimumJerk, Sinusoid, load_csv_trajectory
+from lbrtrack.trajectories import (
+    AccelSquareWave,
+    MinimumJerk,
+    Sinusoid,
+    Trajectory,
+    load_csv_trajectory,
+)
+from lbrtrack.trajectories.feasibility import check_trajectory_limits
 
 TRAJECTORIES = ("accel-square", "sinusoid", "minimum-jerk", "csv:PATH")
 _DEFAULT_AMPLITUDE = {"accel-square": 1.2, "sinusoid": 0.2, "minimum-jerk": 0.5}
@@ -193,8 +204,9 @@ def session_design(args: argparse.Namespace) -> tuple[ParamFile, FSFDesign | Non
     return source, design_from_args(args, source)
 
 
-def print_summary(summary: dict, out=sys.stdout) -> None:
-    """The human-readable summary of a session."""
+def print_summary(summary: dict, out: TextIO | None = None) -> None:
+    """The human-readable summary of a session (on ``out``, default stdout)."""
+    out = sys.stdout if out is None else out
 
     def err(key: str, scale: float = 1e3, unit: str = "mrad") -> str:
         e = summary.get(key)
@@ -251,6 +263,7 @@ def run(args: argparse.Namespace) -> int:
 
     link = link_from_args(args)
     trajectory = build_trajectory(args)
+    check_trajectory_limits(trajectory, A1_LIMITS)
     source, design = session_design(args)
     printer = None if (args.quiet or link.emulated) else StatusPrinter()
     try:
@@ -272,8 +285,12 @@ def run(args: argparse.Namespace) -> int:
     summary = result.summary
     summary["trajectory"] = trajectory.describe()
     summary["controller"] = args.controller
-    if args.json:
-        emit_json(summary)
-    else:
-        print_summary(summary)
-    return 0 if summary["ended"] == "done" and not summary["faults"] else 1
+    failures = session_failures(summary, planned_s=planned_duration(args, trajectory))
+    return finish("run", summary, failures, as_json=args.json, printer=print_summary)
+
+
+def planned_duration(args: argparse.Namespace, trajectory: Trajectory) -> float:
+    """Seconds of COMMANDING_ACTIVE the run needs: ``--duration`` or the trajectory + settle."""
+    if args.duration is not None:
+        return float(args.duration)
+    return float(trajectory.duration) + RunSettings.settle

@@ -14,13 +14,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.cli.common import add_json_argument, add_params_argument, finish
 from lbrtrack.cli.designargs import add_design_arguments
 from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary, session_design
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.core.modes import POSITION_MODE
 from lbrtrack.errors import ParameterError
 from lbrtrack.harness.emulated import LIVE_COMMAND_DELAY_CYCLES
+from lbrtrack.live.verdict import session_failures, target_failures
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -113,8 +114,8 @@ def run(args: argparse.Namespace) -> int:
     summary = result.summary
     summary["controller"] = args.controller
     summary["source"] = args.source
-    if args.json:
-        emit_json(summary)
-    else:
-        print_summary(summary)
-    return 0 if summary["ended"] == "done" and not summary["faults"] else 1
+    failures = [
+        *session_failures(summary, planned_s=float(args.duration)),
+        *target_failures(summary),
+    ]
+    return finish("track", summary, failures, as_json=args.json, printer=print_summary)

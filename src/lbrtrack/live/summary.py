@@ -75,6 +75,21 @@ def _stats(values: np.ndarray) -> dict[str, float | None]:
     }
 
 
+def _left_commanding_s(t: np.ndarray, active: np.ndarray) -> float | None:
+    """Seconds after the first COMMANDING_ACTIVE row at which a later row is not active.
+
+    None when the robot stayed in COMMANDING_ACTIVE from its first active cycle to the end of
+    the log (or never got there): a dropout in between is a safety stop or an ended motion.
+    """
+    rows = np.flatnonzero(active)
+    if rows.size == 0:
+        return None
+    after = np.flatnonzero(~active[rows[0] :])
+    if after.size == 0:
+        return None
+    return float(t[rows[0] + after[0]] - t[rows[0]])
+
+
 def summarise(
     log: Log,
     client: TrackingClient,
@@ -103,6 +118,7 @@ def summarise(
         "cycles": client_stats["accepted"],
         "active_cycles": int(np.sum(active)),
         "active_s": float(np.ptp(log.t[active])) if np.any(active) else 0.0,
+        "left_commanding_s": _left_commanding_s(log.t, active),
         "late": client_stats["late"],
         "late_fraction": client_stats["late_fraction"],
         "missed": client_stats["missed"],

@@ -1,0 +1,89 @@
+"""Whether a live session did its job: the reasons a ``run``/``track`` summary is a failure.
+
+A command exits 0 only when the job was done; otherwise it exits 1, names every reason on
+stderr and lists them in its ``--json`` object as ``"failures"`` (``"completed": false``).
+The reasons are read from the session summary (:func:`lbrtrack.live.summary.summarise`):
+
+- the loop did not end with ``"done"`` (``ended``);
+- the robot left COMMANDING_ACTIVE before the end (``left_commanding_s``), or commanded for
+  less than the planned time (``active_s``);
+- controller faults on A1 or A2-A7 (``faults``, ``faults_other_joints``);
+- the emulator's safety stops or rejected commands (``emulator.safety_stops``,
+  ``emulator.rejected``);
+- errors raised in the client (``client_errors``);
+- ``track``: no valid target sample ever accepted (``target.counters.accepted``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+__all__ = ["ACTIVE_TOLERANCE_S", "session_failures", "target_failures"]
+
+#: Commanding may fall short of the planned time by this much (s): a few 1 ms cycles of
+#: start-up and the span between the first and last active rows.
+ACTIVE_TOLERANCE_S = 0.02
+
+
+def _ended(summary: Mapping[str, Any]) -> list[str]:
+    ended = summary.get("ended")
+    return [] if ended == "done" else [f"session ended: {ended}"]
+
+
+def _commanding(summary: Mapping[str, Any], planned_s: float | None) -> list[str]:
+    out = []
+    active_s = float(summary.get("active_s") or 0.0)
+    left = summary.get("left_commanding_s")
+    if left is not None:
+        out.append(f"robot left COMMANDING_ACTIVE {left:.2f} s after commanding started")
+    if planned_s is not None and active_s < planned_s - ACTIVE_TOLERANCE_S:
+        out.append(f"commanded {active_s:.2f} s of the planned {planned_s:.2f} s")
+    return out
+
+
+def _faults(summary: Mapping[str, Any]) -> list[str]:
+    out = []
+    if summary.get("faults"):
+        out.append(f"controller faults: {', '.join(summary['faults'])}")
+    if summary.get("faults_other_joints"):
+        out.append(f"A2-A7 controller faults: {', '.join(summary['faults_other_joints'])}")
+    if summary.get("client_errors"):
+        out.append(f"{summary['client_errors']} errors in the client")
+    return out
+
+
+def _emulator(summary: Mapping[str, Any]) -> list[str]:
+    emulator = summary.get("emulator") or {}
+    out = []
+    if emulator.get("safety_stops"):
+        out.append(f"emulator safety stops: {emulator['safety_stops']}")
+    if emulator.get("rejected"):
+        out.append(f"commands rejected by the robot: {emulator['rejected']}")
+    return out
+
+
+def session_failures(summary: Mapping[str, Any], planned_s: float | None = None) -> list[str]:
+    """Every reason the session in ``summary`` did not complete (empty: it did).
+
+    Args:
+        summary: a session summary (:func:`lbrtrack.live.summary.summarise`).
+        planned_s: seconds of COMMANDING_ACTIVE the job needed, or None (not checked).
+    """
+    return [
+        *_ended(summary),
+        *_commanding(summary, planned_s),
+        *_faults(summary),
+        *_emulator(summary),
+    ]
+
+
+def target_failures(summary: Mapping[str, Any]) -> list[str]:
+    """``track``: a failure when no target sample was ever accepted (the arm never followed)."""
+    target = summary.get("target")
+    if target is None:
+        return []
+    accepted = int(target.get("counters", {}).get("accepted", 0))
+    if accepted > 0:
+        return []
+    return [f"no valid target sample was ever accepted (last status {target.get('status')!r})"]

@@ -1,0 +1,129 @@
+"""Honest outcomes: run/track/excite exit 0 only when the job was done, and say why not."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import pytest
+
+import lbrtrack.harness.emulated as emulated
+from lbrtrack.cli.main import main
+from lbrtrack.live.verdict import session_failures, target_failures
+
+DONE = {
+    "ended": "done",
+    "active_s": 10.2,
+    "left_commanding_s": None,
+    "faults": [],
+    "faults_other_joints": [],
+    "client_errors": 0,
+    "emulator": {"rejected": 0, "safety_stops": 0},
+}
+
+
+def test_a_complete_session_has_no_failures():
+    assert session_failures(DONE, planned_s=10.2) == []
+
+
+@pytest.mark.parametrize(
+    ("changes", "expected"),
+    [
+        ({"emulator": {"rejected": 0, "safety_stops": 1}}, "emulator safety stops: 1"),
+        ({"emulator": {"rejected": 3, "safety_stops": 0}}, "commands rejected by the robot: 3"),
+        ({"left_commanding_s": 3.47}, "robot left COMMANDING_ACTIVE 3.47 s after"),
+        ({"active_s": 3.47}, "commanded 3.47 s of the planned 10.20 s"),
+        ({"faults": ["reference-nonfinite"]}, "controller faults: reference-nonfinite"),
+        ({"faults_other_joints": ["measurement-nonfinite"]}, "A2-A7 controller faults"),
+        ({"client_errors": 2}, "2 errors in the client"),
+        ({"ended": "robot silent for 1.0 s"}, "session ended: robot silent for 1.0 s"),
+    ],
+)
+def test_each_reason_a_session_did_not_complete_is_named(changes, expected):
+    failures = session_failures({**DONE, **changes}, planned_s=10.2)
+    assert len(failures) == 1 and failures[0].startswith(expected)
+
+
+def test_a_track_run_that_never_accepted_a_target_failed():
+    never = {**DONE, "target": {"status": "stale: no sample yet", "counters": {"accepted": 0}}}
+    assert "no valid target sample was ever accepted" in target_failures(never)[0]
+    seen = {**DONE, "target": {"status": "ok", "counters": {"accepted": 40}}}
+    assert target_failures(seen) == []
+
+
+@pytest.fixture
+def motion_ends_early(monkeypatch):
+    """The emulated robot program ends its motion after 0.5 s of COMMANDING_ACTIVE."""
+    original = emulated.default_emulator
+
+    def short(**kwargs):
+        return replace(original(**kwargs), motion_cycles=500)
+
+    monkeypatch.setattr(emulated, "default_emulator", short)
+
+
+def test_run_that_lost_commanding_exits_1_and_says_why(motion_ends_early, capsys):
+    code = main(
+        ["run", "--emulate", "--trajectory", "minimum-jerk", "--move-time", "1.0", "--json"]
+    )
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    assert code == 1
+    assert out["completed"] is False and out["failures"]
+    assert "lbrtrack run: failed:" in captured.err
+    assert "COMMANDING_ACTIVE" in captured.err or "session ended" in captured.err
+
+
+def test_track_without_any_target_exits_1(tmp_path, capsys):
+    code = main(
+        ["track", "--emulate", "--source", "udp:127.0.0.1:0", "--duration", "0.3", "--quiet"]
+    )
+    captured = capsys.readouterr()
+    assert code == 1
+    assert "lbrtrack track: failed: no valid target sample was ever accepted" in captured.err
+
+
+def test_a_complete_run_reports_completed(capsys):
+    code = main(
+        ["run", "--emulate", "--trajectory", "minimum-jerk", "--move-time", "1.0", "--json"]
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["completed"] is True and out["failures"] == []
+
+
+def test_a_path_beyond_the_velocity_limit_is_refused_before_the_session(capsys):
+    code = main(
+        [
+            "run",
+            "--emulate",
+            "--controller",
+            "position-mode",
+            "--trajectory",
+            "minimum-jerk",
+            "--move-time",
+            "0.5",
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "exceeds the A1 velocity limit 1.484 rad/s" in err and "at t = 0.3" in err
+
+
+def test_a_path_beyond_the_joint_range_is_refused_with_its_time():
+    from lbrtrack.errors import ParameterError
+    from lbrtrack.trajectories import MinimumJerk
+    from lbrtrack.trajectories.feasibility import check_trajectory_limits
+
+    with pytest.raises(ParameterError, match=r"A1 position limit .* at t = 9\.396 s"):
+        check_trajectory_limits(MinimumJerk(0.0, 6.5, 12.0, start=0.2))
+    check_trajectory_limits(MinimumJerk(0.0, 5.5, 12.0, start=0.2))  # fits the 340 deg range
+
+
+def test_a_chirp_that_stopped_exits_1_and_says_why(tmp_path, capsys):
+    args = ["excite", "chirp", "--duration", "2", "--period", "1", "--max-position", "0.0001"]
+    code = main([*args, "-o", str(tmp_path / "chirp.csv"), "--json"])
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    assert code == 1 and out["completed"] is False
+    assert out["failures"][0].startswith("the chirp did not complete: position")
+    assert "lbrtrack excite: failed: the chirp did not complete" in captured.err
