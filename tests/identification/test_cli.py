@@ -96,3 +96,53 @@ def test_excite_refuses_too_short_a_duration(tmp_path, capsys):
     assert "at least 2 periods" in capsys.readouterr().err
     assert not out.exists()
     assert PAPER_A1.Jl == 5.6  # the preset is untouched by the runs above
+
+
+def test_a_failing_plot_leaves_no_parameter_file(tmp_path, logs, capsys):
+    _, free, _, _ = logs
+    out, fig = tmp_path / "p.toml", tmp_path / "fig.nosuchformat"
+    capsys.readouterr()
+    assert main(["identify", str(free), "-o", str(out), "--plot", str(fig)]) == 2
+    err = capsys.readouterr().err
+    assert "--plot" in err and "cannot write the figure" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists() and not fig.exists()
+
+
+def test_an_unwritable_parameter_file_is_one_error_line(tmp_path, logs, capsys):
+    _, free, _, _ = logs
+    out = tmp_path / "no-such-dir" / "p.toml"
+    capsys.readouterr()
+    assert main(["identify", str(free), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{out}: cannot write parameter file" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("value", ["nan", "-0.1"])
+def test_a_nan_or_negative_sampling_tolerance_is_refused(logs, value, capsys):
+    _, free, _, _ = logs
+    capsys.readouterr()
+    assert main(["identify", str(free), "--sampling-tolerance", value]) == 2
+    assert "--sampling-tolerance must be a number >= 0" in capsys.readouterr().err
+
+
+def test_excite_to_an_unwritable_path_is_one_error_line(tmp_path, capsys):
+    out = tmp_path / "no-such-dir" / "x.csv"
+    args = ["excite", "chirp", "--duration", "2", "--period", "1", "-o", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert f"-o {out}: directory {out.parent} does not exist" in err and "Traceback" not in err
+    assert not out.parent.exists()
+
+
+def test_a_log_that_cannot_be_written_leaves_nothing_behind(tmp_path):
+    from lbrtrack.errors import LogError
+    from lbrtrack.recording import write_log
+
+    target = tmp_path / "a-directory"
+    target.mkdir()
+    columns = {"t": [0.0, 0.001], "tau_d": [0, 0], "theta_m": [0, 0], "tau_J": [0, 0]}
+    with pytest.raises(LogError, match="cannot write log"):
+        write_log(target, columns)
+    assert [p.name for p in tmp_path.iterdir()] == ["a-directory"]
+    assert not any(target.iterdir())

@@ -15,7 +15,9 @@ spring would spoil the steady states). The log's metadata records what was run, 
 from __future__ import annotations
 
 import argparse
+import os
 from dataclasses import replace
+from pathlib import Path
 
 from lbrtrack.cli.common import add_json_argument, add_params_argument, finish
 from lbrtrack.errors import ParameterError
@@ -43,10 +45,20 @@ def _nonidealities(name: str):
     return NonIdealities.paper().only("sensors")
 
 
+def _check_output_directory(output: str) -> None:
+    """Refuse an ``-o`` whose directory is missing or unwritable before anything moves."""
+    parent = Path(output).resolve().parent
+    if not parent.is_dir():
+        raise ParameterError(f"-o {output}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise ParameterError(f"-o {output}: directory {parent} is not writable")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the experiment on a fresh simulator and write the log."""
     from lbrtrack.simulation import JointSimConfig, JointSimulator
 
+    _check_output_directory(args.output)
     params = resolve_params(args.params)
     config = JointSimConfig(
         params=params,

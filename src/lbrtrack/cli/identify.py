@@ -9,12 +9,13 @@ from __future__ import annotations
 import argparse
 import warnings
 
-from lbrtrack.cli.common import add_json_argument, emit_json
-from lbrtrack.errors import LogError
+from lbrtrack.cli.common import add_json_argument, emit_json, outputs_removed_on_failure
+from lbrtrack.errors import LbrtrackError, LogError
 from lbrtrack.identification.pipeline import identify_logs, save_identified
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import resolve_params
 from lbrtrack.recording import DEFAULT_SAMPLING_TOLERANCE, read_log
+from lbrtrack.recording.log import check_sampling_tolerance
 
 
 def _band(text: str) -> tuple[float, float]:
@@ -25,9 +26,21 @@ def _band(text: str) -> tuple[float, float]:
     return lo, hi
 
 
+def _plot(result: object, path: str) -> None:
+    """Write the Fig. 7 style figure; a path or format matplotlib cannot write is an error."""
+    from lbrtrack.identification.plot import plot_identification
+
+    try:
+        plot_identification(result, path)
+    except (OSError, ValueError) as exc:
+        if isinstance(exc, LbrtrackError):
+            raise
+        raise LogError(f"--plot {path}: cannot write the figure ({exc})") from exc
+
+
 def run(args: argparse.Namespace) -> int:
-    """Identify and print, write and plot as asked."""
-    tol = args.sampling_tolerance
+    """Identify, then write the figure and the parameter file (both or neither) as asked."""
+    tol = check_sampling_tolerance(args.sampling_tolerance, "--sampling-tolerance")
     free = read_log(args.free, sampling_tolerance=tol)
     fixed = read_log(args.fixed, sampling_tolerance=tol) if args.fixed else None
     steps = read_log(args.steps, sampling_tolerance=tol) if args.steps else None
@@ -50,12 +63,11 @@ def run(args: argparse.Namespace) -> int:
             added_inertia=args.added_inertia,
         )
     notes = [str(w.message) for w in caught if issubclass(w.category, LowCoherenceWarning)]
-    if args.output:
-        save_identified(result, args.output)
-    if args.plot:
-        from lbrtrack.identification.plot import plot_identification
-
-        plot_identification(result, args.plot)
+    with outputs_removed_on_failure(args.plot, args.output):
+        if args.plot:
+            _plot(result, args.plot)
+        if args.output:
+            save_identified(result, args.output)
     if args.json:
         out = result.as_dict()
         out["warnings"] = notes

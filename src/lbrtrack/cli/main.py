@@ -4,7 +4,8 @@ Each subcommand group lives in its own module of :mod:`lbrtrack.cli` with a
 ``register(subparsers)`` function that adds its parser and sets ``func`` (returning an exit code).
 Only the module of the command being run is imported; ``lbrtrack --help`` lists the commands from
 :data:`COMMANDS` without importing any of them.
-User errors (:class:`~lbrtrack.errors.LbrtrackError`) print to stderr and exit with status 2.
+User errors (:class:`~lbrtrack.errors.LbrtrackError`, and an ``OSError`` on a file or socket
+the user named) print one line to stderr and exit with status 2.
 """
 
 from __future__ import annotations
@@ -85,6 +86,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except LbrtrackError as exc:
+        print(f"lbrtrack {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        # a file or socket the user named (unwritable path, address in use): one line, not a
+        # traceback; the readers and writers name their file themselves where they can
         print(f"lbrtrack {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -332,7 +332,12 @@ def write_param_file(
         doc[name] = table
     text = tomli_w.dumps(doc)
     _parse(tomllib.loads(text), str(path))
-    path.write_text(text, encoding="utf-8")
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise ParameterError(
+            f"{path}: cannot write parameter file ({exc.strerror or exc})"
+        ) from exc
     return path
 
 

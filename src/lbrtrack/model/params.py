@@ -57,6 +57,31 @@ _UNITS = {
 }
 
 
+#: Physically plausible ranges of a joint parameter read from a file, SI units: from a small
+#: wrist joint to a heavy base joint with a generous margin either way. A finite value outside
+#: (``K = 1e300``) is a typo or a corrupt file, refused before a controller is built on it.
+PLAUSIBLE_RANGES: dict[str, tuple[float, float]] = {
+    "Jc": (1e-5, 1e3),
+    "bc": (0.0, 1e5),
+    "Jl": (1e-5, 1e4),
+    "bl": (0.0, 1e5),
+    "K": (1.0, 1e8),
+    "Jl_fixed": (1e-5, 1e4),
+    "Ke": (1.0, 1e10),
+}
+
+
+def check_plausible(value: float, key: str, where: str) -> float:
+    """Return ``value`` when it lies in ``PLAUSIBLE_RANGES[key]``, else raise naming the key."""
+    lo, hi = PLAUSIBLE_RANGES[key]
+    if not lo <= value <= hi:
+        raise ParameterError(
+            f"{where}: key '{key}' = {value!r} {_UNITS[key]} is not physically plausible;"
+            f" expected {lo:g} to {hi:g} {_UNITS[key]}"
+        )
+    return value
+
+
 def _check_number(value: Any, key: str, where: str) -> float:
     """Return ``value`` as a finite float or raise naming ``where`` and ``key``."""
     if isinstance(value, bool) or not isinstance(value, int | float):
@@ -143,7 +168,11 @@ class JointParams:
 
     @classmethod
     def from_mapping(cls, data: dict[str, Any], where: str = "parameters") -> JointParams:
-        """Build from a mapping such as a TOML ``[joint]`` table, naming ``where`` in errors."""
+        """Build from a mapping such as a TOML ``[joint]`` table, naming ``where`` in errors.
+
+        Each value must also lie in :data:`PLAUSIBLE_RANGES` (a file's values, unlike ones
+        computed in code, are checked for physical plausibility).
+        """
         if not isinstance(data, dict):
             raise ParameterError(f"{where}: expected a table of joint parameters")
         allowed = {f.name for f in fields(cls)}
@@ -157,11 +186,8 @@ class JointParams:
         if missing:
             raise ParameterError(f"{where}: missing required key(s) {missing}")
         values: dict[str, Any] = {}
-        for key in _REQUIRED:
-            values[key] = _check_number(data[key], key, where)
-        for key in _OPTIONAL:
-            if key in data:
-                values[key] = _check_number(data[key], key, where)
+        for key in (*_REQUIRED, *(k for k in _OPTIONAL if k in data)):
+            values[key] = check_plausible(_check_number(data[key], key, where), key, where)
         if "name" in data:
             if not isinstance(data["name"], str):
                 raise ParameterError(f"{where}: key 'name' must be a string")

@@ -23,8 +23,8 @@ Example::
 from __future__ import annotations
 
 import csv
-import io
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -150,10 +150,40 @@ def _check_columns(
         )
 
 
+def check_sampling_tolerance(value: object, where: str = "sampling tolerance") -> float:
+    """``value`` as a float >= 0 (a relative deviation; ``inf`` disables the check).
+
+    NaN would pass every comparison and so silently disable the check: it is refused.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 0.0:
+        raise LogError(
+            f"{where} must be a number >= 0 (relative time-step deviation), got {value!r}"
+        )
+    return float(value)
+
+
+def parse_csv_lines(lines: Sequence[tuple[int, str]], where: str) -> list[list[str]]:
+    """Split numbered text lines ``(line_number, text)`` into CSV rows.
+
+    A line the csv module refuses (a field over ``csv.field_size_limit()``, 128 KiB, or a
+    stray NUL) raises :class:`LogError` naming ``where`` and the line instead of a traceback.
+    """
+    reader = csv.reader(text for _, text in lines)
+    rows: list[list[str]] = []
+    try:
+        for row in reader:
+            rows.append(row)
+    except csv.Error as exc:
+        line = lines[min(max(reader.line_num, 1), len(lines)) - 1][0]
+        raise LogError(f"{where}: line {line}: not valid CSV ({exc})") from None
+    return rows
+
+
 def read_log(path: str | Path, sampling_tolerance: float = DEFAULT_SAMPLING_TOLERANCE) -> Log:
     """Read and validate a CSV log (module docstring); errors name file, line and column."""
     path = Path(path)
     where = str(path)
+    sampling_tolerance = check_sampling_tolerance(sampling_tolerance)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
@@ -173,7 +203,8 @@ def read_log(path: str | Path, sampling_tolerance: float = DEFAULT_SAMPLING_TOLE
         header_index += 1
     if header_index >= len(lines):
         raise LogError(f"{where}: empty log; expected a header row with {list(REQUIRED_COLUMNS)}")
-    rows = list(csv.reader(io.StringIO("\n".join(lines[header_index:]))))
+    numbered = list(enumerate(lines[header_index:], start=header_index + 1))
+    rows = parse_csv_lines(numbered, where)
     header = [h.strip() for h in rows[0]]
     duplicates = sorted({h for h in header if header.count(h) > 1})
     if duplicates:
@@ -222,6 +253,7 @@ def make_log(
 ) -> Log:
     """Validate in-memory columns into a :class:`Log` (same checks as :func:`read_log`)."""
     arrays = {name: np.asarray(values, dtype=float).ravel() for name, values in columns.items()}
+    sampling_tolerance = check_sampling_tolerance(sampling_tolerance)
     _check_columns(arrays, source, sampling_tolerance, line_of_row=0)
     return Log(columns=arrays, metadata=dict(metadata or {}), source=source)
 
@@ -247,11 +279,22 @@ def write_log(
             )
     data = np.column_stack([log.columns[c] for c in names])
     header = "".join(f"# {k} = {v}\n" for k, v in log.metadata.items()) + ",".join(names)
-    try:
-        np.savetxt(path, data, fmt="%.12g", delimiter=",", header=header, comments="")
-    except OSError as exc:
-        raise LogError(f"{path}: cannot write log ({exc.strerror})") from exc
+    _write_atomically(Path(path), data, header)
     return Log(columns=log.columns, metadata=log.metadata, source=str(path))
+
+
+def _write_atomically(path: Path, data: np.ndarray, header: str) -> None:
+    """Write the CSV to a temporary file beside ``path``, then rename it into place.
+
+    A failed write leaves neither a partial log nor the temporary file behind.
+    """
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        np.savetxt(tmp, data, fmt="%.12g", delimiter=",", header=header, comments="")
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise LogError(f"{path}: cannot write log ({exc.strerror or exc})") from exc
 
 
 class LogBuffer:

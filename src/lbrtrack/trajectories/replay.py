@@ -11,7 +11,6 @@ linear interpolation without allocating.
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from scipy import interpolate
 
 from lbrtrack.core.reference import Reference
 from lbrtrack.errors import LogError, ParameterError
+from lbrtrack.recording.log import parse_csv_lines
 from lbrtrack.trajectories.base import Trajectory, check_number
 
 #: Position columns tried, in order, when :func:`load_csv_trajectory` is given no ``column``.
@@ -135,7 +135,7 @@ def load_csv_trajectory(
     lines = [(n, line) for n, line in lines if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         raise LogError(f"{path}: empty CSV (expected a header row)")
-    rows = list(csv.reader([line for _, line in lines]))
+    rows = parse_csv_lines(lines, str(path))
     header = [h.strip() for h in rows[0]]
     if time_column not in header:
         raise LogError(f"{path}: no time column '{time_column}' in header {header}")

@@ -18,7 +18,6 @@ latency, through :class:`~lbrtrack.targets.sources.paced.PathSource`.
 
 from __future__ import annotations
 
-import csv
 import math
 import threading
 from pathlib import Path
@@ -26,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from lbrtrack.errors import LogError
+from lbrtrack.recording.log import parse_csv_lines
 from lbrtrack.targets.sample import TargetSample
 from lbrtrack.targets.sources.paced import PathSource
 
@@ -71,7 +71,7 @@ def load_path_csv(path: str | Path) -> RecordedPath:
     lines = [(n, line) for n, line in lines if not line.lstrip().startswith("#")]
     if not lines:
         raise LogError(f"{path}: empty hand path (expected a header {','.join(COLUMNS)})")
-    reader = csv.reader(line for _, line in lines)
+    reader = iter(parse_csv_lines(lines, str(path)))
     header = [h.strip() for h in next(reader)]
     missing = [c for c in COLUMNS if c not in header]
     if missing:
