@@ -57,3 +57,20 @@ def test_a_nan_sampling_tolerance_is_refused():
     with pytest.raises(LogError, match="must be a number >= 0"):
         check_sampling_tolerance(float("nan"))
     assert check_sampling_tolerance(float("inf")) == float("inf")
+
+
+def test_an_absurd_friction_table_is_refused_naming_the_key(tmp_path, capsys):
+    path = tmp_path / "p.toml"
+    path.write_text(
+        "[joint]\nJc = 1.03\nbc = 56.5\nJl = 5.6\nbl = 20.0\nK = 18500.0\n"
+        "[friction]\ncoulomb = 1e200\nstatic = 1e201\nviscous = 1.0\n"
+    )
+    assert main(["analyze", "--params", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "[friction]: key 'coulomb'" in err and "plausible" in err
+
+
+def test_track_refuses_allow_for_a_source_that_is_not_udp(capsys):
+    code = main(["track", "--emulate", "--source", "synthetic:0", "--allow", "127.0.0.1"])
+    assert code == 2
+    assert "--allow applies to a udp: source" in capsys.readouterr().err

@@ -245,6 +245,35 @@ def test_a_far_future_capture_time_is_rejected_not_adopted():
     assert out["status"][-1] == "ok"
 
 
+def test_a_forged_first_stamp_is_outlived_by_the_real_clock():
+    """The very first sample (which sets the clock offset) is 1e6 s ahead: after
+    ``reacquire_samples`` consistent samples the real clock is adopted again."""
+    path = ArcPath(lambda t: 0.3 + 0.3 * np.clip(t - 2.5, 0.0, 1.0), duration=5.0)
+    src = hand_source(path, latency=0.01)
+
+    def samples_by(t):
+        return [
+            replace(s, t_capture=s.t_capture + 1e6, t_send=s.t_send + 1e6) if s.seq == 0 else s
+            for s in src.pending(t)
+        ]
+
+    cond = conditioner(theta0=0.3)
+    out = run_lockstep(samples_by, cond, 5.0)
+    assert cond.counters.clock_resyncs == 1
+    assert cond.counters.out_of_order == cond.config.reacquire_samples - 1
+    assert out["theta"][-1] == pytest.approx(0.6, abs=1e-3)
+    assert out["status"][-1] == "ok"
+
+
+def test_repeated_capture_times_never_resync_the_clock():
+    cond = conditioner()
+    run_lockstep(
+        steady_samples(lambda s: replace(s, t_capture=5.0) if s.seq >= 240 else None), cond, 3.0
+    )
+    assert cond.counters.clock_resyncs == 0
+    assert cond.counters.out_of_order > 100
+
+
 def test_a_capture_time_within_the_clock_lead_is_accepted():
     cond = conditioner(max_clock_lead=0.05)
     out = run_lockstep(

@@ -37,6 +37,28 @@ _LEGACY_KEYS = {"smoothing_velocity": "smoothing"}
 _FIT_KEYS = frozenset({"torque_offset", "rms_residual", "points"})
 
 
+#: Largest plausible value of each friction key read from a file (SI units; a joint whose
+#: friction torque exceeds 1e4 N m, or whose smoothing spans 1e3 rad/s, is a corrupt file).
+FRICTION_MAXIMA: dict[str, float] = {
+    "coulomb": 1e4,
+    "static": 1e4,
+    "stribeck_velocity": 1e3,
+    "viscous": 1e5,
+    "smoothing": 1e3,
+}
+
+
+def _check_plausible(friction: LinkFriction, where: str) -> None:
+    """Raise naming ``where`` and the key when a value exceeds :data:`FRICTION_MAXIMA`."""
+    for key, top in FRICTION_MAXIMA.items():
+        value = getattr(friction, key)
+        if value > top:
+            raise ParameterError(
+                f"{where}: key '{key}' = {value!r} {_UNITS[key]} is not physically plausible;"
+                f" expected at most {top:g} {_UNITS[key]}"
+            )
+
+
 @dataclass(frozen=True, slots=True)
 class LinkFriction:
     """Parameters of the smooth link friction (module docstring), SI units.
@@ -156,6 +178,8 @@ class LinkFriction:
         if missing:
             raise ParameterError(f"{where}: missing friction key(s) {missing}")
         try:
-            return cls(**values)
+            friction = cls(**values)
         except ParameterError as exc:
             raise ParameterError(f"{where}: {exc}") from None
+        _check_plausible(friction, where)
+        return friction

@@ -6,7 +6,9 @@ Pipeline, per hand sample (``TargetConditioner.add_sample``):
    as not tracked (``"tracking lost"``), capture (or send) times ahead of the local clock by more
    than ``max_clock_lead`` once the clock offset is known (``"capture time in the future"``:
    such a sample is counted and never adopted, so one forged far-future time cannot make every
-   later sample look out of order), repeated or out-of-order capture times, and hands that
+   later sample look out of order; ``reacquire_samples`` timing rejections in a row with
+   increasing stamps re-sync to a sender clock that really stepped), repeated or out-of-order
+   capture times, and hands that
    have no joint target (on the A1 axis). The A1 angle is unwrapped to the last target
    *clamped to the joint range*, and an azimuth reachable inside the range is taken there
    whichever way round the hand came, so a hand that went behind the robot and comes back is
@@ -245,6 +247,7 @@ class ConditionerCounters:
     tracking_lost: int = 0
     out_of_order: int = 0
     future: int = 0
+    clock_resyncs: int = 0
     unmappable: int = 0
     reacquired: int = 0
     stale_events: int = 0
@@ -309,6 +312,7 @@ class TargetConditioner:
         self._last_position: tuple[float, float, float] | None = None
         self._last_t_sender = -math.inf
         self._last_t_capture = -math.inf
+        self._timing_run: tuple[float, int] | None = None
         self._last_accept_receive = -math.inf
         self._last_theta: float | None = None
         self._rejected: _Rejected | None = None
@@ -331,12 +335,14 @@ class TargetConditioner:
         if not sample.valid:
             c.tracking_lost += 1
             return self._reject(TRACKING_LOST, sample.t_receive)
-        if self._from_the_future(sample):
-            c.future += 1
-            return self._reject(FUTURE_CAPTURE, sample.t_receive)
-        if sample.t_capture <= self._last_t_capture:
-            c.out_of_order += 1
-            return self._reject(OUT_OF_ORDER, sample.t_receive)
+        timing = self._timing_fault(sample)
+        if timing is not None and not self._clock_resync(sample):
+            if timing == FUTURE_CAPTURE:
+                c.future += 1
+            else:
+                c.out_of_order += 1
+            return self._reject(timing, sample.t_receive)
+        self._timing_run = None
         try:
             reference = self._unwrap_reference()
             theta = self.mapping.joint_targets(sample.position, reference)[self.joint]
@@ -379,6 +385,40 @@ class TargetConditioner:
         self.last_latency = latency
         c.accepted += 1
         return OK
+
+    def _timing_fault(self, sample: TargetSample) -> str | None:
+        """``FUTURE_CAPTURE``, ``OUT_OF_ORDER`` or None (the sample's times are plausible)."""
+        if self._from_the_future(sample):
+            return FUTURE_CAPTURE
+        if sample.t_capture <= self._last_t_capture:
+            return OUT_OF_ORDER
+        return None
+
+    def _clock_resync(self, sample: TargetSample) -> bool:
+        """Count a run of timing rejections; True when it is long enough to adopt the clock.
+
+        ``reacquire_samples`` rejected samples in a row whose own capture times increase are a
+        sender clock that really stepped (a restart, or a forged very first stamp that set the
+        offset): the latency estimate and the last capture time are then dropped and this
+        sample is taken, instead of rejecting every later one.
+        """
+        run = self._timing_run
+        if run is not None and sample.t_capture > run[0]:
+            run = (sample.t_capture, run[1] + 1)
+        else:
+            run = (sample.t_capture, 1)
+        self._timing_run = run
+        if run[1] < self.config.reacquire_samples:
+            return False
+        cfg = self.config
+        self.latency = LatencyEstimator(cfg.latency_window, cfg.transit_floor)
+        self._last_t_capture = -math.inf
+        self._last_t_sender = -math.inf
+        self.kalman.initialised = False
+        self._tracking = False
+        self._timing_run = None
+        self.counters.clock_resyncs += 1
+        return True
 
     def _from_the_future(self, sample: TargetSample) -> bool:
         """True when the sample's capture/send time maps ahead of its receive time.
