@@ -14,13 +14,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
+from lbrtrack.cli.common import add_json_argument, add_params_argument, finish
 from lbrtrack.cli.designargs import add_design_arguments
 from lbrtrack.cli.run import add_link_arguments, link_from_args, print_summary, session_design
 from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.errors import ParameterError
 from lbrtrack.harness.emulated import LIVE_COMMAND_DELAY_CYCLES
+from lbrtrack.live.verdict import session_failures, target_failures
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,6 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the tracker (docs/targets.md); default synthetic:0",
     )
     p.add_argument("--body", help="NatNet rigid body name or id (UDP: body id)")
+    p.add_argument(
+        "--allow",
+        metavar="HOST[:PORT]",
+        help="udp: accept datagrams only from this sender (others are dropped and counted)",
+    )
     p.add_argument(
         "--controller",
         choices=(*CONTROLLER_NAMES, POSITION_MODE),
@@ -61,6 +67,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _target_source(args: argparse.Namespace) -> object:
+    """The ``--source`` spec, or the UDP source opened here when ``--allow`` binds a sender."""
+    if args.allow is None:
+        return args.source
+    from lbrtrack.targets.sources.factory import open_source
+
+    return open_source(args.source, body=args.body, local=args.local, allowed_sender=args.allow)
+
+
 def run(args: argparse.Namespace) -> int:
     from lbrtrack.live.session import TargetSettings, run_tracking_session
     from lbrtrack.live.status import StatusPrinter
@@ -72,7 +87,11 @@ def run(args: argparse.Namespace) -> int:
     source, design, controller_options = session_design(args)
     mapping = A1PointingMapping(tip_radius=args.tip_radius)
     settings = TargetSettings(
-        source=args.source, body=args.body, mapping=mapping, latency=args.latency, local=args.local
+        source=_target_source(args),
+        body=args.body,
+        mapping=mapping,
+        latency=args.latency,
+        local=args.local,
     )
     printer = None if args.quiet else StatusPrinter(tip_radius=args.tip_radius)
     try:
@@ -96,8 +115,8 @@ def run(args: argparse.Namespace) -> int:
     summary = result.summary
     summary["controller"] = args.controller
     summary["source"] = args.source
-    if args.json:
-        emit_json(summary)
-    else:
-        print_summary(summary)
-    return 0 if summary["ended"] == "done" and not summary["faults"] else 1
+    failures = [
+        *session_failures(summary, planned_s=float(args.duration)),
+        *target_failures(summary),
+    ]
+    return finish("track", summary, failures, as_json=args.json, printer=print_summary)
