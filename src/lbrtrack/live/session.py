@@ -116,6 +116,13 @@ class LoopOutcome:
     cycles: int
 
 
+def _stop_on_sigint(stop: threading.Event, handle_sigint: bool) -> Any:
+    """Let Ctrl-C set ``stop`` (main thread only); the handler it replaced, to restore, or None."""
+    if handle_sigint and threading.current_thread() is threading.main_thread():
+        return signal.signal(signal.SIGINT, lambda *_: stop.set())
+    return None
+
+
 def _run_loop(
     link: _Link,
     *,
@@ -134,9 +141,7 @@ def _run_loop(
     safety stop: the robot program must queue a new motion, which an experiment cannot await)."""
     session = link.session
     stop = threading.Event()
-    old = None
-    if handle_sigint and threading.current_thread() is threading.main_thread():
-        old = signal.signal(signal.SIGINT, lambda *_: stop.set())
+    old = _stop_on_sigint(stop, handle_sigint)
     t0 = time.monotonic()
     last_rx = t0
     cycles = 0
@@ -215,9 +220,7 @@ def _run_native_loop(
     robot, no COMMANDING_ACTIVE in time and the wall-clock limit end it from here."""
     native = link.session
     stop = threading.Event()
-    old = None
-    if handle_sigint and threading.current_thread() is threading.main_thread():
-        old = signal.signal(signal.SIGINT, lambda *_: stop.set())
+    old = _stop_on_sigint(stop, handle_sigint)
     t0 = time.monotonic()
     reason = "stopped"
     emulator = link.emulator
