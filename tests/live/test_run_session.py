@@ -255,7 +255,12 @@ def test_reentry_after_an_emulator_restart_starts_from_rest_without_a_torque_ste
     """The emulator restarts while A1 moves at 0.94 rad/s: the desired motion restarts at the
     arm's state and blends into the trajectory. Before the velocity blend the re-entry
     asked the trajectory's velocity of an arm at rest: 176 N m (the limit) and 177 mrad."""
-    emu = default_emulator(faults=FaultConfig(restart_at_cycles=(1800,)), rearm=True)
+    # the first message after the restart runs the counter backwards: the client waits for the
+    # next one before trusting it and does not answer, and the lockstep emulator waits for that
+    # answer up to its timeout (0.2 s here, well inside the client's 2 s silence limit)
+    emu = default_emulator(
+        faults=FaultConfig(restart_at_cycles=(1800,)), rearm=True, lockstep_timeout_s=0.2
+    )
     r = run_tracking_session(
         "fsf",
         Sinusoid(0.3, 0.5, phase=math.pi / 2, start=0.2),
