@@ -31,6 +31,8 @@ from pathlib import Path
 
 from lbrtrack.emulator import ArmConfig, Emulator, EmulatorConfig, default_joint_configs
 from lbrtrack.fri.rt import RealtimeOptions
+from lbrtrack.fri.schema import FriVersion
+from lbrtrack.native.build import VERSION_INDEX
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -79,7 +81,7 @@ def run_one(kind, duration_s, version, echo_bin, fifo, cpu) -> dict[str, object]
     client_port, robot_port = _free_port(), _free_port()
     if kind == "echo":
         cmd = [str(echo_bin), "127.0.0.1", str(robot_port), str(client_port),
-               {"1.11": "0", "1.14": "1", "1.15": "1", "2.5": "2", "2.7": "3"}[version],
+               str(VERSION_INDEX[FriVersion.parse(version)]),
                str(duration_s + 2.0)]  # fmt: skip
     else:
         cmd = [sys.executable, str(ROOT / "benchmarks" / "tracking_client.py"), "--path", kind,

@@ -236,6 +236,7 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
   uint32_t seq = m.sequence_counter;
   double period = (m.send_period_ms.has && m.send_period_ms.v) ? double(m.send_period_ms.v) * 1e-3
                                                                : cfg_.default_send_period_s;
+  period_ = period;
   bool gap = need_resync_;
   uint32_t delta;
   if (!has_last_seq_) {
@@ -422,10 +423,7 @@ void Session::loop() {
         int64_t latency = monotonic_ns() - t_recv;
         stats.latency.record(latency);
         stats.sent += 1;
-        double period = (cur_.send_period_ms.has && cur_.send_period_ms.v)
-                            ? double(cur_.send_period_ms.v) * 1e-3
-                            : cfg_.default_send_period_s;
-        if (double(latency) > period * 1e9) stats.late += 1;
+        if (double(latency) > period_ * 1e9) stats.late += 1;
         seq_ += 1;
       }
     }

@@ -257,7 +257,8 @@ def test_reentry_after_an_emulator_restart_starts_from_rest_without_a_torque_ste
     asked the trajectory's velocity of an arm at rest: 176 N m (the limit) and 177 mrad."""
     # the first message after the restart runs the counter backwards: the client waits for the
     # next one before trusting it and does not answer, and the lockstep emulator waits for that
-    # answer up to its timeout (0.2 s here, well inside the client's 2 s silence limit)
+    # answer up to its timeout (0.2 s here, to keep the test short; the session's silence limit
+    # is always longer than the emulator's wait)
     emu = default_emulator(
         faults=FaultConfig(restart_at_cycles=(1800,)), rearm=True, lockstep_timeout_s=0.2
     )

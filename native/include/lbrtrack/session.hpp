@@ -170,7 +170,7 @@ class Session {
   double commanded_[kJoints] = {}, ipo_[kJoints] = {};
   bool has_commanded_ = false, has_ipo_ = false;
   int ccm_ = -1;
-  double period_ = 1e-3;
+  double period_ = 1e-3;  // the send period of the message being answered, s
   uint8_t rx_[kMaxDatagram + 64];
   uint8_t tx_[kMaxDatagram + 64];
   int64_t wall0_ = -1;

@@ -116,6 +116,22 @@ class LoopOutcome:
     cycles: int
 
 
+#: Silence (s) after which a robot counts as gone.
+SILENCE_TIMEOUT_S = 2.0
+
+
+def _silence_limit(link: OpenLink, silence_timeout: float | None) -> float:
+    """The silence that ends a run: ``silence_timeout``, or :data:`SILENCE_TIMEOUT_S` and, for
+    an in-process lockstep emulator, twice its reply timeout (it waits that long for a reply
+    the client withholds from an implausible message before it sends the next one)."""
+    if silence_timeout is not None:
+        return silence_timeout
+    emulator = link.emulator
+    if emulator is not None and emulator.config.clock == "lockstep":
+        return max(SILENCE_TIMEOUT_S, 2.0 * emulator.config.lockstep_timeout_s)
+    return SILENCE_TIMEOUT_S
+
+
 def _stop_on_sigint(stop: threading.Event, handle_sigint: bool) -> Any:
     """Let Ctrl-C set ``stop`` (main thread only); the handler it replaced, to restore, or None."""
     if handle_sigint and threading.current_thread() is threading.main_thread():
@@ -131,7 +147,7 @@ def _run_loop(
     connect_timeout: float,
     wall_limit: float,
     pace: bool,
-    silence_timeout: float = 2.0,
+    silence_timeout: float | None = None,
     on_cycle: Callable[[], None] | None = None,
     handle_sigint: bool = True,
     end_on_dropout: bool = False,
@@ -140,6 +156,7 @@ def _run_loop(
     with ``end_on_dropout`` also when the robot leaves COMMANDING_* after it was active (a
     safety stop: the robot program must queue a new motion, which an experiment cannot await)."""
     session = link.session
+    silence_timeout = _silence_limit(link, silence_timeout)
     stop = threading.Event()
     old = _stop_on_sigint(stop, handle_sigint)
     t0 = time.monotonic()
@@ -212,13 +229,14 @@ def _run_native_loop(
     wall_limit: float,
     on_poll: Callable[[], None] | None = None,
     handle_sigint: bool = True,
-    silence_timeout: float = 2.0,
+    silence_timeout: float | None = None,
     poll_s: float = 0.005,
 ) -> LoopOutcome:
     """Run the native loop thread and watch it from Python every ``poll_s`` s (the loop itself
     ends on ``done`` and on IDLE after commanding): Ctrl-C, the emulator stopping, a silent
     robot, no COMMANDING_ACTIVE in time and the wall-clock limit end it from here."""
     native = link.session
+    silence_timeout = _silence_limit(link, silence_timeout)
     stop = threading.Event()
     old = _stop_on_sigint(stop, handle_sigint)
     t0 = time.monotonic()
