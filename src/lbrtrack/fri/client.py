@@ -1,6 +1,6 @@
 """The FRI client session: follows the robot's session states and answers every cycle.
 
-Usage (a controller of step 4 on the robot, torque mode)::
+Usage (a tracking controller on the robot, torque mode)::
 
     config = ClientConfig(robot_host="192.170.10.2", version="1.15", mode="torque")
     with FriSession(config, ControllerClient(my_controller)) as session:

@@ -422,7 +422,7 @@ class JointSimulator:
 
 
 def _karnopp(w0: float, wp: float, g: float, fs: float, fc: float, iv: float) -> float:
-    """Friction torque for one sub-step (module docstring, step 4).
+    """Friction torque for one sub-step (module docstring, item 4).
 
     ``w0`` start velocity, ``wp`` predicted end velocity without friction, ``g`` the end
     velocity per N m of held torque, ``fs``/``fc`` static/Coulomb friction, ``iv`` the inverse
