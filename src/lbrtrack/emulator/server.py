@@ -80,6 +80,8 @@ _RECV_SIZE = 2048
 _PENDING = 0
 _ANSWERED = 1
 _LOST = 2
+#: a message sent before the client's first valid reply that no reply answered in time
+_WARMUP = 3
 #: Longest single wait for a datagram (s): how soon ``stop()`` ends a long lockstep wait.
 _STOP_POLL_S = 0.05
 _COMMANDING_WAIT = SessionState.COMMANDING_WAIT
@@ -144,6 +146,7 @@ class Emulator:
         self._next: bytes = b""
         self._motion_done = False
         self._first_seen = False
+        self._answering = False  # a valid reply came: the warm-up is over
         self._t_wall0 = time.time()
         self.realtime_report: RealtimeReport | None = None
         self.trace: LogBuffer | None = (
@@ -395,6 +398,7 @@ class Emulator:
             if lockstep and not due:
                 deadline = sent_at
             sock = self._sock
+            abandoned = False
             while not (lockstep and self._ended):
                 remaining = deadline - time.perf_counter()
                 if remaining <= 0.0:
@@ -404,7 +408,9 @@ class Emulator:
                     ready, _, _ = select.select((sock,), (), (), min(wait, _STOP_POLL_S))
                     if not ready:
                         if stop.is_set():
-                            break  # stop() ends a long lockstep wait within _STOP_POLL_S
+                            # stop() ends a long lockstep wait within _STOP_POLL_S
+                            abandoned = time.perf_counter() < deadline
+                            break
                         continue
                 while True:
                     try:
@@ -423,6 +429,8 @@ class Emulator:
                             self._swallowed(view[:n], k)
                         for data in passed:
                             self._handle(data, addr, t_rx)
+            if abandoned and not self._ended:
+                break  # stopped while waiting for the reply: the cycle was never due, not lost
             # ---- 3. end of cycle (unless a valid reply already ended it)
             if not self._ended:
                 self._end_cycle(k, False, due)
@@ -511,8 +519,11 @@ class Emulator:
                 return
         self._status[slot] = _ANSWERED
         self._last_reply_cycle = j
+        self._answering = True
         stats.response.record(t_rx - self._sent_at[slot])
         if j != k or self._ended:
+            if status == _WARMUP:
+                return  # a late answer to a warm-up message: counted in warmup_cycles
             stats.late_replies += 1
             if status == _LOST:
                 stats.lost_cycles -= 1
@@ -551,8 +562,12 @@ class Emulator:
             if not hit:
                 slot = k % _RING
                 if self._status[slot] == _PENDING:
-                    self._status[slot] = _LOST
-                    stats.lost_cycles += 1
+                    if self._answering:
+                        self._status[slot] = _LOST
+                        stats.lost_cycles += 1
+                    else:
+                        self._status[slot] = _WARMUP
+                        stats.warmup_cycles += 1
             quality = self.quality.add(hit)
         else:
             quality = self.quality.quality

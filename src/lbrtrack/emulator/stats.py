@@ -4,7 +4,11 @@ The response time of cycle ``k`` is measured by the emulator, from just before m
 message ``k`` is handed to its socket to just after the command reflecting ``k`` was read from the
 socket (``time.perf_counter``; the send system call is included, so the figure is conservative).
 A reply is *late* when it comes after the cycle's deadline (one send period after the message);
-a cycle whose reply never came is *lost*. ``first_datagram`` is the same time to the first
+a cycle whose reply never came is *lost*. Lateness counts from the client's first valid reply on:
+the cycles before it (the client not started yet, the monitoring-only warm-up) whose messages no
+reply answered in time are ``warmup_cycles``, in neither ``late_replies`` nor ``lost_cycles`` nor
+``late_fraction``. A cycle cut short by ``Emulator.stop()`` before its deadline is not counted.
+``first_datagram`` is the same time to the first
 datagram from the client in the cycle, valid or not (the floor a fixed-reply echo client reaches).
 Everything here is preallocated; recording is integer arithmetic.
 """
@@ -114,6 +118,7 @@ class EmulatorStats:
         "stale",
         "state_cycles",
         "transitions",
+        "warmup_cycles",
     )
 
     def __init__(self) -> None:
@@ -129,6 +134,8 @@ class EmulatorStats:
         self.replies_on_time = 0
         self.late_replies = 0
         self.lost_cycles = 0
+        #: cycles before the client's first valid reply that no reply answered in time
+        self.warmup_cycles = 0
         self.commands_applied = 0
         self.safety_stops = 0
         self.restarts = 0
@@ -148,7 +155,7 @@ class EmulatorStats:
 
     @property
     def late_fraction(self) -> float:
-        """Late or lost replies per cycle whose reply was due."""
+        """Late or lost replies per cycle whose reply was due, from the first reply on."""
         due = self.replies_on_time + self.late_replies + self.lost_cycles
         return (self.late_replies + self.lost_cycles) / due if due else 0.0
 
@@ -168,6 +175,7 @@ class EmulatorStats:
             "replies_on_time": self.replies_on_time,
             "late_replies": self.late_replies,
             "lost_cycles": self.lost_cycles,
+            "warmup_cycles": self.warmup_cycles,
             "late_fraction": self.late_fraction,
             "commands_applied": self.commands_applied,
             "safety_stops": self.safety_stops,

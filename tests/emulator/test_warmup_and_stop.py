@@ -1,0 +1,88 @@
+"""What the emulator counts late or lost: not the cycles before the client's first reply (the
+warm-up), not the cycle ``stop()`` cuts short (lockstep clock, 127.0.0.1, ephemeral ports)."""
+
+import socket
+
+from lbrtrack.emulator import ArmConfig, Emulator, EmulatorConfig, default_joint_configs
+from lbrtrack.fri.protocol import CommandData, CommandEncoder, MonitoringDecoder
+
+
+def _emulator(client_port, **kw):
+    cfg = EmulatorConfig(
+        port=0, bind_host="127.0.0.1", client_port=client_port, clock="lockstep",
+        arm=ArmConfig(joints=default_joint_configs(ideal=True)), auto_command=False, **kw,
+    )  # fmt: skip
+    return Emulator(cfg).start()
+
+
+def _serve(sock, n_messages, ignore_first):
+    """Read ``n_messages`` monitoring messages; answer all but the first ``ignore_first``."""
+    dec, enc = MonitoringDecoder("1.16"), CommandEncoder("1.16")
+    seq = 0
+    for i in range(n_messages):
+        data, addr = sock.recvfrom(2048)
+        if i < ignore_first:
+            continue  # the client is not answering yet
+        m = dec.decode(data)
+        sock.sendto(enc.encode(CommandData(seq, m.sequence_counter)), addr)
+        seq += 1
+
+
+def _client_socket():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(5.0)
+    return sock
+
+
+def test_cycles_before_the_first_reply_are_warm_up_not_lost():
+    sock = _client_socket()
+    # a warm-up cycle ends at the lockstep timeout (no reply can end it): keep it short
+    emu = _emulator(sock.getsockname()[1], max_cycles=53, lockstep_timeout_s=0.2)
+    try:
+        _serve(sock, 53, ignore_first=3)
+        assert emu.wait(10.0)
+    finally:
+        emu.stop()
+        sock.close()
+    st = emu.stats
+    assert st.cycles == 53
+    assert st.warmup_cycles == 3
+    assert st.lost_cycles == 0 and st.late_replies == 0 and st.late_fraction == 0.0
+    assert st.replies_on_time == 50
+    d = st.as_dict()
+    assert d["warmup_cycles"] == 3 and d["late_fraction"] == 0.0
+
+
+def test_a_lost_cycle_after_the_first_reply_is_still_lost():
+    sock = _client_socket()
+    emu = _emulator(sock.getsockname()[1], max_cycles=20, lockstep_timeout_s=0.2)
+    dec, enc = MonitoringDecoder("1.16"), CommandEncoder("1.16")
+    try:
+        for i in range(20):
+            data, addr = sock.recvfrom(2048)
+            if i in (0, 10):
+                continue  # 0: warm-up; 10: a miss once the client answers
+            m = dec.decode(data)
+            sock.sendto(enc.encode(CommandData(i, m.sequence_counter)), addr)
+        assert emu.wait(10.0)
+    finally:
+        emu.stop()
+        sock.close()
+    st = emu.stats
+    assert (st.warmup_cycles, st.lost_cycles, st.replies_on_time) == (1, 1, 18)
+    assert st.late_fraction == 1 / 19
+
+
+def test_the_cycle_stop_cuts_short_is_not_lost():
+    sock = _client_socket()
+    emu = _emulator(sock.getsockname()[1], lockstep_timeout_s=5.0)
+    try:
+        _serve(sock, 200, ignore_first=0)
+        sock.recvfrom(2048)  # message 200: the client has stopped and never answers it
+    finally:
+        emu.stop()  # ends the lockstep wait for reply 200
+        sock.close()
+    st = emu.stats
+    assert st.cycles == 200 and st.replies_on_time == 200
+    assert st.lost_cycles == 0 and st.warmup_cycles == 0 and st.late_fraction == 0.0
