@@ -41,6 +41,12 @@ def test_fsf_tracks_minimum_jerk_on_the_emulated_a1() -> None:
     s = result.summary
     assert s["ended"] == "done" and s["faults"] == [] and s["faults_other_joints"] == []
     assert s["emulator"]["rejected"] == 0 and s["emulator"]["safety_stops"] == 0
+    # a clean lockstep session: nothing lost (the emulator's wait for a reply the client never
+    # sends once it has ended is no lost cycle), and only the two resyncs every session has
+    assert s["emulator"]["lost_cycles"] == 0 and s["missed"] == 0
+    assert s["emulator"]["replies_on_time"] == s["emulator"]["cycles"] == s["cycles"]
+    assert s["resyncs"] == 2
+    assert s["resync_reasons"] == {"start": 1, "commanding": 1, "gaps": 0}
     assert s["truth_alignment"] == 1.0  # every row's theta_m is the emulator's sensed value
     active = result.active
     assert abs(result.log.t[active][-1] - result.log.t[active][0] - (MOVE.duration + 0.5)) < 2e-3
@@ -119,6 +125,7 @@ def test_reanchoring_after_a_gap_does_not_jump() -> None:
     assert stalled and s["ended"] == "done" and s["faults"] == []
     assert s["emulator"]["lost_cycles"] >= 3 and s["emulator"]["safety_stops"] == 0
     assert s["resyncs"] >= 3 and s["anchors"] >= 2  # start, COMMANDING, the gap
+    assert s["resync_reasons"]["gaps"] == s["resyncs"] - 2 >= 1
     log = result.log
     t = log.t
     gaps = np.flatnonzero(np.diff(t) > 2.5e-3) + 1

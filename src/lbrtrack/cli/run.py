@@ -293,6 +293,17 @@ def session_design(
     return source, design_from_args(args, source), controller_options
 
 
+def _resync_detail(summary: dict) -> str:
+    """`` (session start 1, entering commanding 1, after gaps 0)`` (empty without the split)."""
+    r = summary.get("resync_reasons")
+    if not r:
+        return ""
+    return (
+        f" (session start {r['start']}, entering commanding {r['commanding']},"
+        f" after gaps {r['gaps']})"
+    )
+
+
 def print_summary(summary: dict, out: TextIO | None = None) -> None:
     """The human-readable summary of a session (on ``out``, default stdout)."""
     out = sys.stdout if out is None else out
@@ -308,7 +319,7 @@ def print_summary(summary: dict, out: TextIO | None = None) -> None:
         f"cycles {summary['cycles']} (active {summary['active_cycles']},"
         f" {summary['active_s']:.2f} s), late {summary['late']}"
         f" ({summary['late_fraction'] * 100:.3f} %), missed {summary['missed']},"
-        f" resyncs {summary['resyncs']}, re-anchors {summary['anchors']}",
+        f" resyncs {summary['resyncs']}{_resync_detail(summary)}, re-anchors {summary['anchors']}",
         file=out,
     )
     quality = ", ".join(f"{k} {v}" for k, v in summary["quality_seen"].items())

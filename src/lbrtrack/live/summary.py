@@ -27,6 +27,7 @@ __all__ = [
     "SessionResult",
     "controller_gains",
     "quality_name",
+    "resync_reasons",
     "state_name",
     "summarise",
 ]
@@ -90,6 +91,21 @@ def _left_commanding_s(t: np.ndarray, active: np.ndarray) -> float | None:
     return float(t[rows[0] + after[0]] - t[rows[0]])
 
 
+def resync_reasons(state: np.ndarray, resyncs: int) -> dict[str, int]:
+    """Split the client's ``resyncs`` into the ones every session has and the ones gaps caused.
+
+    The FRI client resyncs on its first message (``"start"``), on every entry into
+    COMMANDING_* (``"commanding"``, counted from the log's ``state`` column) and after a gap
+    (``"gaps"``: the rest; a gap in the cycle of an entry counts once, as the entry). A clean
+    session that commands once reports ``{"start": 1, "commanding": 1, "gaps": 0}``.
+    """
+    commanding = state >= float(SessionState.COMMANDING_WAIT)
+    entries = int(np.sum(commanding[1:] & ~commanding[:-1])) + int(commanding[:1].sum())
+    start = 1 if resyncs > 0 else 0
+    entries = min(entries, resyncs - start)
+    return {"start": start, "commanding": entries, "gaps": resyncs - start - entries}
+
+
 def summarise(
     log: Log,
     client: TrackingClient,
@@ -123,6 +139,7 @@ def summarise(
         "late_fraction": client_stats["late_fraction"],
         "missed": client_stats["missed"],
         "resyncs": client_stats["resyncs"],
+        "resync_reasons": resync_reasons(log.column("state"), client_stats["resyncs"]),
         "anchors": client.anchors,
         "quality_seen": {k: v for k, v in client_stats["quality_seen"].items() if v},
         "state_seen": {k: v for k, v in client_stats["state_seen"].items() if v},
