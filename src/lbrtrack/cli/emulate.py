@@ -73,6 +73,7 @@ def build_config(args: argparse.Namespace) -> EmulatorConfig:
         max_position_offset=args.max_position_offset,
         seed=args.seed,
         load_torque_error=_per_joint(args.load_torque_error, "--load-torque-error"),
+        measured_torque_sign=args.measured_torque_sign,
         dynamics=args.arm_dynamics,
         **robot_arm_limits(args.robot_model),  # type: ignore[arg-type]
         payload_mass=args.payload_mass,
@@ -376,6 +377,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="wrong tool load data: torque error of the gravity compensation, N m, one value or"
         " seven (A1..A7); drifts the arm at zero torque command and shows in the external-torque"
         " estimate (0)",
+    )
+    p.add_argument(
+        "--measured-torque-sign",
+        type=float,
+        choices=(1.0, -1.0),
+        default=1.0,
+        help="sign of the measuredTorque reported against tau_J = K (theta_m - theta_l): -1"
+        " emulates a controller with the other convention, which a client's --torque-sign maps"
+        " (+1)",
     )
     p.add_argument(
         "--max-position-offset",

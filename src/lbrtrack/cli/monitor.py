@@ -3,7 +3,10 @@
 Besides the session states, connection quality and joint ranges it prints the load-data check
 (:func:`lbrtrack.live.monitor.rest_torque_check`): with the arm at rest, the robot's
 external-torque estimate must be near zero, else the tool's load data is wrong and torque mode
-drifts. The command exits 1 when no monitoring message arrived or the check failed.
+drifts; and the torque-sign check (:func:`lbrtrack.live.monitor.torque_sign_check`): at rest the
+measured torque of a gravity-loaded joint has the sign of the model's gravity torque, else
+``--torque-sign`` is wrong. The command exits 1 when no monitoring message arrived or a check
+failed.
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ def _print(result: dict[str, Any]) -> None:
         print(line)
     check = result["load_data_check"]
     print(f"load-data check (external torque at rest): {check['result']}: {check['reason']}")
+    sign = result["torque_sign_check"]
+    print(f"torque-sign check (tau_J against gravity): {sign['result']}: {sign['reason']}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,12 +60,15 @@ def run(args: argparse.Namespace) -> int:
     link = link_from_args(args)
     client = MonitorClient()
     with progress(args, "monitor", fraction=lambda: client.cycles / args.cycles):
-        result = run_monitor_session(link, args.cycles, args.rest_torque_limit, client)
+        result = run_monitor_session(
+            link, args.cycles, args.rest_torque_limit, client, robot_model=args.robot_model
+        )
     failures = []
     if result["cycles"] == 0:
         failures.append("no monitoring message arrived")
-    if result["load_data_check"]["result"] == "failed":
-        failures.append(result["load_data_check"]["reason"])
+    for key in ("load_data_check", "torque_sign_check"):
+        if result[key]["result"] == "failed":
+            failures.append(result[key]["reason"])
     return finish("monitor", result, failures, as_json=args.json, printer=_print)
 
 

@@ -112,6 +112,9 @@ class ArmConfig:
     payload_com: tuple[float, float, float] = (0.0, 0.0, 0.0)
     #: coupled only: relative error of the load data the gravity compensation uses
     load_error: float = 0.0
+    #: +1, or -1 for a controller whose ``measuredTorque`` has the other sign than
+    #: ``tau_J = K (theta_m - theta_l)`` (docs/conventions.md; what ``--torque-sign`` maps)
+    measured_torque_sign: float = 1.0
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -147,6 +150,11 @@ class ArmConfig:
                 raise ParameterError(
                     f"ArmConfig: 'initial_position'[{i}] = {q:g} rad is beyond the limit {lim:g}"
                 )
+        if self.measured_torque_sign not in (1.0, -1.0):
+            raise ParameterError(
+                f"ArmConfig: 'measured_torque_sign' must be +1 or -1, got"
+                f" {self.measured_torque_sign!r}"
+            )
         for key in ("max_position_offset", "hold_frequency_hz", "hold_damping_ratio"):
             v = getattr(self, key)
             if (
@@ -204,6 +212,7 @@ class EmulatedArm:
         if self.coupled is not None:  # the motors sit where the springs hold gravity
             self._hold_target[:] = self.coupled.true_theta_m().tolist()
         self.holding = True
+        self._flip_torque = config.measured_torque_sign == -1.0
         self._limits_tau = config.torque_limits
         self._limits_q = config.position_limits
         self._offset = config.max_position_offset
@@ -234,6 +243,9 @@ class EmulatedArm:
             for i, sim in enumerate(self.joints):
                 mp[i] = sim.theta_m
                 mt[i] = sim.tau_J
+        if self._flip_torque:
+            for i in range(N_JOINTS):
+                mt[i] = -mt[i]
         if self.torque_mode:
             self.ipo_position[:] = mp
 

@@ -13,6 +13,14 @@ command no longer holds the arm: it drifts. The robot's external-torque estimate
 error directly: at rest, with nothing touching the arm, it is the model error and must be near
 zero. The check fails when a joint's mean external torque exceeds ``limit`` (N m), and passes
 when none does and the arm did not move during the session.
+
+**Torque-sign check** (:func:`torque_sign_check`): at rest the springs hold the links against
+gravity, so with ``tau_J = K (theta_m - theta_l)`` (docs/conventions.md) the measured torque of
+every joint gravity loads equals the robot model's gravity torque ``g(q)`` at the measured pose
+(pinocchio, :class:`lbrtrack.model.rigid.ArmDynamics`). A measured torque of the opposite sign
+on those joints is a wrong ``--torque-sign`` (or a controller reporting the other convention):
+the check fails naming the joints. It needs a pose in which gravity loads a joint (A2, A4 or A6
+bent; in the upright pose nothing carries weight and the check is skipped).
 """
 
 from __future__ import annotations
@@ -38,6 +46,7 @@ class MonitorClient(LBRClient):
         self.tau_max = [float("-inf")] * _N
         self.last_theta = [0.0] * _N
         self.last_tau = [0.0] * _N
+        self.tau_sum = [0.0] * _N
         self.ext_samples = 0
         self.ext_sum = [0.0] * _N
         self.ext_peak = [0.0] * _N
@@ -62,6 +71,7 @@ class MonitorClient(LBRClient):
                 self.tau_max[i] = t
             self.last_theta[i] = q
             self.last_tau[i] = t
+            self.tau_sum[i] += t
         ext = state.external_torque
         if ext is not None:
             self.ext_samples += 1
@@ -126,6 +136,67 @@ def rest_torque_check(
     return {**out, "result": "passed", "reason": reason}
 
 
+#: Gravity torque (N m) above which a joint takes part in the torque-sign check.
+GRAVITY_LOADED_NM = 5.0
+
+
+def torque_sign_check(
+    theta_m: list[float] | None,
+    tau_mean: list[float] | None,
+    robot_model: str = "iiwa14",
+    loaded_nm: float = GRAVITY_LOADED_NM,
+) -> dict[str, Any]:
+    """The torque-sign check of a monitoring session at rest (see the module doc).
+
+    ``theta_m`` is the measured pose (rad; the motor positions, within the springs' deflection
+    of the links), ``tau_mean`` the mean measured ``tau_J`` with the client's torque sign
+    applied (N m). Returns ``{"result": "passed"|"failed"|"skipped", "reason", "joints":
+    {"A2": {"tau_J_Nm", "gravity_Nm"}, ...}}`` over the joints whose model gravity torque
+    exceeds ``loaded_nm``: failed when every one of them measures less than minus half its
+    gravity torque (the opposite sign), passed when every one measures more than half of it,
+    skipped otherwise (no joint loaded, no pinocchio, or a measurement that follows neither).
+    """
+    out: dict[str, Any] = {"joints": {}}
+    if theta_m is None or tau_mean is None:
+        return {**out, "result": "skipped", "reason": "no monitoring message arrived"}
+    try:
+        from lbrtrack.model.rigid import ArmDynamics
+        from lbrtrack.model.robot import load_robot_model
+
+        gravity = ArmDynamics(load_robot_model(robot_model)).gravity(theta_m)
+    except ImportError:
+        return {**out, "result": "skipped", "reason": "needs pinocchio (lbrtrack[arm])"}
+    loaded = [i for i in range(_N) if abs(gravity[i]) > loaded_nm]
+    out["joints"] = {
+        f"A{i + 1}": {"tau_J_Nm": tau_mean[i], "gravity_Nm": float(gravity[i])} for i in loaded
+    }
+    if not loaded:
+        reason = (
+            f"no joint carries more than {loaded_nm:g} N m of gravity in this pose: bend A2 or A4"
+            " to check the torque sign"
+        )
+        return {**out, "result": "skipped", "reason": reason}
+    ratios = [tau_mean[i] / float(gravity[i]) for i in loaded]
+    names = ", ".join(f"A{i + 1}" for i in loaded)
+    detail = "; ".join(
+        f"A{i + 1} tau_J {tau_mean[i]:+.1f} N m, gravity {float(gravity[i]):+.1f} N m"
+        for i in loaded
+    )
+    if all(r < -0.5 for r in ratios):
+        reason = (
+            f"the measured torque has the opposite sign of gravity on {names} ({detail}):"
+            " the torque sign is wrong, run with the other --torque-sign (docs/conventions.md)"
+        )
+        return {**out, "result": "failed", "reason": reason}
+    if all(r > 0.5 for r in ratios):
+        return {**out, "result": "passed", "reason": f"tau_J follows gravity on {names}"}
+    reason = (
+        f"the measured torque follows neither sign of gravity on {names} ({detail}):"
+        " a wrong --robot-model or tool load, or the arm was touched?"
+    )
+    return {**out, "result": "skipped", "reason": reason}
+
+
 def monitor_duration_s(cycles: int, send_period_s: float) -> float:
     """Wall time allowed for ``cycles`` more monitoring messages, s: their send periods plus
     half that again and at least 2 s of slack (scheduling, a loaded machine)."""
@@ -147,11 +218,13 @@ def run_monitor_session(
     cycles: int,
     rest_torque_limit: float = REST_TORQUE_LIMIT_NM,
     client: MonitorClient | None = None,
+    robot_model: str = "iiwa14",
 ) -> dict[str, Any]:
     """Watch the robot for ``cycles`` monitoring messages; JSON-ready figures (rad, N m).
 
     ``client`` is the :class:`MonitorClient` to record with (a new one by default; pass one to
-    read its ``cycles`` while the session runs, for a progress line)."""
+    read its ``cycles`` while the session runs, for a progress line); ``robot_model`` is the
+    arm whose gravity torques the torque-sign check compares with."""
     client = MonitorClient() if client is None else client
     opened = open_link(link, client, trace_seconds=cycles * 1e-3)
     try:
@@ -168,6 +241,10 @@ def run_monitor_session(
     summary = stats.summary()
     ext_mean = [v / client.ext_samples for v in client.ext_sum] if client.ext_samples else None
     check = rest_torque_check(client.theta_min, client.theta_max, ext_mean, rest_torque_limit)
+    tau_mean = [v / client.cycles for v in client.tau_sum] if client.cycles else None
+    sign = torque_sign_check(
+        list(client.last_theta) if client.cycles else None, tau_mean, robot_model
+    )
     return {
         "cycles": client.cycles,
         "states": client.states,
@@ -181,5 +258,6 @@ def run_monitor_session(
         if ext_mean is None
         else {"mean": ext_mean, "peak": list(client.ext_peak), "samples": client.ext_samples},
         "load_data_check": check,
+        "torque_sign_check": sign,
         "emulator": None if emulator is None else {"safety_stops": emulator.get("safety_stops")},
     }
