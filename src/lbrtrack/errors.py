@@ -19,3 +19,14 @@ class DesignError(LbrtrackError, ValueError):
 
 class LogError(LbrtrackError, ValueError):
     """A recorded log (CSV) is malformed or unusable for the requested analysis."""
+
+
+class FieldError(ParameterError):
+    """A ParameterError about one named field of a description (``field``: its name;
+    ``problem``: what is wrong, without the owner's name, e.g. ``"must be > 0 s, got -1"``), so
+    the command line can name its own option instead: ``--duration: must be > 0 s, got -1``."""
+
+    def __init__(self, message: str, *, field: str, problem: str) -> None:
+        super().__init__(message)
+        self.field = field
+        self.problem = problem

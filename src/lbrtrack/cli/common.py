@@ -69,6 +69,60 @@ def positive_float(text: str) -> float:
     return value
 
 
+def nonnegative_float(text: str) -> float:
+    """argparse type of a mass or an offset in time: a finite number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not math.isfinite(value) or value < 0.0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text}")
+    return value
+
+
+def finite_float(text: str) -> float:
+    """argparse type of a coordinate (m) or a signed value: a finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
+    return value
+
+
+def load_fraction(text: str) -> float:
+    """argparse type of ``--load-error``: a finite relative error > -1 (the load stays > 0)."""
+    value = finite_float(text)
+    if value <= -1.0:
+        raise argparse.ArgumentTypeError(f"expected a fraction > -1, got {text}")
+    return value
+
+
+def naming_options(options: dict[str, str]) -> Any:
+    """Decorate a command's ``run(args)`` so that a :class:`~lbrtrack.errors.FieldError` about
+    a field in ``options`` (field name -> option) names the option the user typed
+    (``--duration: must be > 0 s, got -1``) instead of the settings class."""
+    from functools import wraps
+
+    from lbrtrack.errors import FieldError, ParameterError
+
+    def wrap(func: Any) -> Any:
+        @wraps(func)
+        def run(args: argparse.Namespace) -> int:
+            try:
+                return func(args)
+            except FieldError as exc:
+                option = options.get(exc.field)
+                if option is None:
+                    raise
+                raise ParameterError(f"{option}: {exc.problem}") from exc
+
+        return run
+
+    return wrap
+
+
 def add_params_argument(parser: argparse.ArgumentParser) -> None:
     """Add ``--params PRESET|FILE`` (default: the paper's joint A1)."""
     parser.add_argument(
@@ -100,14 +154,14 @@ def add_payload_arguments(parser: Any, applies: str) -> None:
     uses) to ``parser`` (a parser or an argument group); ``applies`` says when they act."""
     parser.add_argument(
         "--payload-mass",
-        type=float,
+        type=nonnegative_float,
         default=0.0,
         metavar="KG",
         help=f"tool mass at the flange, kg ({applies}; 0)",
     )
     parser.add_argument(
         "--payload-com",
-        type=float,
+        type=finite_float,
         nargs=3,
         default=(0.0, 0.0, 0.0),
         metavar=("X", "Y", "Z"),
@@ -115,7 +169,7 @@ def add_payload_arguments(parser: Any, applies: str) -> None:
     )
     parser.add_argument(
         "--load-error",
-        type=float,
+        type=load_fraction,
         default=0.0,
         metavar="FRACTION",
         help="relative error of the load data the emulated robot's gravity compensation uses"

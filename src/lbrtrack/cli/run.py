@@ -22,6 +22,8 @@ from lbrtrack.cli.common import (
     add_params_argument,
     add_robot_model_argument,
     finish,
+    naming_options,
+    nonnegative_float,
     positive_float,
     seed_arg,
 )
@@ -242,7 +244,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rise-time", type=float, default=0.0, help="accel-square corner ramp, s")
     p.add_argument("--frequency", type=positive_float, default=0.5, help="sinusoid, Hz (0.5)")
     p.add_argument("--move-time", type=positive_float, default=2.0, help="minimum-jerk, s (2)")
-    p.add_argument("--start", type=float, default=0.2, help="s of rest before the motion (0.2)")
+    p.add_argument(
+        "--start", type=nonnegative_float, default=0.2, help="s of rest before the motion (0.2)"
+    )
     p.add_argument(
         "--duration",
         type=positive_float,
@@ -364,6 +368,27 @@ def print_summary(summary: dict, out: TextIO | None = None) -> None:
             print(f"{key.replace('_', ' ')}: {summary[key]}", file=out)
 
 
+#: The settings' and the trajectories' fields that ``run`` and ``track`` options set.
+OPTION_OF_FIELD = {
+    "controller": "--controller",
+    "duration": "--duration",
+    "params": "--params",
+    "other_params": "--other-params",
+    "ripple": "--ripple-compensation",
+    "ripple_compensation": "--ripple-compensation",
+    "log_path": "--log",
+    "amplitude": "--amplitude",
+    "end_pos": "--amplitude",
+    "half_period": "--half-period",
+    "cycles": "--cycles",
+    "rise_time": "--rise-time",
+    "frequency_hz": "--frequency",
+    "move_time": "--move-time",
+    "start": "--start",
+}
+
+
+@naming_options(OPTION_OF_FIELD)
 def run(args: argparse.Namespace) -> int:
     from lbrtrack.live.session import run_tracking_session
     from lbrtrack.live.status import status_printer

@@ -25,11 +25,14 @@ from lbrtrack.cli.common import (
     add_params_argument,
     add_payload_arguments,
     finish,
+    finite_float,
+    naming_options,
     positive_float,
 )
 from lbrtrack.cli.designargs import add_design_arguments
 from lbrtrack.cli.rippleargs import add_ripple_argument, ripple_from_args
 from lbrtrack.cli.run import (
+    OPTION_OF_FIELD,
     add_link_arguments,
     add_view_arguments,
     link_from_args,
@@ -101,7 +104,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     arm.add_argument(
         "--offset",
-        type=float,
+        type=finite_float,
         nargs=3,
         default=(0.0, 0.0, 0.10),
         metavar=("X", "Y", "Z"),
@@ -132,6 +135,16 @@ def _target_source(args: argparse.Namespace) -> object:
     return open_source(args.source, body=args.body, local=args.local, allowed_sender=args.allow)
 
 
+@naming_options(
+    {
+        **OPTION_OF_FIELD,
+        "latency": "--latency",
+        "local": "--local",
+        "body": "--body",
+        "source": "--source",
+        "stream_path": "--targets",
+    }
+)
 def run(args: argparse.Namespace) -> int:
     from lbrtrack.live.session import TargetSettings, run_tracking_session
     from lbrtrack.live.status import status_printer

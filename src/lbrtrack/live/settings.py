@@ -24,7 +24,7 @@ from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.runtime.controller import RIPPLE_COMPENSATIONS
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES
 from lbrtrack.core.modes import POSITION_MODE
-from lbrtrack.errors import ParameterError
+from lbrtrack.errors import FieldError
 from lbrtrack.live.desired import ReanchorBlend
 from lbrtrack.live.link import LinkSettings, emulator_harness
 from lbrtrack.model.friction import LinkFriction
@@ -38,6 +38,11 @@ __all__ = ["POSITION_MODE", "REAL_ROBOT_ARM_PRESET", "RunSettings", "TargetSetti
 
 #: A2-A7 of a real robot when ``other_params`` is not given (a named, documented preset).
 REAL_ROBOT_ARM_PRESET = "iiwa14-a2a7"
+
+
+def _fail(owner: str, key: str, problem: str) -> None:
+    """Raise the :class:`FieldError` of ``owner``'s field ``key`` (the CLI names its option)."""
+    raise FieldError(f"{owner}: '{key}' {problem}", field=key, problem=problem)
 
 
 @dataclass(frozen=True)
@@ -54,20 +59,39 @@ class TargetSettings:
     latency: float = 0.012
     local: str = "0.0.0.0"
 
+    def __post_init__(self) -> None:
+        lat = self.latency
+        if isinstance(lat, bool) or not (
+            isinstance(lat, int | float) and math.isfinite(lat) and lat >= 0.0
+        ):
+            _fail("TargetSettings", "latency", f"must be a finite number >= 0 s, got {lat!r}")
+        if self.body is not None and not (isinstance(self.body, str) and self.body.strip()):
+            _fail("TargetSettings", "body", f"must be a rigid body's name or id, got {self.body!r}")
+        if not (isinstance(self.local, str) and self.local.strip()):
+            _fail("TargetSettings", "local", f"must be an address, got {self.local!r}")
+
     def open(self, duration: float) -> Any:
         """The target source: ``source`` itself, or the spec opened (a synthetic or CSV path
-        lasting ``duration`` s) by :func:`lbrtrack.targets.sources.factory.open_source`."""
+        lasting ``duration`` s) by :func:`lbrtrack.targets.sources.factory.open_source`; a
+        socket that cannot be opened on ``local`` is a :class:`~lbrtrack.errors.FieldError`."""
         if not isinstance(self.source, str):
             return self.source
         from lbrtrack.targets.sources.factory import open_source
 
-        return open_source(
-            self.source,
-            body=self.body,
-            local=self.local,
-            duration=duration,
-            latency=self.latency,
-        )
+        try:
+            return open_source(
+                self.source,
+                body=self.body,
+                local=self.local,
+                duration=duration,
+                latency=self.latency,
+            )
+        except OSError as exc:
+            # udp:HOST:PORT names its own address; natnet and udp:PORT bind to ``local``
+            own_host = self.source.startswith("udp:") and self.source.count(":") >= 2
+            key = "source" if own_host else "local"
+            where = self.source if own_host else f"{self.local!r}"
+            _fail("TargetSettings", key, f"cannot open the target source on {where}: {exc}")
 
 
 @dataclass(frozen=True)
@@ -145,31 +169,32 @@ class RunSettings:
     def __post_init__(self) -> None:
         names = (*CONTROLLER_NAMES, POSITION_MODE)
         if self.controller not in names:
-            raise ParameterError(
-                f"RunSettings: 'controller' must be one of {list(names)}, got {self.controller!r}"
+            _fail(
+                "RunSettings",
+                "controller",
+                f"must be one of {list(names)}, got {self.controller!r}",
             )
         if not isinstance(self.desired, TargetSettings) and not hasattr(self.desired, "sample"):
-            raise ParameterError("RunSettings: 'desired' must be a Trajectory or TargetSettings")
+            _fail("RunSettings", "desired", "must be a Trajectory or TargetSettings")
         if not isinstance(self.link, LinkSettings):
-            raise ParameterError(f"RunSettings: 'link' must be LinkSettings, got {self.link!r}")
+            _fail("RunSettings", "link", f"must be LinkSettings, got {self.link!r}")
         for key in ("settle", "status_period"):
             value = getattr(self, key)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
-                raise ParameterError(f"RunSettings: '{key}' must be a number >= 0 s, got {value!r}")
+                _fail("RunSettings", key, f"must be a number >= 0 s, got {value!r}")
         if self.status_period == 0.0:
-            raise ParameterError("RunSettings: 'status_period' must be > 0 s")
-        if self.duration is not None and not (
-            isinstance(self.duration, int | float) and math.isfinite(self.duration)
+            _fail("RunSettings", "status_period", "must be > 0 s, got 0")
+        d = self.duration
+        if d is not None and (
+            isinstance(d, bool) or not (isinstance(d, int | float) and math.isfinite(d))
         ):
-            raise ParameterError(
-                f"RunSettings: 'duration' must be a number (s), got {self.duration!r}"
-            )
+            _fail("RunSettings", "duration", f"must be a number > 0 s, got {d!r}")
+        if d is not None and d <= 0.0:
+            _fail("RunSettings", "duration", f"must be > 0 s, got {d!r}")
         if self.design is not None and not isinstance(self.design, FSFDesign):
-            raise ParameterError(f"RunSettings: 'design' must be an FSFDesign, got {self.design!r}")
+            _fail("RunSettings", "design", f"must be an FSFDesign, got {self.design!r}")
         if self.friction is not None and not isinstance(self.friction, LinkFriction):
-            raise ParameterError(
-                f"RunSettings: 'friction' must be a LinkFriction, got {self.friction!r}"
-            )
+            _fail("RunSettings", "friction", f"must be a LinkFriction, got {self.friction!r}")
 
         self._check_ripple()
 
@@ -177,25 +202,26 @@ class RunSettings:
         """``ripple_compensation`` is a known mode and has what it needs."""
         mode = self.ripple_compensation
         if mode not in RIPPLE_COMPENSATIONS:
-            raise ParameterError(
-                f"RunSettings: 'ripple_compensation' must be one of {list(RIPPLE_COMPENSATIONS)},"
-                f" got {mode!r}"
+            _fail(
+                "RunSettings",
+                "ripple_compensation",
+                f"must be one of {list(RIPPLE_COMPENSATIONS)}, got {mode!r}",
             )
         if self.ripple is not None and not isinstance(self.ripple, RippleModel):
-            raise ParameterError(
-                f"RunSettings: 'ripple' must be a RippleModel, got {self.ripple!r}"
-            )
+            _fail("RunSettings", "ripple", f"must be a RippleModel, got {self.ripple!r}")
         if mode == "none":
             return
         if self.ripple is None:
-            raise ParameterError(
-                f"RunSettings: ripple_compensation {mode!r} needs a 'ripple' model (a [ripple]"
-                " table)"
+            _fail(
+                "RunSettings",
+                "ripple_compensation",
+                f"{mode!r} needs a 'ripple' model (a [ripple] table)",
             )
         if self.controller == POSITION_MODE:
-            raise ParameterError(
-                f"RunSettings: ripple_compensation {mode!r} needs a torque controller, not"
-                f" {POSITION_MODE!r}"
+            _fail(
+                "RunSettings",
+                "ripple_compensation",
+                f"{mode!r} needs a torque controller, not {POSITION_MODE!r}",
             )
 
     @property
@@ -224,5 +250,7 @@ class RunSettings:
             rest = tuple(others)
             source = "given"
         if len(rest) != 6 or not all(isinstance(p, JointParams) for p in rest):
-            raise ParameterError(f"need 6 parameter sets for A2-A7, got {len(rest)}")
+            _fail(
+                "RunSettings", "other_params", f"needs 6 parameter sets for A2-A7, got {len(rest)}"
+            )
         return (a1, *rest), source

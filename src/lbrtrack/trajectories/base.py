@@ -7,22 +7,28 @@ import math
 import numpy as np
 
 from lbrtrack.core.reference import Reference
-from lbrtrack.errors import ParameterError
+from lbrtrack.errors import FieldError
 
 #: Row order of :meth:`Trajectory.evaluate`.
 DERIVATIVE_NAMES = ("pos", "vel", "acc", "jerk", "snap")
 
 
 def check_number(name: str, value: object, *, positive: bool = False, allow_inf: bool = False):
-    """Return ``value`` as float or raise :class:`ParameterError` naming ``name``."""
+    """Return ``value`` as float or raise a :class:`~lbrtrack.errors.FieldError` (a
+    ``ParameterError``) naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ParameterError(f"trajectory parameter '{name}' must be a number, got {value!r}")
+        bad_parameter(name, f"must be a number, got {value!r}")
     value = float(value)
     if math.isnan(value) or (math.isinf(value) and not allow_inf):
-        raise ParameterError(f"trajectory parameter '{name}' must be finite, got {value!r}")
+        bad_parameter(name, f"must be finite, got {value!r}")
     if positive and value <= 0.0:
-        raise ParameterError(f"trajectory parameter '{name}' must be > 0, got {value!r}")
+        bad_parameter(name, f"must be > 0, got {value!r}")
     return value
+
+
+def bad_parameter(name: str, problem: str) -> None:
+    """Raise the error of trajectory parameter ``name`` (the CLI names its option instead)."""
+    raise FieldError(f"trajectory parameter '{name}' {problem}", field=name, problem=problem)
 
 
 class Trajectory:

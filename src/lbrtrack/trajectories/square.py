@@ -19,8 +19,7 @@ from __future__ import annotations
 import math
 
 from lbrtrack.core.reference import Reference
-from lbrtrack.errors import ParameterError
-from lbrtrack.trajectories.base import Trajectory, check_number
+from lbrtrack.trajectories.base import Trajectory, bad_parameter, check_number
 
 _SIGN = (1.0, -1.0, -1.0, 1.0)
 _V0 = (0.0, 1.0, 0.0, -1.0)  # x A T
@@ -54,16 +53,13 @@ class AccelSquareWave(Trajectory):
         self.amplitude = check_number("amplitude", amplitude)
         self.half_period = check_number("half_period", half_period, positive=True)
         if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
-            raise ParameterError(
-                f"trajectory parameter 'cycles' must be an integer >= 1, got {cycles!r}"
-            )
+            bad_parameter("cycles", f"must be an integer >= 1, got {cycles!r}")
         self.cycles = cycles
         self.start = check_number("start", start)
         self.rise_time = check_number("rise_time", rise_time)
         if self.rise_time < 0.0 or self.rise_time > self.half_period:
-            raise ParameterError(
-                "trajectory parameter 'rise_time' must be in "
-                f"[0, half_period={self.half_period}] s, got {rise_time!r}"
+            bad_parameter(
+                "rise_time", f"must be in [0, half_period={self.half_period}] s, got {rise_time!r}"
             )
         self.offset = check_number("offset", offset)
         self.motion_time = 4.0 * self.half_period * cycles
