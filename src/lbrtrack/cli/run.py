@@ -18,8 +18,10 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from lbrtrack.cli.common import (
+    ProgressLine,
     add_json_argument,
     add_params_argument,
+    add_progress_argument,
     add_robot_model_argument,
     finish,
     naming_options,
@@ -267,8 +269,44 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_params_argument(p)
     add_design_arguments(p)
     add_ripple_argument(p)
+    add_progress_argument(p)
     add_json_argument(p)
     p.set_defaults(func=run)
+
+
+class ProgressStatus:
+    """The ``status`` callback of a run with ``--progress``: keeps the client's commanding time
+    (s, read by the progress line's thread as the done fraction of ``planned_s``) and passes
+    the call on to the status printer, if any."""
+
+    def __init__(self, printer: Any, planned_s: float) -> None:
+        self.printer = printer
+        self.planned_s = planned_s
+        self.elapsed = 0.0
+
+    def __call__(self, client: Any, session: Any) -> None:
+        self.elapsed = float(client.elapsed)
+        if self.printer is not None:
+            self.printer(client, session)
+
+    def fraction(self) -> float:
+        """Done fraction of the planned commanding time (0 before commanding starts)."""
+        return min(self.elapsed / self.planned_s, 1.0) if self.planned_s > 0 else 0.0
+
+
+def run_progress(
+    args: argparse.Namespace, label: str, printer: Any, planned_s: float
+) -> tuple[ProgressLine, Any]:
+    """The progress line of ``run``/``track`` and the status callback to hand to the session.
+
+    The status line (a terminal, not ``--quiet``) already shows the time left; the progress
+    line is written with ``--progress`` when that line is off (stderr redirected, or an
+    emulated ``run``), on stderr like every command's progress line."""
+    enabled = bool(getattr(args, "progress", False)) and printer is None
+    if not enabled:
+        return ProgressLine(label, enabled=False), printer
+    status = ProgressStatus(printer, planned_s)
+    return ProgressLine(label, enabled=True, fraction=status.fraction), status
 
 
 def session_design(
@@ -399,10 +437,12 @@ def run(args: argparse.Namespace) -> int:
     source, design, controller_options = session_design(args)
     planned_s = planned_duration(args, trajectory)
     printer = status_printer(args.quiet or link.emulated, planned_s=planned_s)
+    line, status = run_progress(args, "run", printer, planned_s)
     with contextlib.ExitStack() as stack:
         view = stack.enter_context(view_from_args(args))
         if printer is not None:
             stack.callback(printer.close)
+        stack.enter_context(line)
         result = run_tracking_session(
             args.controller,
             trajectory,
@@ -416,7 +456,7 @@ def run(args: argparse.Namespace) -> int:
             ripple_compensation=args.ripple_compensation,
             duration=args.duration,
             log_path=args.log,
-            status=printer,
+            status=status,
             view=view,
         )
     summary = result.summary

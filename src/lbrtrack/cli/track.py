@@ -24,10 +24,12 @@ from lbrtrack.cli.common import (
     add_json_argument,
     add_params_argument,
     add_payload_arguments,
+    add_progress_argument,
     finish,
     finite_float,
     naming_options,
     positive_float,
+    progress,
 )
 from lbrtrack.cli.designargs import add_design_arguments
 from lbrtrack.cli.rippleargs import add_ripple_argument, ripple_from_args
@@ -37,6 +39,7 @@ from lbrtrack.cli.run import (
     add_view_arguments,
     link_from_args,
     print_summary,
+    run_progress,
     session_design,
     view_from_args,
 )
@@ -118,6 +121,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         " (--emulate: deterministic, not paced)",
     )
     add_view_arguments(p)
+    add_progress_argument(p)
     add_link_arguments(p)
     add_params_argument(p)
     add_design_arguments(p)
@@ -169,10 +173,12 @@ def run(args: argparse.Namespace) -> int:
         local=args.local,
     )
     printer = status_printer(args.quiet, tip_radius=args.tip_radius, planned_s=args.duration)
+    line, status = run_progress(args, "track", printer, args.duration)
     with contextlib.ExitStack() as stack:
         view = stack.enter_context(view_from_args(args))
         if printer is not None:
             stack.callback(printer.close)
+        stack.enter_context(line)
         result = run_tracking_session(
             args.controller,
             settings,
@@ -187,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
             duration=args.duration,
             log_path=args.log,
             stream_path=args.targets,
-            status=printer,
+            status=status,
             view=view,
         )
     summary = result.summary
@@ -231,7 +237,9 @@ def _run_arm(args: argparse.Namespace) -> int:
         log_path=args.log,
         native=None,  # the native loop when built, the Python path with LBRTRACK_PYTHON_PATH=1
     )
-    result = run_arm_session(settings, arm)
+    # the arm session has no status callback: the planned time (paced: the wall time) tells
+    with progress(args, "track --arm", expected_s=float(args.duration)):
+        result = run_arm_session(settings, arm)
     summary = result.summary
     summary["controller"] = args.controller
     summary["source"] = source
