@@ -13,7 +13,11 @@ from mcap.writer import Writer
 
 from lbrtrack.errors import LogError
 from lbrtrack.recording import read_log, write_log
-from lbrtrack.recording.channels import channel_layout
+from lbrtrack.recording.channels import (
+    TARGET_STREAM_SCHEMA,
+    TARGET_STREAM_TOPIC,
+    channel_layout,
+)
 from lbrtrack.recording.mcap_log import read_mcap_extras
 from lbrtrack.recording.view import foxglove_layout_path
 
@@ -117,6 +121,7 @@ def test_the_foxglove_layout_plots_fields_the_channels_carry() -> None:
     fields = {ch.topic: set(ch.schema["properties"]) for ch in channel_layout(SESSION)} | {
         "/controller": None,
         "/statistics": None,
+        TARGET_STREAM_TOPIC: set(TARGET_STREAM_SCHEMA["properties"]),
     }
     paths: list[str] = []
 

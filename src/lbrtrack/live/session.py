@@ -683,6 +683,7 @@ def run_session(
         log = write_log(
             out_log,
             log,
+            target_stream=_target_stream(recorder, log, out_log),
             controller=_controller_summary(controller, summary),
             statistics={
                 "client": client_stats,
@@ -713,6 +714,19 @@ def run_session(
         log_path=out_log,
         stream_path=out_stream,
     )
+
+
+def _target_stream(recorder: Any, log: Log, path: Path) -> list[dict] | None:
+    """``track``'s received target samples as the MCAP log's ``/target/stream`` messages, at
+    the robot time of their receipt (the log's ``t_local`` maps the local clock); None for a
+    CSV log (the stream goes beside it) or a run without a live target."""
+    from lbrtrack.recording.log import is_mcap
+
+    if recorder is None or not is_mcap(path) or "t_local" not in log.columns or not len(log):
+        return None
+    from lbrtrack.recording.channels import target_stream_messages
+
+    return target_stream_messages(recorder.samples(), log.column("t_local"), log.t)
 
 
 def _controller_description(

@@ -25,6 +25,8 @@ topic               schema                       fields (the log columns present
                                                  N m, ``tau_d`` N m (log columns ``theta_m``,
                                                  ``theta_m_A2`` ... ``tau_d_A7``)
 ``/log/other``      ``lbrtrack.LogColumns``      every other column of the log
+``/target/stream``  ``lbrtrack.TargetSample``    ``track``'s received target samples (not log
+                                                 rows: :func:`target_stream_messages`)
 =================== ============================ =============================================
 
 Derived fields (``/link/error``, the names and labels) are for plotting; reading a log back
@@ -34,6 +36,7 @@ uses the columns only.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,10 +46,13 @@ import numpy as np
 __all__ = [
     "CHANNELS",
     "OTHER_TOPIC",
+    "TARGET_STREAM_SCHEMA",
+    "TARGET_STREAM_TOPIC",
     "ChannelSpec",
     "RowPublisher",
     "channel_layout",
     "json_schema",
+    "target_stream_messages",
 ]
 
 
@@ -305,3 +311,45 @@ class RowPublisher:
 def time_ns(t: float) -> int:
     """Robot time ``t`` (s) as a non-negative integer of ns (MCAP and Foxglove log time)."""
     return max(0, round(t * 1e9))
+
+
+#: Topic of ``track``'s target stream: one message per sample received from the tracker.
+TARGET_STREAM_TOPIC = "/target/stream"
+#: The schema of a ``/target/stream`` message (``t_send`` is absent when the sender has none).
+TARGET_STREAM_SCHEMA = json_schema(
+    "a target sample as received: hand position x, y, z (m, tracker frame), tracker's valid"
+    " flag, capture time (sender clock, s), receive time (t_receive, the log's t_local clock,"
+    " s), the conditioner's verdict; t: robot time of its receipt (s)",
+    ("t_capture", "t_receive", "x", "y", "z", "valid"),
+    ("result",),
+)
+TARGET_STREAM_SCHEMA["properties"]["t_send"] = {"type": "number"}
+for _key in ("t_capture", "x", "y", "z"):  # a tracker may send NaN (the conditioner rejects it)
+    TARGET_STREAM_SCHEMA["properties"][_key] = {"type": ["number", "null"]}
+
+
+def target_stream_messages(
+    samples: Sequence[Mapping[str, Any]], t_local: np.ndarray, t: np.ndarray
+) -> list[dict]:
+    """The ``/target/stream`` messages of received ``samples`` (mappings with ``t_capture``,
+    ``t_send`` (or None), ``t_receive``, ``x``, ``y``, ``z``, ``valid``, ``result``), each at the
+    robot time of its receipt: ``t_receive`` (local monotonic clock, s) mapped through the
+    log's ``t_local`` and ``t`` columns (linear between rows, held before the first and after
+    the last). Non-finite values become JSON null; in receipt order."""
+    ok = np.isfinite(t_local) & np.isfinite(t)
+    local, robot = np.asarray(t_local, dtype=float)[ok], np.asarray(t, dtype=float)[ok]
+    if local.size == 0 or np.any(np.diff(local) < 0.0):
+        raise ValueError("target_stream_messages: t_local must be finite and non-decreasing")
+    out = []
+    for sample in sorted(samples, key=lambda m: float(m["t_receive"])):
+        msg: dict[str, Any] = {"t": float(np.interp(float(sample["t_receive"]), local, robot))}
+        for key in ("t_capture", "t_send", "t_receive", "x", "y", "z"):
+            v = sample.get(key)
+            if v is not None and math.isfinite(float(v)):
+                msg[key] = float(v)
+            elif key != "t_send":
+                msg[key] = None
+        msg["valid"] = 1.0 if sample.get("valid") else 0.0
+        msg["result"] = str(sample.get("result", ""))
+        out.append(msg)
+    return out

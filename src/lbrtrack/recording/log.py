@@ -285,13 +285,14 @@ def write_log(
     *,
     controller: Mapping[str, object] | None = None,
     statistics: Mapping[str, object] | None = None,
+    target_stream: Sequence[Mapping[str, object]] | None = None,
 ) -> Log:
     """Validate and write ``columns`` (required ones first, then the others in given order).
 
     CSV values are written with 12 significant digits; a ``.mcap`` path is written as MCAP
-    (exact values, plus the ``controller`` description and ``statistics`` on their own
-    channels; CSV has no place for those two and ignores them). Returns the validated
-    :class:`Log`.
+    (exact values, plus the ``controller`` description, ``statistics`` and ``track``'s
+    ``target_stream`` messages on their own channels; CSV has no place for those and ignores
+    them: ``track`` writes the stream beside it). Returns the validated :class:`Log`.
     """
     if isinstance(columns, Log):
         metadata = {**columns.metadata, **(metadata or {})}
@@ -307,7 +308,14 @@ def write_log(
         from lbrtrack.recording.mcap_log import write_mcap
 
         ordered = {c: log.columns[c] for c in names}
-        write_mcap(path, ordered, log.metadata, controller=controller, statistics=statistics)
+        write_mcap(
+            path,
+            ordered,
+            log.metadata,
+            controller=controller,
+            statistics=statistics,
+            target_stream=target_stream,
+        )
         return Log(columns=log.columns, metadata=log.metadata, source=str(path))
     data = np.column_stack([log.columns[c] for c in names])
     header = "".join(f"# {k} = {v}\n" for k, v in log.metadata.items()) + ",".join(names)

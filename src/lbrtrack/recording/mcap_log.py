@@ -8,7 +8,9 @@ row's robot time ``t`` in ns; chunks are zstd-compressed. Beside the rows:
 - metadata record ``lbrtrack.columns``: ``names``, the log's column names in order (JSON list);
 - channel ``/controller`` (one message at the first row): the controller description
   (name, gains, design, friction) when the writer was given one;
-- channel ``/statistics`` (one message at the last row): session statistics when given.
+- channel ``/statistics`` (one message at the last row): session statistics when given;
+- channel ``/target/stream`` (``track``): one message per target sample received, at the robot
+  time of its receipt (:func:`lbrtrack.recording.channels.target_stream_messages`), when given.
 
 :func:`read_mcap` reads the columns back from the typed channels (every value a JSON number,
 exact: Python writes the shortest repr that round-trips a float64), so CSV -> MCAP -> CSV
@@ -24,14 +26,19 @@ import io
 import json
 import os
 import struct
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from lbrtrack.errors import LogError
-from lbrtrack.recording.channels import channel_layout, time_ns
+from lbrtrack.recording.channels import (
+    TARGET_STREAM_SCHEMA,
+    TARGET_STREAM_TOPIC,
+    channel_layout,
+    time_ns,
+)
 
 __all__ = [
     "COLUMNS_RECORD",
@@ -93,12 +100,14 @@ def write_mcap(
     *,
     controller: Mapping[str, Any] | None = None,
     statistics: Mapping[str, Any] | None = None,
+    target_stream: Sequence[Mapping[str, Any]] | None = None,
 ) -> None:
     """Write validated log ``columns`` (``t`` first) and ``metadata`` to ``path`` as MCAP.
 
     Called by :func:`lbrtrack.recording.write_log` for a ``.mcap`` path, after the run (never
     from the 1 kHz loop). ``controller`` and ``statistics`` are JSON-able mappings written on
-    their own channels. Written to a temporary file and renamed into place.
+    their own channels, ``target_stream`` the ``/target/stream`` messages (each with ``t``, the
+    robot time it is logged at). Written to a temporary file and renamed into place.
     """
     mcap = _mcap()
     from mcap.writer import CompressionType, Writer
@@ -141,6 +150,17 @@ def write_mcap(
                 log_time = time_ns(ti)
                 for cid, messages in zip(ids, encoded, strict=True):
                     writer.add_message(cid, log_time, messages[i], log_time, sequence=i)
+            if target_stream is not None:
+                sid = writer.register_schema(
+                    "lbrtrack.TargetSample",
+                    "jsonschema",
+                    json.dumps(TARGET_STREAM_SCHEMA).encode(),
+                )
+                cid = writer.register_channel(TARGET_STREAM_TOPIC, "json", sid)
+                for i, msg in enumerate(target_stream):
+                    at = time_ns(float(msg["t"]))
+                    data = json.dumps(_jsonable(msg), allow_nan=False).encode()
+                    writer.add_message(cid, at, data, at, sequence=i)
             if STATISTICS_TOPIC in extra:
                 cid, data = extra[STATISTICS_TOPIC]
                 writer.add_message(cid, last, data, last)
@@ -233,6 +253,8 @@ def _parse(path: Path) -> tuple[list[str], dict[str, str], dict[str, list[dict]]
     for key, topic in (("controller", CONTROLLER_TOPIC), ("statistics", STATISTICS_TOPIC)):
         found = messages.get(topic)
         extras[key] = found[0] if found else None
+    if TARGET_STREAM_TOPIC in messages:
+        extras["target_stream"] = messages[TARGET_STREAM_TOPIC]
     return names, metadata, messages, extras
 
 
@@ -284,5 +306,6 @@ def read_mcap(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
 
 
 def read_mcap_extras(path: str | Path) -> McapExtras:
-    """The ``controller`` and ``statistics`` messages of an MCAP log (None where absent)."""
+    """The ``controller`` and ``statistics`` messages of an MCAP log (None where absent), and
+    ``target_stream``, the ``/target/stream`` messages, when the log has that channel."""
     return _parse(Path(path))[3]

@@ -157,6 +157,27 @@ class SampleRecorder:
     def __len__(self) -> int:
         return len(self._rows)
 
+    def samples(self) -> list[dict]:
+        """Every sample recorded, in arrival order, as a mapping (``seq``, ``t_capture``,
+        ``t_send`` or None, ``t_receive``, ``x``, ``y``, ``z`` m, ``valid``, ``result``): what
+        an MCAP log's ``/target/stream`` channel carries (none left out)."""
+        with self._lock:
+            rows = list(self._rows)
+        return [
+            {
+                "seq": s.seq,
+                "t_capture": s.t_capture,
+                "t_send": s.t_send,
+                "t_receive": s.t_receive,
+                "x": s.x,
+                "y": s.y,
+                "z": s.z,
+                "valid": bool(s.valid),
+                "result": result,
+            }
+            for s, result in rows
+        ]
+
     def write(self, path: str | Path, comment: str = "") -> int:
         """Write the CSV; return the number of rows left out (see the class doc)."""
         with self._lock:
