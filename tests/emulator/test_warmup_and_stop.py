@@ -72,6 +72,42 @@ def test_a_lost_cycle_after_the_first_reply_is_still_lost():
     st = emu.stats
     assert (st.warmup_cycles, st.lost_cycles, st.replies_on_time) == (1, 1, 18)
     assert st.late_fraction == 1 / 19
+    assert st.lost_after_last_reply == 0  # the client answered again after the miss
+
+
+def test_cycles_after_the_clients_last_reply_are_lost_and_told_apart():
+    sock = _client_socket()
+    emu = _emulator(sock.getsockname()[1], max_cycles=23, lockstep_timeout_s=0.2)
+    try:
+        _serve(sock, 20, ignore_first=0)  # then the client ends; the emulator runs 3 more
+        assert emu.wait(10.0)
+    finally:
+        emu.stop()
+        sock.close()
+    st = emu.stats
+    assert (st.replies_on_time, st.lost_cycles, st.lost_after_last_reply) == (20, 3, 3)
+    assert st.as_dict()["lost_after_last_reply"] == 3
+
+
+def test_emulate_prints_the_warm_up_apart(capsys):
+    import threading
+
+    from lbrtrack.cli.main import main
+
+    sock = _client_socket()
+    port = sock.getsockname()[1]
+    client = threading.Thread(target=_serve, args=(sock, 30, 2), daemon=True)
+    client.start()
+    code = main(["emulate", "--port", "0", "--bind", "127.0.0.1", "--client", f"127.0.0.1:{port}",
+                 "--lockstep", "--lockstep-timeout", "0.2", "--max-cycles", "30", "--ideal",
+                 "--monitor-only"])  # fmt: skip
+    client.join(5.0)
+    sock.close()
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "on time 28  late 0  lost 0 (0 after the client's last reply)" in out
+    assert "late fraction 0.0000 %" in out
+    assert "unanswered before the client's first reply 2 (warm-up: not late, not lost)" in out
 
 
 def test_the_cycle_stop_cuts_short_is_not_lost():

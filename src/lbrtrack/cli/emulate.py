@@ -219,9 +219,13 @@ def print_report(rep: dict[str, Any]) -> None:
     )
     print(
         f"cycles {s['cycles']}  sent {s['monitoring_sent']}  received {s['received']}  "
-        f"on time {s['replies_on_time']}  late {s['late_replies']}  lost {s['lost_cycles']}  "
-        f"late fraction {s['late_fraction'] * 100:.4f} %  "
-        f"unanswered before the first reply {s['warmup_cycles']} (not counted late)"
+        f"on time {s['replies_on_time']}  late {s['late_replies']}  lost {s['lost_cycles']}"
+        f" ({s['lost_after_last_reply']} after the client's last reply)  "
+        f"late fraction {s['late_fraction'] * 100:.4f} %"
+    )
+    print(
+        f"unanswered before the client's first reply {s['warmup_cycles']} (warm-up: not late,"
+        " not lost)"
     )
     print(
         f"malformed {s['malformed']}  rejected {s['rejected']} ({_counts(s['rejected_reasons'])})  "

@@ -520,6 +520,7 @@ class Emulator:
         self._status[slot] = _ANSWERED
         self._last_reply_cycle = j
         self._answering = True
+        stats.lost_after_last_reply = 0
         stats.response.record(t_rx - self._sent_at[slot])
         if j != k or self._ended:
             if status == _WARMUP:
@@ -565,6 +566,7 @@ class Emulator:
                     if self._answering:
                         self._status[slot] = _LOST
                         stats.lost_cycles += 1
+                        stats.lost_after_last_reply += 1
                     else:
                         self._status[slot] = _WARMUP
                         stats.warmup_cycles += 1

@@ -8,6 +8,8 @@ a cycle whose reply never came is *lost*. Lateness counts from the client's firs
 the cycles before it (the client not started yet, the monitoring-only warm-up) whose messages no
 reply answered in time are ``warmup_cycles``, in neither ``late_replies`` nor ``lost_cycles`` nor
 ``late_fraction``. A cycle cut short by ``Emulator.stop()`` before its deadline is not counted.
+``lost_after_last_reply`` tells how many of the lost cycles came after the client's last reply
+(a client that ended while the emulator ran on), still counted lost.
 ``first_datagram`` is the same time to the first
 datagram from the client in the cycle, valid or not (the floor a fixed-reply echo client reaches).
 Everything here is preallocated; recording is integer arithmetic.
@@ -103,6 +105,7 @@ class EmulatorStats:
         "first_datagram",
         "foreign_datagrams",
         "late_replies",
+        "lost_after_last_reply",
         "lost_cycles",
         "malformed",
         "monitoring_sent",
@@ -136,6 +139,9 @@ class EmulatorStats:
         self.lost_cycles = 0
         #: cycles before the client's first valid reply that no reply answered in time
         self.warmup_cycles = 0
+        #: of ``lost_cycles``, those since the client's last valid reply (at the end of a run:
+        #: the client ended its session or stopped answering while the emulator ran on)
+        self.lost_after_last_reply = 0
         self.commands_applied = 0
         self.safety_stops = 0
         self.restarts = 0
@@ -176,6 +182,7 @@ class EmulatorStats:
             "late_replies": self.late_replies,
             "lost_cycles": self.lost_cycles,
             "warmup_cycles": self.warmup_cycles,
+            "lost_after_last_reply": self.lost_after_last_reply,
             "late_fraction": self.late_fraction,
             "commands_applied": self.commands_applied,
             "safety_stops": self.safety_stops,
