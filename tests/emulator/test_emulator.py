@@ -318,7 +318,8 @@ def test_realtime_clock_runs_a_session():
     st = emu.stats
     assert st.cycles == 250 and st.monitoring_sent == 250
     assert emu.arm.t == pytest.approx(0.5)  # 250 periods of 2 ms simulated
-    assert st.replies_on_time + st.late_replies + st.lost_cycles == 250
+    # every cycle is judged once: answered (on time or late), lost, or before the first reply
+    assert st.replies_on_time + st.late_replies + st.lost_cycles + st.warmup_cycles == 250
     assert st.replies_on_time > 150  # timing-tolerant: the machine is shared
 
 
