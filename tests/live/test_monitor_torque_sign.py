@@ -71,3 +71,14 @@ def test_monitor_command_exits_1_on_the_flipped_sign(capsys, monkeypatch):
     assert "torque-sign check (tau_J against gravity): failed" in captured.out
     assert "opposite sign of gravity on A2" in captured.out + captured.err
     assert main(["monitor", "--emulate", "--cycles", "200"]) == 0
+
+
+def test_emulate_takes_the_sign_and_a_bent_start_pose():
+    from lbrtrack.cli.emulate import build_config
+    from lbrtrack.cli.main import build_parser
+
+    argv = ["emulate", "--client", "127.0.0.1:30201", "--arm-dynamics", "coupled",
+            "--measured-torque-sign", "-1", "--start-pose", *map(str, BENT)]  # fmt: skip
+    arm = build_config(build_parser(["emulate"]).parse_args(argv)).arm
+    assert arm.measured_torque_sign == -1.0 and arm.initial_position == BENT
+    assert main(["emulate", "--measured-torque-sign", "2", "--max-cycles", "1"]) == 2

@@ -18,6 +18,7 @@ from lbrtrack.cli.common import (
     add_progress_argument,
     add_robot_model_argument,
     finish,
+    finite_float,
     positive_float,
     progress,
     seed_arg,
@@ -74,6 +75,7 @@ def build_config(args: argparse.Namespace) -> EmulatorConfig:
         seed=args.seed,
         load_torque_error=_per_joint(args.load_torque_error, "--load-torque-error"),
         measured_torque_sign=args.measured_torque_sign,
+        initial_position=_per_joint(args.start_pose, "--start-pose"),
         dynamics=args.arm_dynamics,
         **robot_arm_limits(args.robot_model),  # type: ignore[arg-type]
         payload_mass=args.payload_mass,
@@ -381,6 +383,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="wrong tool load data: torque error of the gravity compensation, N m, one value or"
         " seven (A1..A7); drifts the arm at zero torque command and shows in the external-torque"
         " estimate (0)",
+    )
+    p.add_argument(
+        "--start-pose",
+        type=finite_float,
+        nargs="+",
+        default=[0.0],
+        metavar="RAD",
+        help="joint positions the arm starts at, rad, one value or seven (A1..A7); bend A2/A4"
+        " for the coupled arm's gravity to load them (0: upright)",
     )
     p.add_argument(
         "--measured-torque-sign",
