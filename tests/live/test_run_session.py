@@ -138,8 +138,11 @@ def test_reanchoring_after_a_gap_does_not_jump() -> None:
     e_prev = des[k - 1] - est[k - 1]
     assert des[k] - est[k] == pytest.approx(e_prev, abs=1e-12)
     assert abs(log.column("blend")[k]) > 0.0
-    # ... and the blend back onto the trajectory has decayed 0.6 s later
-    assert np.all(log.column("blend")[k + 600 :] == 0.0)
+    # ... and the blend back onto the trajectory has decayed 0.6 s later (up to a later gap a
+    # loaded machine may add, which re-anchors again)
+    later = gaps[gaps > k]
+    end = int(later[0]) if later.size else len(t)
+    assert end <= k + 600 or np.all(log.column("blend")[k + 600 : end] == 0.0)
     # no jump in tau_d: the command continues from the torque the robot held during the gap.
     # Over the next 20 ms it stays closer to it than the step a re-anchor without the carried
     # error would cause (Cp |e_prev|), and far below what restarting the velocity filter at
@@ -296,3 +299,25 @@ def test_reentry_after_an_emulator_restart_starts_from_rest_without_a_torque_ste
     # the desired motion starts at the arm's velocity (its mean rate across the 81 ms gap, as
     # the arm stopped), not at the trajectory's 0.9 rad/s
     assert abs(r.log.column("omega_l_des")[reentry]) < 0.2
+
+
+def test_a_stalled_process_is_no_gap_on_a_lockstep_link() -> None:
+    """The lockstep robot waits for the reply (up to its 2 s timeout), so a 0.3 s stall of the
+    client's process, longer than the 0.1 s silence that counts as a gap on a real link, must
+    leave the run exactly as it is without the stall: no resync, no re-anchor, the same log."""
+    stalled = []
+
+    def stall(client) -> None:
+        if not stalled and client.elapsed > 0.5:
+            stalled.append(client.t)
+            time.sleep(0.3)
+
+    runs = [
+        run_tracking_session("fsf", MOVE, on_cycle=hook, handle_sigint=False)
+        for hook in (None, stall)
+    ]
+    assert stalled
+    plain, stalled_run = (r.summary for r in runs)
+    assert stalled_run["resync_reasons"]["gaps"] == 0 and stalled_run["resyncs"] == plain["resyncs"]
+    assert stalled_run["emulator"]["lost_cycles"] == 0
+    assert np.array_equal(runs[0].log.tau_d, runs[1].log.tau_d)

@@ -92,6 +92,11 @@ def open_emulated_link(
 ) -> OpenLink:
     """Bind the client and start the emulator (its arm in ``mode``) for ``link``.
 
+    With the lockstep clock the client's silence gap (``gap_timeout_s``) is raised to the
+    emulator's reply timeout: that robot sends its next message only after the reply or its
+    own timeout, so a shorter silence is a stalled process on a loaded machine, and counting it
+    as a gap would make a lockstep run depend on the wall clock.
+
     Parameters
     ----------
     link : LinkSettings
@@ -117,6 +122,10 @@ def open_emulated_link(
     for _ in range(3):  # the robot port is picked free, then bound by the emulator: retry a race
         robot_port = _free_port()
         cfg = client_config("127.0.0.1", robot_port, link.local_port or 0)
+        if template.lockstep and cfg.gap_timeout_s < template.lockstep_timeout_s:
+            # the lockstep robot sends nothing until it has the reply or its own timeout
+            # passes: a shorter silence is the machine's load, not a gap on the link
+            cfg = replace(cfg, gap_timeout_s=template.lockstep_timeout_s)
         session = make_session(client, cfg)
         capacity = max(1000, round(trace_seconds / template.period_s) + 1000)
         ecfg = replace(

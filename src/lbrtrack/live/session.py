@@ -120,6 +120,21 @@ class LoopOutcome:
 SILENCE_TIMEOUT_S = 2.0
 
 
+def _tabulated(trajectory: Any, run_s: float) -> Any:
+    """The trajectory as both loops play it: tabulated at the 1 kHz send period over the run
+    (:class:`~lbrtrack.trajectories.sampled.SampledTrajectory`, the native core's table), so
+    that the Python path reads the same samples; evaluated at ``t - t_start`` instead, a sample
+    that falls on a discontinuity of the jerk (a minimum-jerk start) would come out one cycle
+    earlier or later with the last bit of the robot time."""
+    from lbrtrack.native.session import TABLE_MARGIN_S
+    from lbrtrack.trajectories.sampled import SampledTrajectory
+
+    if isinstance(trajectory, SampledTrajectory) or not hasattr(trajectory, "evaluate"):
+        return trajectory
+    period = ClientConfig.__dataclass_fields__["default_send_period_s"].default
+    return SampledTrajectory.from_trajectory(trajectory, period, run_s + TABLE_MARGIN_S)
+
+
 def _silence_limit(link: OpenLink, silence_timeout: float | None) -> float:
     """The silence that ends a run: ``silence_timeout``, or :data:`SILENCE_TIMEOUT_S` and, for
     an in-process lockstep emulator, twice its reply timeout (it waits that long for a reply
@@ -483,9 +498,10 @@ def run_session(
         if not hasattr(desired, "sample"):
             raise ParameterError("desired must be a Trajectory or TargetSettings")
         run_s = float(getattr(desired, "duration", 0.0)) + settle if duration is None else duration
-        feed = AnchoredTrajectory(desired)
     if not (run_s > 0.0 and math.isfinite(run_s)):
         raise ParameterError(f"session duration must be > 0 s, got {run_s!r}")
+    if not live:
+        feed = AnchoredTrajectory(_tabulated(desired, run_s))
     pace = live if pace is None else pace
     if live and link.emulated and link.emulator is None:
         harness = emulator_harness()
