@@ -132,19 +132,36 @@ IDENTIFICATION_POSES = {
     "folded": (0.0, 0.3, 0.0, -2.0, 0.0, 0.9, 0.0),
     "wrist-straight": (0.0, 0.6201, 0.0, -1.4767, 0.0, 0.0, 0.0),
 }
-#: PD hold of the other joints during a joint's chirp (N m/rad, N m s/rad on motor positions).
-IDENTIFICATION_HOLD = (5000.0, 150.0)
+#: The other joints' hold during a joint's chirp: each motor held by a PD at this natural
+#: frequency (Hz) and damping ratio on its own ``Jc`` (:meth:`~lbrtrack.identification.arm_pose.
+#: ArmHold.scaled`; A1: 36.6 kN m/rad, 272 N m s/rad). One gain pair for all seven (5000 N m/rad,
+#: 150 N m s/rad) is unstable on the light wrist motors with a sample of sensor delay.
+IDENTIFICATION_HOLD_HZ = (30.0, 0.7)
+
+
+def identification_hold(robot_model: str = "iiwa14") -> Any:
+    """The :class:`~lbrtrack.identification.arm_pose.ArmHold` of :data:`IDENTIFICATION_HOLD_HZ`
+    on the emulated arm's joints."""
+    from lbrtrack.identification.arm_pose import ArmHold
+    from lbrtrack.simulation import ARM_PARAMS
+
+    return ArmHold.scaled(ARM_PARAMS, *IDENTIFICATION_HOLD_HZ)
 
 
 @dataclass(frozen=True)
 class PoseIdentification:
-    """One joint identified at one pose through FRI on the coupled emulated arm."""
+    """One joint identified at one pose through FRI on the coupled emulated arm, beside the
+    linear prediction of what that identification should find
+    (:func:`lbrtrack.identification.arm_pose.predict_pose_identification`)."""
 
     joint: int
     pose_name: str
     pose: tuple[float, ...]
     jl_identified: float
+    jl_linear: float
     m_ii: float
+    jl_expected: float
+    jl_others_free: float
     params: dict[str, float]
     completed: bool
 
@@ -154,11 +171,32 @@ class PoseIdentification:
             "pose": self.pose_name,
             "q": list(self.pose),
             "Jl_identified": self.jl_identified,
+            "Jl_linear_fit": self.jl_linear,
+            "Jl_expected": self.jl_expected,
             "M_ii": self.m_ii,
+            "Jl_others_free": self.jl_others_free,
             "ratio": self.jl_identified / self.m_ii,
+            "ratio_to_expected": self.jl_identified / self.jl_expected,
             "params": self.params,
             "completed": self.completed,
         }
+
+
+def identification_link(template: Any) -> Any:
+    """The lockstep link of an identification at a pose: wall-clock silence is no gap.
+
+    With the FRI client's default gap timeout (0.1 s of wall time) a stalled process on a loaded
+    machine resyncs the client, which restarts the chirp at another robot time; the emulator's
+    own reply timeout would likewise advance the physics without the command. Both are raised
+    to :data:`lbrtrack.demo.pipeline.LOCKSTEP_GAP_TIMEOUT_S`, so that the run depends on robot
+    time only and a repeated identification gives the identical log."""
+    from lbrtrack.demo.pipeline import LOCKSTEP_GAP_TIMEOUT_S
+    from lbrtrack.live.link import LinkSettings
+
+    return LinkSettings(
+        emulator=replace(template, lockstep_timeout_s=LOCKSTEP_GAP_TIMEOUT_S),
+        gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S,
+    )
 
 
 def identify_at_pose(
@@ -166,49 +204,62 @@ def identify_at_pose(
     pose_name: str,
     robot_model: str = "iiwa14",
     chirp_repeats: int = 2,
-    hold: tuple[float, float] = IDENTIFICATION_HOLD,
+    hold: Any = None,
+    *,
+    ideal: bool = False,
 ) -> PoseIdentification:
     """Chirp ``joint`` through FRI on the coupled emulated arm at a pose (the other joints held
-    by a PD on their motor positions), fit Table I (:func:`lbrtrack.identification.pipeline.
-    identify_logs`) and compare the identified ``Jl`` with ``M(q)[joint, joint]``.
+    by a PD on their motor positions, ``hold``: an :class:`~lbrtrack.identification.arm_pose.
+    ArmHold`, default :func:`identification_hold`), fit Table I (:func:`lbrtrack.identification.
+    pipeline.identify_logs`) and compare the identified ``Jl`` with ``M(q)[joint, joint]`` and
+    with the linear prediction of the held arm (fitted on the measured bins with their
+    coherence weights). ``ideal``: the emulated joints without their non-idealities (the linear
+    arm the prediction models).
 
     The chirp's amplitude is A1's 30 N m scaled by ``M_ii / 2.2 kg m^2`` (5-30 N m), so that a
     lighter link moves about as far as A1 does and stays inside the safety bounds."""
     import warnings
 
     from lbrtrack.harness.emulated import default_emulator
+    from lbrtrack.identification.arm_pose import predict_pose_identification
     from lbrtrack.identification.excitation import ChirpSpec, SafetyBounds, WeakPositionLoop
     from lbrtrack.identification.pipeline import identify_logs
-    from lbrtrack.live.link import LinkSettings
     from lbrtrack.live.session import run_excitation_session
     from lbrtrack.model.rigid import ArmDynamics
     from lbrtrack.model.robot import load_robot_model
+    from lbrtrack.simulation import ARM_PARAMS
 
+    hold = identification_hold(robot_model) if hold is None else hold
     pose = IDENTIFICATION_POSES[pose_name]
-    m_ii = float(
-        ArmDynamics(load_robot_model(robot_model)).mass_matrix(np.array(pose))[joint, joint]
-    )
+    mass = ArmDynamics(load_robot_model(robot_model)).mass_matrix(np.array(pose))
+    m_ii = float(mass[joint, joint])
     amplitude = min(max(30.0 * m_ii / 2.2, 5.0), 30.0)
-    template = default_emulator(arm_dynamics="coupled", robot_model=robot_model)
+    template = default_emulator(arm_dynamics="coupled", robot_model=robot_model, ideal=ideal)
     template = replace(template, arm=replace(template.arm, initial_position=pose))
     log = run_excitation_session(
         ChirpSpec(repeats=chirp_repeats, amplitude=amplitude).signal(1e-3),
-        link=LinkSettings(emulator=template),
+        link=identification_link(template),
         bounds=SafetyBounds(),
         loop=WeakPositionLoop(),
         joint=joint,
         handle_sigint=False,
-        hold=hold,
+        hold=hold.pair(),
     )
     completed = log.metadata.get("completed") == "yes"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # low coherence at the chirp's edges
-        params = identify_logs(log).params
-    m_ii = float(
-        ArmDynamics(load_robot_model(robot_model)).mass_matrix(np.array(pose))[joint, joint]
+        # the frequency-domain Table I fit; the time-domain refinement is left out: on the
+        # coupled arm its friction terms absorb the other joints' modes (docs/arm.md)
+        result = identify_logs(log, greybox=False)
+    params = result.params
+    sensors = template.arm.joints[joint].nonideal.sensors
+    delay = sensors.delay_samples if sensors.enabled else 0
+    predicted = predict_pose_identification(
+        ARM_PARAMS, mass, joint, hold, measured=result.free, delay=delay
     )
     return PoseIdentification(
-        joint, pose_name, pose, params.Jl, m_ii,
+        joint, pose_name, pose, params.Jl, params.Jl, m_ii, predicted.jl_expected,
+        predicted.jl_others_free,
         {k: v for k, v in params.to_dict().items() if isinstance(v, float)}, completed,
     )  # fmt: skip
 
@@ -431,7 +482,8 @@ def _write_report(config, runs, robust, spread, summary, identified) -> Path:
                 "Per-joint identification at a pose",
                 "A periodic chirp on one joint through FRI in torque mode on the coupled emulated"
                 " arm, the other joints held by a PD on their motor positions"
-                f" ({IDENTIFICATION_HOLD[0]:g} N m/rad, {IDENTIFICATION_HOLD[1]:g} N m s/rad),"
+                f" (each motor at {IDENTIFICATION_HOLD_HZ[0]:g} Hz, damping ratio"
+                f" {IDENTIFICATION_HOLD_HZ[1]:g}),"
                 " the Table I fit of the single-joint identification; Jl against the rigid-body"
                 " model's M(q)[i, i] at that pose.",
                 tables=[

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -363,14 +363,33 @@ class ExperimentRun:
         )
 
 
+def _per_joint_hold(hold: Any) -> tuple[tuple[float, float], ...] | None:
+    """``(stiffness, damping)``, each a number or seven numbers, as seven ``(Kh, Dh)`` pairs."""
+    if hold is None:
+        return None
+    try:
+        stiffness, damping = hold
+        pairs = []
+        for value in (stiffness, damping):
+            seq = [float(value)] * 7 if np.isscalar(value) else [float(v) for v in value]
+            if len(seq) != 7 or not all(math.isfinite(v) and v >= 0.0 for v in seq):
+                raise ValueError
+            pairs.append(seq)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"hold must be (stiffness, damping), each >= 0 or seven values >= 0, got {hold!r}"
+        ) from None
+    return tuple(zip(pairs[0], pairs[1], strict=True))
+
+
 class ExcitationController:
     """An experiment as an FRI ``TorqueController`` (``lbrtrack.fri.client``): one joint excited.
 
     ``reset(t, theta_m, tau_J)`` starts at the joint's position; ``step(t, theta_m, tau_J,
     tau_d)`` writes the command of joint ``joint`` and 0 N m on the others (in torque mode
     the robot's own gravity compensation stays on), or, with ``hold = (stiffness, damping)``
-    (N m/rad, N m s/rad), a PD on each other joint's motor position about where it started, so
-    that on a coupled arm the joint is identified at a pose with the rest of the arm held.
+    (N m/rad, N m s/rad; each one number or seven, per joint), a PD on each other joint's motor
+    position about where it started, so that on a coupled arm the joint is identified at a pose with the rest of the arm held.
     Allocation-free, never raises; read :meth:`result` after the session.
     """
 
@@ -385,13 +404,9 @@ class ExcitationController:
     ) -> None:
         if isinstance(joint, bool) or not isinstance(joint, int) or not 0 <= joint < 7:
             raise ParameterError(f"joint must be an index 0..6, got {joint!r}")
-        if hold is not None and not (
-            len(hold) == 2 and all(math.isfinite(v) and v >= 0.0 for v in hold)
-        ):
-            raise ParameterError(f"hold must be (stiffness, damping) >= 0, got {hold!r}")
         self.joint = joint
         self.run = ExperimentRun(excitation, dt, bounds, loop)
-        self.hold = hold
+        self.hold = _per_joint_hold(hold)
         self.dt = float(dt)
         self._q0 = [0.0] * 7
         self._prev = [0.0] * 7
@@ -409,7 +424,8 @@ class ExcitationController:
                 tau_d[i] = 0.0
             else:
                 q = theta_m[i]
-                tau_d[i] = -hold[0] * (q - self._q0[i]) - hold[1] * (q - self._prev[i]) / self.dt
+                kh, dh = hold[i]
+                tau_d[i] = -kh * (q - self._q0[i]) - dh * (q - self._prev[i]) / self.dt
                 self._prev[i] = q
         tau_d[j] = self.run.step(t, theta_m[j], tau_J[j])
 
