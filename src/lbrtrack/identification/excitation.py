@@ -389,7 +389,8 @@ class ExcitationController:
     tau_d)`` writes the command of joint ``joint`` and 0 N m on the others (in torque mode
     the robot's own gravity compensation stays on), or, with ``hold = (stiffness, damping)``
     (N m/rad, N m s/rad; each one number or seven, per joint), a PD on each other joint's motor
-    position about where it started, so that on a coupled arm the joint is identified at a pose with the rest of the arm held.
+    position about where it started, so that on a coupled arm the joint is identified at a
+    pose with the rest of the arm held.
     Allocation-free, never raises; read :meth:`result` after the session.
     """
 
