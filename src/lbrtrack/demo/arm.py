@@ -69,6 +69,7 @@ class ArmDemoConfig:
         (1, "folded"),
         (3, "start"),
         (3, "wrist-straight"),
+        (3, "wrist-bent"),
     )
 
     def __post_init__(self) -> None:
@@ -131,12 +132,13 @@ IDENTIFICATION_POSES = {
     "stretched": (0.0, 1.2, 0.0, -0.3, 0.0, 0.5, 0.0),
     "folded": (0.0, 0.3, 0.0, -2.0, 0.0, 0.9, 0.0),
     "wrist-straight": (0.0, 0.6201, 0.0, -1.4767, 0.0, 0.0, 0.0),
+    "wrist-bent": (0.0, 0.6201, 0.0, -1.4767, 0.0, 2.0, 0.0),
 }
 #: The other joints' hold during a joint's chirp: each motor held by a PD at this natural
 #: frequency (Hz) and damping ratio on its own ``Jc`` (:meth:`~lbrtrack.identification.arm_pose.
-#: ArmHold.scaled`; A1: 36.6 kN m/rad, 272 N m s/rad). One gain pair for all seven (5000 N m/rad,
-#: 150 N m s/rad) is unstable on the light wrist motors with a sample of sensor delay.
-IDENTIFICATION_HOLD_HZ = (30.0, 0.7)
+#: ArmHold.scaled`; A1-A4: 5000 N m/rad, 150 N m s/rad as before). One gain pair for all seven
+#: is unstable on the light wrist motors with a sample of sensor delay.
+IDENTIFICATION_HOLD_HZ = (11.1, 1.04)
 
 
 def identification_hold(robot_model: str = "iiwa14") -> Any:
@@ -484,19 +486,34 @@ def _write_report(config, runs, robust, spread, summary, identified) -> Path:
                 " arm, the other joints held by a PD on their motor positions"
                 f" (each motor at {IDENTIFICATION_HOLD_HZ[0]:g} Hz, damping ratio"
                 f" {IDENTIFICATION_HOLD_HZ[1]:g}),"
-                " the Table I fit of the single-joint identification; Jl against the rigid-body"
-                " model's M(q)[i, i] at that pose.",
+                " the Table I fit of the single-joint identification (frequency domain); Jl"
+                " against the rigid-body model's M(q)[i, i] (other links rigid), 1/(M^-1)_ii"
+                " (other links free) and the linearised held arm's prediction fitted the same"
+                " way (lbrtrack.identification.arm_pose).",
                 tables=[
                     Table(
                         "Identified link inertia against M(q)",
-                        ["joint", "pose", "Jl identified", "M_ii", "ratio", "K identified"],
+                        [
+                            "joint",
+                            "pose",
+                            "Jl identified",
+                            "Jl predicted",
+                            "M_ii",
+                            "1/(M^-1)_ii",
+                            "identified/M_ii",
+                            "identified/predicted",
+                            "K identified",
+                        ],
                         [
                             [
                                 f"A{i.joint + 1}",
                                 i.pose_name,
                                 i.jl_identified,
+                                i.jl_expected,
                                 i.m_ii,
+                                i.jl_others_free,
                                 i.jl_identified / i.m_ii,
+                                i.jl_identified / i.jl_expected,
                                 i.params.get("K", math.nan),
                             ]
                             for i in identified
