@@ -27,7 +27,7 @@ def test_the_plain_design_on_a_light_link_is_fragile_to_its_inertia() -> None:
     gains = fsf_design(replace(A6, Jl=M66_TOOL), POLES, stuck_link_fraction=None).gains
     assert 1.0 + gains.Ct < -3.0
     damping, sampled_ok = inertia_robustness(replace(A6, Jl=M66_TOOL), gains, M66_TOOL, 0.2)
-    assert damping < 0.0
+    assert damping < 0.0 and not sampled_ok
 
 
 @pytest.mark.parametrize(
