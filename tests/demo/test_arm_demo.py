@@ -70,6 +70,10 @@ def test_a1_identified_at_two_poses_follows_the_mass_matrix(demo) -> None:
     fit_ratio = stretched["Jl_identified"] / start["Jl_identified"]
     assert model_ratio == pytest.approx(1.98, abs=0.02)
     assert fit_ratio == pytest.approx(model_ratio, rel=0.2)
-    # the held joints are not rigid (springs, a motor PD): the fit sees 70-90 % of M_ii
+    # the held joints are series-elastic joints with held motors, not a clamp: the fit sees
+    # 65-95 % of M_ii; the linear held-arm prediction is higher still by the link friction's
+    # share (identified / predicted 0.75-0.80 with every non-ideality, docs/arm.md)
     for row in (start, stretched):
         assert 0.65 < row["ratio"] < 0.95
+        assert 0.7 < row["ratio_to_expected"] < 0.9
+        assert row["Jl_others_free"] < row["Jl_identified"]
