@@ -70,6 +70,10 @@ class ArmDemoConfig:
         (3, "start"),
         (3, "wrist-straight"),
         (3, "wrist-bent"),
+        (4, "start"),
+        (4, "wrist-straight"),
+        (5, "start"),
+        (5, "flange-turned"),
     )
 
     def __post_init__(self) -> None:
@@ -133,12 +137,22 @@ IDENTIFICATION_POSES = {
     "folded": (0.0, 0.3, 0.0, -2.0, 0.0, 0.9, 0.0),
     "wrist-straight": (0.0, 0.6201, 0.0, -1.4767, 0.0, 0.0, 0.0),
     "wrist-bent": (0.0, 0.6201, 0.0, -1.4767, 0.0, 2.0, 0.0),
+    "flange-turned": (0.0, 0.6201, 0.0, -1.4767, 0.0, 1.0449, 1.5708),
 }
 #: The other joints' hold during a joint's chirp: each motor held by a PD at this natural
 #: frequency (Hz) and damping ratio on its own ``Jc`` (:meth:`~lbrtrack.identification.arm_pose.
 #: ArmHold.scaled`; A1-A4: 5000 N m/rad, 150 N m s/rad as before). One gain pair for all seven
 #: is unstable on the light wrist motors with a sample of sensor delay.
 IDENTIFICATION_HOLD_HZ = (11.1, 1.04)
+#: The wrist joints' chirp: lowest and top frequency (Hz), amplitude per unit of motor plus link
+#: inertia (N m per kg m^2 of ``Jc + M_ii``: 3.3 N m on A5, 1.4 N m on A7), rate taper (N m/s,
+#: below the wrist drives' slew limits, 600 and 300 N m/s): from 2 Hz, so that the light wrist
+#: stays inside the safety bounds.
+WRIST_CHIRP = (2.0, 150.0, 8.0, 250.0)
+#: The tool of the wrist joints' identification (kg; m, flange frame): 0.1 m off the flange
+#: axis, so that A6's inertia depends on A7 (without a tool, or with one on the axis, M_66 is
+#: the same at every pose; M_77 is at every pose whatever the tool).
+IDENTIFICATION_WRIST_TOOL = (2.0, (0.1, 0.0, 0.06))
 
 
 def identification_hold(robot_model: str = "iiwa14") -> Any:
@@ -160,20 +174,20 @@ class PoseIdentification:
     pose_name: str
     pose: tuple[float, ...]
     jl_identified: float
-    jl_linear: float
     m_ii: float
     jl_expected: float
     jl_others_free: float
     params: dict[str, float]
     completed: bool
+    payload_mass: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "joint": f"A{self.joint + 1}",
             "pose": self.pose_name,
+            "payload_mass_kg": self.payload_mass,
             "q": list(self.pose),
             "Jl_identified": self.jl_identified,
-            "Jl_linear_fit": self.jl_linear,
             "Jl_expected": self.jl_expected,
             "M_ii": self.m_ii,
             "Jl_others_free": self.jl_others_free,
@@ -209,6 +223,8 @@ def identify_at_pose(
     hold: Any = None,
     *,
     ideal: bool = False,
+    payload_mass: float = 0.0,
+    payload_com: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> PoseIdentification:
     """Chirp ``joint`` through FRI on the coupled emulated arm at a pose (the other joints held
     by a PD on their motor positions, ``hold``: an :class:`~lbrtrack.identification.arm_pose.
@@ -216,10 +232,13 @@ def identify_at_pose(
     pipeline.identify_logs`) and compare the identified ``Jl`` with ``M(q)[joint, joint]`` and
     with the linear prediction of the held arm (fitted on the measured bins with their
     coherence weights). ``ideal``: the emulated joints without their non-idealities (the linear
-    arm the prediction models).
+    arm the prediction models). ``payload_mass``, ``payload_com``: a tool on the emulated arm
+    (kg; m, flange frame), in ``M(q)`` too, with the right load data.
 
     The chirp's amplitude is A1's 30 N m scaled by ``M_ii / 2.2 kg m^2`` (5-30 N m), so that a
-    lighter link moves about as far as A1 does and stays inside the safety bounds."""
+    lighter link moves about as far as A1 does and stays inside the safety bounds. The wrist
+    joints (A5-A7), whose antiresonances ``sqrt(K / M_ii)`` lie at 35-120 Hz, are chirped with
+    :data:`WRIST_CHIRP` and fitted on its band instead."""
     import warnings
 
     from lbrtrack.harness.emulated import default_emulator
@@ -227,19 +246,36 @@ def identify_at_pose(
     from lbrtrack.identification.excitation import ChirpSpec, SafetyBounds, WeakPositionLoop
     from lbrtrack.identification.pipeline import identify_logs
     from lbrtrack.live.session import run_excitation_session
-    from lbrtrack.model.rigid import ArmDynamics
+    from lbrtrack.model.rigid import ArmDynamics, Payload
     from lbrtrack.model.robot import load_robot_model
     from lbrtrack.simulation import ARM_PARAMS
 
     hold = identification_hold(robot_model) if hold is None else hold
     pose = IDENTIFICATION_POSES[pose_name]
-    mass = ArmDynamics(load_robot_model(robot_model)).mass_matrix(np.array(pose))
+    tool = Payload(payload_mass, tuple(payload_com))
+    mass = ArmDynamics(load_robot_model(robot_model), payload=tool).mass_matrix(np.array(pose))
     m_ii = float(mass[joint, joint])
-    amplitude = min(max(30.0 * m_ii / 2.2, 5.0), 30.0)
-    template = default_emulator(arm_dynamics="coupled", robot_model=robot_model, ideal=ideal)
+    if joint >= 4:
+        f0, f1, per_inertia, max_rate = WRIST_CHIRP
+        amplitude = per_inertia * (ARM_PARAMS[joint].Jc + m_ii)
+    else:
+        f0, f1, amplitude, max_rate = 0.5, 50.0, min(max(30.0 * m_ii / 2.2, 5.0), 30.0), 1500.0
+    # the fit's start: the identification's default (the paper's A1) for A1-A4; for the wrist,
+    # far from it, the emulated joint's parameters with Jl = M_ii
+    start = replace(ARM_PARAMS[joint], Jl=m_ii) if joint >= 4 else None
+    chirp = ChirpSpec(
+        f0_hz=f0, f1_hz=f1, repeats=chirp_repeats, amplitude=amplitude, max_rate=max_rate
+    )
+    template = default_emulator(
+        arm_dynamics="coupled",
+        robot_model=robot_model,
+        ideal=ideal,
+        payload_mass=payload_mass,
+        payload_com=tuple(payload_com),
+    )
     template = replace(template, arm=replace(template.arm, initial_position=pose))
     log = run_excitation_session(
-        ChirpSpec(repeats=chirp_repeats, amplitude=amplitude).signal(1e-3),
+        chirp.signal(1e-3),
         link=identification_link(template),
         bounds=SafetyBounds(),
         loop=WeakPositionLoop(),
@@ -248,21 +284,24 @@ def identify_at_pose(
         hold=hold.pair(),
     )
     completed = log.metadata.get("completed") == "yes"
+    if not completed:
+        warnings.warn(f"A{joint + 1} at {pose_name}: {log.metadata.get('completed')}", stacklevel=2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # low coherence at the chirp's edges
         # the frequency-domain Table I fit; the time-domain refinement is left out: on the
         # coupled arm its friction terms absorb the other joints' modes (docs/arm.md)
-        result = identify_logs(log, greybox=False)
+        result = identify_logs(log, band_hz=(chirp.f0_hz, f1), start=start, greybox=False)
     params = result.params
     sensors = template.arm.joints[joint].nonideal.sensors
     delay = sensors.delay_samples if sensors.enabled else 0
     predicted = predict_pose_identification(
-        ARM_PARAMS, mass, joint, hold, measured=result.free, delay=delay
+        ARM_PARAMS, mass, joint, hold, measured=result.free, delay=delay, start=start
     )
     return PoseIdentification(
-        joint, pose_name, pose, params.Jl, params.Jl, m_ii, predicted.jl_expected,
+        joint, pose_name, pose, params.Jl, m_ii, predicted.jl_expected,
         predicted.jl_others_free,
         {k: v for k, v in params.to_dict().items() if isinstance(v, float)}, completed,
+        payload_mass,
     )  # fmt: skip
 
 
@@ -317,7 +356,17 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
     from lbrtrack.model.robot import load_robot_model
     from lbrtrack.simulation import ARM_PARAMS
 
-    identified = [identify_at_pose(j, name, config.robot_model) for j, name in config.identify]
+    mass, com = IDENTIFICATION_WRIST_TOOL
+    identified = [
+        identify_at_pose(
+            j,
+            name,
+            config.robot_model,
+            payload_mass=mass if j >= 4 else 0.0,
+            payload_com=com if j >= 4 else (0.0, 0.0, 0.0),
+        )
+        for j, name in config.identify
+    ]
     runs = [_session(config, c, 0.0) for c in config.controllers]
     torque = [r for r in runs if not is_position_mode(r.name)]
     best = min(torque, key=lambda r: r.figures()["rms_flange_m"]) if torque else None
@@ -489,7 +538,8 @@ def _write_report(config, runs, robust, spread, summary, identified) -> Path:
                 " the Table I fit of the single-joint identification (frequency domain); Jl"
                 " against the rigid-body model's M(q)[i, i] (other links rigid), 1/(M^-1)_ii"
                 " (other links free) and the linearised held arm's prediction fitted the same"
-                " way (lbrtrack.identification.arm_pose).",
+                " way (lbrtrack.identification.arm_pose). The wrist joints carry a tool 0.1 m"
+                " off the flange axis and are chirped 1-150 Hz.",
                 tables=[
                     Table(
                         "Identified link inertia against M(q)",
@@ -507,7 +557,8 @@ def _write_report(config, runs, robust, spread, summary, identified) -> Path:
                         [
                             [
                                 f"A{i.joint + 1}",
-                                i.pose_name,
+                                i.pose_name
+                                + (f" ({i.payload_mass:g} kg tool)" if i.payload_mass else ""),
                                 i.jl_identified,
                                 i.jl_expected,
                                 i.m_ii,
