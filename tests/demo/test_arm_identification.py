@@ -76,3 +76,16 @@ def test_a4_identified_on_the_linear_arm_is_the_held_arm_prediction() -> None:
     assert row.jl_identified == pytest.approx(row.jl_expected, rel=0.02)
     assert row.jl_identified < 0.8 * row.m_ii  # far from M_44 = 0.72 kg m^2
     assert abs(row.jl_identified - row.jl_others_free) > 0.03  # and from 0.45 kg m^2
+
+
+def test_a6_identified_on_the_linear_arm_follows_its_pose_as_predicted() -> None:
+    # the wrist: a tool 0.1 m off the flange axis makes M_66 depend on A7; the 2-150 Hz chirp
+    # and the fit from the joint's own parameters find what the held arm predicts
+    from lbrtrack.demo.arm import IDENTIFICATION_WRIST_TOOL
+
+    mass, com = IDENTIFICATION_WRIST_TOOL
+    row = identify_at_pose(5, "flange-turned", ideal=True, payload_mass=mass, payload_com=com)
+    assert row.completed
+    assert row.m_ii == pytest.approx(0.0796, rel=0.01)
+    assert row.jl_identified == pytest.approx(row.jl_expected, rel=0.02)
+    assert row.jl_identified < 0.6 * row.m_ii
