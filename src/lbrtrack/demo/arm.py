@@ -306,6 +306,7 @@ def identify_at_pose(
 
 
 def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRun:
+    from lbrtrack.demo.pipeline import LOCKSTEP_GAP_TIMEOUT_S
     from lbrtrack.live.arm_session import ArmTargetSettings, arm_columns, run_arm_session
     from lbrtrack.live.link import LinkSettings
     from lbrtrack.live.settings import RunSettings, TargetSettings
@@ -322,7 +323,8 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
     settings = RunSettings(
         controller,
         TargetSettings(source=f"synthetic3d:{config.seed}"),
-        link=LinkSettings(),
+        # lockstep: wall-clock silence (a stalled process) is no gap, as in the identification
+        link=LinkSettings(gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S) if config.quick else LinkSettings(),
         duration=config.hand_s,
         native=None,  # the native loop when built; position mode and LBRTRACK_PYTHON_PATH=1: Python
         handle_sigint=False,
