@@ -343,6 +343,8 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
           cyc.command_arm(in, local, cmd_tau);
         else if (cfg_.command_mode == kTorque)
           cyc.command_torque(in, local, cmd_tau);
+        else if (cyc.arm)
+          cyc.command_arm_position(in, local, cmd_q);
         else
           cyc.command_position(in, local, cmd_q);
       } else {

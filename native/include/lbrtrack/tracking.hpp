@@ -706,6 +706,73 @@ struct TrackingCycle {
     fill_arm(row, in, nullptr);
     record(row);
   }
+
+  // Whole arm in position mode (lbrtrack.live.arm.ArmPositionClient): the last joint position
+  // command of each joint (rad), held while A1's fault is latched.
+  double arm_q_cmd[kJoints] = {};
+
+  // Re-anchor the seven live targets at the robot's interpolated (commanded) position, from
+  // rest (ArmPositionClient._anchor_all with zero velocities): the command never steps.
+  void anchor_arm_position(const CycleInput& in, double local) {
+    double t = in.t;
+    for (int i = 0; i < kJoints; ++i) {
+      double anchor_i = in.ipo ? in.ipo[i] : in.theta_m[i];
+      Desired& d = joint_desired(i);
+      if (!d.started) d.anchor(t, anchor_i);
+      d.sample(t, local, arm_ref[i]);
+      arm_blend[i].start(t, anchor_i - arm_ref[i].pos, 0.0 - arm_ref[i].vel, -arm_ref[i].acc);
+      arm_q_cmd[i] = anchor_i;
+    }
+    if (std::isnan(t_active)) t_active = t;
+    anchors += 1;
+    need_anchor = false;
+  }
+
+  // COMMANDING_ACTIVE in position mode, whole arm (ArmPositionClient._command_position): each
+  // joint's desired link position from its own slot into `q_cmd`; a non-finite target on any
+  // joint latches kFaultRefNonFinite on A1 and every joint holds its last command. The
+  // session's guard then limits each joint's step (max_joint_velocity * dt).
+  void command_arm_position(const CycleInput& in, double local, double* q_cmd) {
+    if (need_anchor) anchor_arm_position(in, local);
+    remember(in);
+    double t = in.t;
+    bool finite = true;
+    for (int i = 0; i < kJoints; ++i) {
+      joint_desired(i).sample(t, local, arm_ref[i]);
+      arm_blend[i].apply(t, arm_ref[i]);
+      if (!(std::isfinite(arm_ref[i].pos) && std::isfinite(arm_ref[i].vel))) finite = false;
+    }
+    ControllerState& s0 = st[0];
+    if (!finite) s0.fault |= kFaultRefNonFinite;
+    for (int i = 0; i < kJoints; ++i) {
+      if (!s0.fault) arm_q_cmd[i] = arm_ref[i].pos;
+      q_cmd[i] = arm_q_cmd[i];
+      arm_des[i] = arm_q_cmd[i];
+      arm_est[i] = in.theta_m[i] - in.tau_J[i] * inv_K[i];
+    }
+    active_cycles += 1;
+    double est = arm_est[0], pos = arm_q_cmd[0];
+    last_error = pos - est;
+    snapshot(in, 0.0, est, pos, s0.fault);
+    double row[kLogColumns] = {t,
+                               0.0,
+                               in.theta_m[0],
+                               in.tau_J[0],
+                               est,
+                               pos,
+                               s0.fault ? 0.0 : arm_ref[0].vel,
+                               double(s0.fault),
+                               0.0,
+                               double(in.session_state),
+                               double(in.quality),
+                               1.0,
+                               double(desired.status),
+                               0.0,
+                               local};
+    fill_arm(row, in, nullptr);
+    fill_arm_extra(row);
+    record(row);
+  }
 };
 
 }  // namespace lbrtrack

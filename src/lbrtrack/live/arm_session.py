@@ -7,8 +7,9 @@ thread and publish seven :class:`~lbrtrack.targets.LatestTarget`; the loop reads
 waiting. The torque-mode controllers run on the native core when it is available
 (:class:`~lbrtrack.native.session.NativeArmTrackingSession`: seven seqlock slots, the gravity
 view computed in the loop), else, with ``LBRTRACK_PYTHON_PATH=1`` or ``native=False``, on the
-Python reference (:class:`~lbrtrack.live.arm.ArmTrackingClient`); ``position-mode`` runs
-:class:`~lbrtrack.live.arm.ArmPositionClient` on the Python path. With lockstep targets the
+Python reference (:class:`~lbrtrack.live.arm.ArmTrackingClient`); ``position-mode`` likewise
+(:class:`~lbrtrack.native.session.NativeArmPositionSession`, or
+:class:`~lbrtrack.live.arm.ArmPositionClient` on the Python path). With lockstep targets the
 native session is stepped from the Python thread, one socket cycle at a time, so that the
 conditioner ticks on robot time between cycles.
 
@@ -175,9 +176,7 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
         raise ParameterError(f"session duration must be > 0 s, got {run_s!r}")
     params7, other_source = settings.joint_params()
     position = is_position_mode(controller)
-    if position and settings.native:
-        raise ParameterError("the native arm loop runs the torque-mode controllers only")
-    use_native = not position and _use_native(settings.native, None)
+    use_native = _use_native(settings.native, None)
     guard = link.guard
     if position and guard == GuardLimits():
         guard = replace(guard, max_joint_velocity=tuple(v.velocity for v in IIWA14_LIMITS))
@@ -214,7 +213,21 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
     capacity = round((run_s + link.connect_timeout + 5.0) / 1e-3) + 1000
     pace = (not lockstep) if settings.pace is None else settings.pace
     client: Any
-    if position:
+    if position and use_native:
+        from lbrtrack.native.session import NativeArmPositionSession
+
+        def factory(cfg: Any) -> NativeArmPositionSession:
+            return NativeArmPositionSession(
+                cfg,
+                feeds,
+                params=params7,
+                blend=settings.blend,
+                run_s=run_s,
+                pace=pace and not lockstep,
+                robot_clock_offset=0.0 if lockstep else None,
+            )
+
+    elif position:
         client = ArmPositionClient(
             params7, feeds, log_capacity=capacity, blend=settings.blend, clock=clock
         )

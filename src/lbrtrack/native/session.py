@@ -32,6 +32,7 @@ from lbrtrack.targets.status import TARGET_CODES, target_code
 from lbrtrack.trajectories.sampled import SampledTrajectory
 
 __all__ = [
+    "NativeArmPositionSession",
     "NativeArmTrackingSession",
     "NativeExcitationSession",
     "NativeLatestTarget",
@@ -561,3 +562,78 @@ class NativeExcitationSession(_NativeLoop):
         return ExperimentResult(
             columns=columns, completed=bool(state["done"]) and not reason, reason=reason
         )
+
+
+class NativeArmPositionSession(NativeTrackingSession):
+    """The built-in position mode streaming seven live joint targets on the native loop
+    (:class:`~lbrtrack.live.arm.ArmPositionClient`'s cycle).
+
+    Each joint's commanded position is read from its own seqlock slot (the seven
+    :class:`NativeLatestTarget` the arm conditioner publishes); at every re-anchor each joint's
+    target is moved onto the robot's interpolated position with its own blend, from rest; a
+    non-finite target on any joint latches ``FAULT_REF_NONFINITE`` and every joint holds its
+    last command; the session's guard limits each joint's step per cycle
+    (``max_joint_velocity``). The log has the arm client's columns
+    (:data:`~lbrtrack.live.arm.ARM_LOG_EXTRA` after the A1 session's; ``tau_d`` is 0).
+
+    Parameters
+    ----------
+    config : ClientConfig
+        As :class:`NativeTrackingSession` (position mode).
+    desired : seven LiveTarget
+        Each reads a :class:`NativeLatestTarget` (A1 first); all with the same ``max_age``.
+    params : seven JointParams
+        The joints (``K`` for the eq. 3 link estimates).
+    blend, run_s, pace, robot_clock_offset, log_rows, connect_robot, mlock, busy_poll
+        As :class:`NativeTrackingSession`.
+    """
+
+    def __init__(
+        self,
+        config: ClientConfig,
+        desired: Sequence[LiveTarget],
+        *,
+        params: Sequence[JointParams],
+        blend: ReanchorBlend | None = None,
+        run_s: float = math.inf,
+        pace: bool = False,
+        robot_clock_offset: float | None = None,
+        log_rows: int = 1 << 16,
+        connect_robot: bool = True,
+        mlock: bool = False,
+        busy_poll: bool = False,
+    ) -> None:
+        from lbrtrack.live.arm import ARM_LOG_EXTRA
+
+        desired = tuple(desired)
+        if len(desired) != 7 or not all(isinstance(d, LiveTarget) for d in desired):
+            raise ParameterError("the native arm session needs seven live targets (A1 first)")
+        latest = [d.latest for d in desired]
+        if not all(isinstance(x, NativeLatestTarget) for x in latest):
+            raise ParameterError("a native live target must read a NativeLatestTarget")
+        if len({x.max_age for x in latest}) != 1:
+            raise ParameterError("the seven live targets must share one max_age")
+        super().__init__(
+            config,
+            desired[0],
+            params=params,
+            blend=blend,
+            run_s=run_s,
+            pace=pace,
+            robot_clock_offset=robot_clock_offset,
+            log_rows=log_rows,
+            connect_robot=connect_robot,
+            mlock=mlock,
+            busy_poll=busy_poll,
+        )
+        self.desired_all = desired
+        self._s.set_arm(latest[0].max_age)
+        for i in range(1, 7):
+            latest[i].bind(self._s, i)
+        self.log = _LogView()
+        self.log.names = LOG_NAMES + ARM_LOG_EXTRA
+
+    @property
+    def link_estimates(self) -> list[float]:
+        """The last cycle's eq. 3 link estimates of the seven joints, rad."""
+        return [float(x) for x in self._s.arm_state()["est"]]
