@@ -10,6 +10,8 @@ clients, in lockstep, in this process:
   log row; no decode, encode or socket), and the whole ``FriSession.step`` (socket included).
 
 Medians of the per-cycle wall times over the commanding cycles (p50, p99), and their ratio.
+The same for the built-in position mode (seven targets streamed, no controllers), native
+``NativeArmPositionSession`` against ``ArmPositionClient``.
 The Python client's g(q) is pinocchio's, the core's its own Newton-Euler (within 1e-11 N m),
 so replies agree to the last bits, not byte for byte (the byte-for-byte test gives both the
 same g: tests/native/test_arm_differential.py); the largest torque difference is printed.
@@ -24,9 +26,72 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' scripted robot
-from tests.native.harness import ACTIVE, ARM_CLOCK_OFFSET, READY, WAIT, Step, arm_pair
+from tests.native.harness import (
+    ACTIVE,
+    ARM_CLOCK_OFFSET,
+    READY,
+    WAIT,
+    Step,
+    arm_pair,
+    arm_position_pair,
+)
 
 CYCLES = 5000
+
+
+def _pct(x: list[int], q: float) -> float:
+    return float(np.percentile(np.array(x), q)) * 1e-3
+
+
+def position_mode() -> None:
+    """The built-in position mode streaming the seven targets: ``NativeArmPositionSession.
+    process()`` against ``ArmPositionClient.command`` (hook only) and ``FriSession.step``, on
+    the coupled emulated arm in position mode; replies byte for byte (the same arithmetic)."""
+    pair = arm_position_pair()
+    robot, loop, session = pair.robot, pair.loop, pair.session
+    client, native = pair.client, pair.native
+    hook = client.command
+    hook_ns: list[int] = []
+
+    def timed(state, command):  # type: ignore[no-untyped-def]
+        t0 = time.perf_counter_ns()
+        hook(state, command)
+        hook_ns.append(time.perf_counter_ns() - t0)
+
+    client.command = timed  # type: ignore[method-assign]
+    session.open()
+    steps = [Step(READY)] * 5 + [Step(WAIT)] * 3 + [Step(ACTIVE)] * CYCLES
+    nat_ns, py_ns = [], []
+    differ = 0
+    try:
+        for k, step in enumerate(steps):
+            if k % 4 == 0:
+                pair.publish(session.state.t + ARM_CLOCK_OFFSET)
+            d = robot.datagram(step)
+            t0 = time.perf_counter_ns()
+            a = loop.exchange(session, d)
+            t1 = time.perf_counter_ns()
+            b = native.process(d, k * 1_000_000)
+            t2 = time.perf_counter_ns()
+            if step.state == ACTIVE:
+                py_ns.append(t1 - t0)
+                nat_ns.append(t2 - t1)
+            differ += a != b
+            robot.apply(step, a)
+    finally:
+        session.close()
+        loop.close()
+    native.drain()
+    print(f"whole-arm position mode cycle, {CYCLES} commanding cycles, in process (us)")
+    print(f"{'figure':52s} {'p50':>8s} {'p99':>8s} {'p50 / native':>13s}")
+    n50 = _pct(nat_ns, 50)
+    for name, x in (
+        ("native process() (decode, 7 targets, guard, encode)", nat_ns),
+        ("Python ArmPositionClient.command (hook only)", hook_ns[-CYCLES:]),
+        ("Python FriSession.step (socket included)", py_ns),
+    ):
+        print(f"{name:52s} {_pct(x, 50):8.1f} {_pct(x, 99):8.1f} {_pct(x, 50) / n50:12.1f}x")
+    print(f"replies that differ native - Python: {differ} of {len(steps)}")
 
 
 def main() -> None:
@@ -83,6 +148,8 @@ def main() -> None:
         print(f"{name:52s} {pct(x, 50):8.1f} {pct(x, 99):8.1f} {pct(x, 50) / n50:12.1f}x")
     print(f"largest torque difference native - Python (pinocchio g): {worst:.2e} N m")
     print(f"native p99 {n99:.1f} us")
+    print()
+    position_mode()
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ import math
 import socket
 from dataclasses import dataclass
 
+from lbrtrack.control.runtime import IIWA14_LIMITS
 from lbrtrack.emulator.config import arm_config
 from lbrtrack.emulator.robot import EmulatedArm
 from lbrtrack.fri.protocol import CommandDecoder, MonitoringData, MonitoringEncoder
@@ -207,6 +208,56 @@ def arm_pair(controller: str, mass: float, *, core_gravity: bool) -> ArmPair:
         controllers=controllers,
         gravity_rows=rows,
         gravity=grav,
+        robot_clock_offset=ARM_CLOCK_OFFSET,
+        connect_robot=False,
+    )
+    session.client = client
+    return ArmPair(robot, loop, session, client, native, latest_py, latest_nat)
+
+
+#: The position guard's per-axis speed limits (rad/s): the iiwa 14's, as ``track --arm`` sets.
+POSITION_VMAX = tuple(v.velocity for v in IIWA14_LIMITS)
+
+
+def arm_position_pair() -> ArmPair:
+    """Both position-mode sessions on the coupled emulated arm at the start pose, with seven
+    live targets on robot time + :data:`ARM_CLOCK_OFFSET`."""
+    from lbrtrack.fri.client import ClientConfig, FriSession
+    from lbrtrack.fri.guard import GuardLimits
+    from lbrtrack.live.arm import ArmPositionClient
+    from lbrtrack.live.arm_session import ARM_START_POSE
+    from lbrtrack.live.desired import LiveTarget
+    from lbrtrack.native.session import NativeArmPositionSession, NativeLatestTarget
+    from lbrtrack.simulation import ARM_PARAMS
+    from lbrtrack.targets.handoff import LatestTarget
+
+    robot = ScriptedRobot("2.7", "position")
+    robot.arm = EmulatedArm(
+        arm_config("position", seed=3, dynamics="coupled", initial_position=ARM_START_POSE), 1
+    )
+    loop = LoopbackRobot()
+    cfg = ClientConfig(
+        robot_host="127.0.0.1",
+        robot_port=loop.port,
+        port=0,
+        bind_host="127.0.0.1",
+        version="2.7",
+        mode="position",
+        gap_timeout_s=1e6,  # gaps from counters only: no wall clock in the comparison
+        guard=GuardLimits(max_joint_velocity=POSITION_VMAX),
+    )
+    session = FriSession(cfg)
+    latest_py = [LatestTarget(math.nan) for _ in range(7)]
+    latest_nat = [NativeLatestTarget(math.nan) for _ in range(7)]
+
+    def clock() -> float:
+        return session.state.t + ARM_CLOCK_OFFSET
+
+    client = ArmPositionClient(ARM_PARAMS, [LiveTarget(x, clock) for x in latest_py], clock=clock)
+    native = NativeArmPositionSession(
+        cfg,
+        [LiveTarget(x, clock) for x in latest_nat],
+        params=ARM_PARAMS,
         robot_clock_offset=ARM_CLOCK_OFFSET,
         connect_robot=False,
     )

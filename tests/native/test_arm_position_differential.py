@@ -16,70 +16,21 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from lbrtrack.control.runtime import FAULT_REF_NONFINITE, IIWA14_LIMITS
-from lbrtrack.emulator.config import arm_config
-from lbrtrack.emulator.robot import EmulatedArm
-from lbrtrack.fri.client import ClientConfig, FriSession
-from lbrtrack.fri.guard import GuardLimits
-from lbrtrack.live.arm import ARM_LOG_EXTRA, ArmPositionClient
+from lbrtrack.control.runtime import FAULT_REF_NONFINITE
+from lbrtrack.live.arm import ARM_LOG_EXTRA
 from lbrtrack.live.arm_session import ARM_START_POSE
-from lbrtrack.live.desired import LiveTarget
-from lbrtrack.simulation import ARM_PARAMS
-from lbrtrack.targets.handoff import LatestTarget
 from tests.native.conftest import requires_core
 from tests.native.harness import (
     ACTIVE,
     ARM_CLOCK_OFFSET,
+    POSITION_VMAX,
     ArmPair,
-    LoopbackRobot,
-    ScriptedRobot,
     Step,
+    arm_position_pair,
     script,
 )
 
 pytestmark = requires_core
-
-#: The position guard's per-axis speed limits (rad/s): the iiwa 14's, as ``track --arm`` sets.
-VMAX = tuple(v.velocity for v in IIWA14_LIMITS)
-
-
-def position_pair() -> ArmPair:
-    """Both position-mode sessions on the coupled emulated arm at the start pose, with seven
-    live targets on robot time + :data:`ARM_CLOCK_OFFSET`."""
-    from lbrtrack.native.session import NativeArmPositionSession, NativeLatestTarget
-
-    robot = ScriptedRobot("2.7", "position")
-    robot.arm = EmulatedArm(
-        arm_config("position", seed=3, dynamics="coupled", initial_position=ARM_START_POSE), 1
-    )
-    loop = LoopbackRobot()
-    cfg = ClientConfig(
-        robot_host="127.0.0.1",
-        robot_port=loop.port,
-        port=0,
-        bind_host="127.0.0.1",
-        version="2.7",
-        mode="position",
-        gap_timeout_s=1e6,  # gaps from counters only: no wall clock in the comparison
-        guard=GuardLimits(max_joint_velocity=VMAX),
-    )
-    session = FriSession(cfg)
-    latest_py = [LatestTarget(math.nan) for _ in range(7)]
-    latest_nat = [NativeLatestTarget(math.nan) for _ in range(7)]
-
-    def clock() -> float:
-        return session.state.t + ARM_CLOCK_OFFSET
-
-    client = ArmPositionClient(ARM_PARAMS, [LiveTarget(x, clock) for x in latest_py], clock=clock)
-    native = NativeArmPositionSession(
-        cfg,
-        [LiveTarget(x, clock) for x in latest_nat],
-        params=ARM_PARAMS,
-        robot_clock_offset=ARM_CLOCK_OFFSET,
-        connect_robot=False,
-    )
-    session.client = client
-    return ArmPair(robot, loop, session, client, native, latest_py, latest_nat)
 
 
 def _publish_both(pair: ArmPair, joint: int, seg: tuple) -> None:
@@ -92,7 +43,7 @@ def _run(
 ):
     """Stream ``steps`` into both sessions (targets at 250 Hz for 20 < k < ``stop``, then
     ``extra(k, now, pair)``); the decoded commanded positions per reply and both logs."""
-    pair = position_pair()
+    pair = arm_position_pair()
     robot, loop, session = pair.robot, pair.loop, pair.session
     client, native = pair.client, pair.native
     session.open()
@@ -199,9 +150,9 @@ def test_a_target_step_beyond_the_guard_is_clamped():
     window = np.array([c for k, c in commands if 299 <= k < 408])
     steps = np.abs(np.diff(window[:, 1]))
     dt = 1e-3
-    assert np.all(steps <= VMAX[1] * dt * (1 + 1e-12))
-    at_limit = np.isclose(steps, VMAX[1] * dt, rtol=1e-9)
+    assert np.all(steps <= POSITION_VMAX[1] * dt * (1 + 1e-12))
+    at_limit = np.isclose(steps, POSITION_VMAX[1] * dt, rtol=1e-9)
     assert at_limit.sum() >= 100  # 0.3 rad at 1.48 mrad per cycle: 200 cycles of ramp
     assert pair.native.guard_counts()["step_limited"] >= 100
     # the other joints were not slowed: they follow their own targets within the limit
-    assert np.abs(np.diff(window[:, 0])).max() < VMAX[0] * dt
+    assert np.abs(np.diff(window[:, 0])).max() < POSITION_VMAX[0] * dt
