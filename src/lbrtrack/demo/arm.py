@@ -232,7 +232,7 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
         TargetSettings(source=f"synthetic3d:{config.seed}"),
         link=LinkSettings(),
         duration=config.hand_s,
-        native=None,  # the native loop when built; position mode and LBRTRACK_PYTHON_PATH=1: Python
+        native=None,  # the native loop when built; LBRTRACK_PYTHON_PATH=1: the Python path
         handle_sigint=False,
     )
     result = run_arm_session(settings, arm)
