@@ -18,6 +18,7 @@ from lbrtrack.cli.common import (
     add_progress_argument,
     add_robot_model_argument,
     finish,
+    finite_float,
     positive_float,
     progress,
     seed_arg,
@@ -73,6 +74,8 @@ def build_config(args: argparse.Namespace) -> EmulatorConfig:
         max_position_offset=args.max_position_offset,
         seed=args.seed,
         load_torque_error=_per_joint(args.load_torque_error, "--load-torque-error"),
+        measured_torque_sign=args.measured_torque_sign,
+        initial_position=_per_joint(args.start_pose, "--start-pose"),
         dynamics=args.arm_dynamics,
         **robot_arm_limits(args.robot_model),  # type: ignore[arg-type]
         payload_mass=args.payload_mass,
@@ -218,8 +221,13 @@ def print_report(rep: dict[str, Any]) -> None:
     )
     print(
         f"cycles {s['cycles']}  sent {s['monitoring_sent']}  received {s['received']}  "
-        f"on time {s['replies_on_time']}  late {s['late_replies']}  lost {s['lost_cycles']}  "
+        f"on time {s['replies_on_time']}  late {s['late_replies']}  lost {s['lost_cycles']}"
+        f" ({s['lost_after_last_reply']} after the client's last reply)  "
         f"late fraction {s['late_fraction'] * 100:.4f} %"
+    )
+    print(
+        f"unanswered before the client's first reply {s['warmup_cycles']} (warm-up: not late,"
+        " not lost)"
     )
     print(
         f"malformed {s['malformed']}  rejected {s['rejected']} ({_counts(s['rejected_reasons'])})  "
@@ -375,6 +383,24 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="wrong tool load data: torque error of the gravity compensation, N m, one value or"
         " seven (A1..A7); drifts the arm at zero torque command and shows in the external-torque"
         " estimate (0)",
+    )
+    p.add_argument(
+        "--start-pose",
+        type=finite_float,
+        nargs="+",
+        default=[0.0],
+        metavar="RAD",
+        help="joint positions the arm starts at, rad, one value or seven (A1..A7); bend A2/A4"
+        " for the coupled arm's gravity to load them (0: upright)",
+    )
+    p.add_argument(
+        "--measured-torque-sign",
+        type=float,
+        choices=(1.0, -1.0),
+        default=1.0,
+        help="sign of the measuredTorque reported against tau_J = K (theta_m - theta_l): -1"
+        " emulates a controller with the other convention, which a client's --torque-sign maps"
+        " (+1)",
     )
     p.add_argument(
         "--max-position-offset",

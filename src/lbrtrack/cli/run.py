@@ -18,10 +18,14 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from lbrtrack.cli.common import (
+    ProgressLine,
     add_json_argument,
     add_params_argument,
+    add_progress_argument,
     add_robot_model_argument,
     finish,
+    naming_options,
+    nonnegative_float,
     positive_float,
     seed_arg,
 )
@@ -242,7 +246,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rise-time", type=float, default=0.0, help="accel-square corner ramp, s")
     p.add_argument("--frequency", type=positive_float, default=0.5, help="sinusoid, Hz (0.5)")
     p.add_argument("--move-time", type=positive_float, default=2.0, help="minimum-jerk, s (2)")
-    p.add_argument("--start", type=float, default=0.2, help="s of rest before the motion (0.2)")
+    p.add_argument(
+        "--start", type=nonnegative_float, default=0.2, help="s of rest before the motion (0.2)"
+    )
     p.add_argument(
         "--duration",
         type=positive_float,
@@ -263,8 +269,44 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_params_argument(p)
     add_design_arguments(p)
     add_ripple_argument(p)
+    add_progress_argument(p)
     add_json_argument(p)
     p.set_defaults(func=run)
+
+
+class ProgressStatus:
+    """The ``status`` callback of a run with ``--progress``: keeps the client's commanding time
+    (s, read by the progress line's thread as the done fraction of ``planned_s``) and passes
+    the call on to the status printer, if any."""
+
+    def __init__(self, printer: Any, planned_s: float) -> None:
+        self.printer = printer
+        self.planned_s = planned_s
+        self.elapsed = 0.0
+
+    def __call__(self, client: Any, session: Any) -> None:
+        self.elapsed = float(client.elapsed)
+        if self.printer is not None:
+            self.printer(client, session)
+
+    def fraction(self) -> float:
+        """Done fraction of the planned commanding time (0 before commanding starts)."""
+        return min(self.elapsed / self.planned_s, 1.0) if self.planned_s > 0 else 0.0
+
+
+def run_progress(
+    args: argparse.Namespace, label: str, printer: Any, planned_s: float
+) -> tuple[ProgressLine, Any]:
+    """The progress line of ``run``/``track`` and the status callback to hand to the session.
+
+    The status line (a terminal, not ``--quiet``) already shows the time left; the progress
+    line is written with ``--progress`` when that line is off (stderr redirected, or an
+    emulated ``run``), on stderr like every command's progress line."""
+    enabled = bool(getattr(args, "progress", False)) and printer is None
+    if not enabled:
+        return ProgressLine(label, enabled=False), printer
+    status = ProgressStatus(printer, planned_s)
+    return ProgressLine(label, enabled=True, fraction=status.fraction), status
 
 
 def session_design(
@@ -293,6 +335,17 @@ def session_design(
     return source, design_from_args(args, source), controller_options
 
 
+def _resync_detail(summary: dict) -> str:
+    """`` (session start 1, entering commanding 1, after gaps 0)`` (empty without the split)."""
+    r = summary.get("resync_reasons")
+    if not r:
+        return ""
+    return (
+        f" (session start {r['start']}, entering commanding {r['commanding']},"
+        f" after gaps {r['gaps']})"
+    )
+
+
 def print_summary(summary: dict, out: TextIO | None = None) -> None:
     """The human-readable summary of a session (on ``out``, default stdout)."""
     out = sys.stdout if out is None else out
@@ -308,7 +361,7 @@ def print_summary(summary: dict, out: TextIO | None = None) -> None:
         f"cycles {summary['cycles']} (active {summary['active_cycles']},"
         f" {summary['active_s']:.2f} s), late {summary['late']}"
         f" ({summary['late_fraction'] * 100:.3f} %), missed {summary['missed']},"
-        f" resyncs {summary['resyncs']}, re-anchors {summary['anchors']}",
+        f" resyncs {summary['resyncs']}{_resync_detail(summary)}, re-anchors {summary['anchors']}",
         file=out,
     )
     quality = ", ".join(f"{k} {v}" for k, v in summary["quality_seen"].items())
@@ -353,6 +406,27 @@ def print_summary(summary: dict, out: TextIO | None = None) -> None:
             print(f"{key.replace('_', ' ')}: {summary[key]}", file=out)
 
 
+#: The settings' and the trajectories' fields that ``run`` and ``track`` options set.
+OPTION_OF_FIELD = {
+    "controller": "--controller",
+    "duration": "--duration",
+    "params": "--params",
+    "other_params": "--other-params",
+    "ripple": "--ripple-compensation",
+    "ripple_compensation": "--ripple-compensation",
+    "log_path": "--log",
+    "amplitude": "--amplitude",
+    "end_pos": "--amplitude",
+    "half_period": "--half-period",
+    "cycles": "--cycles",
+    "rise_time": "--rise-time",
+    "frequency_hz": "--frequency",
+    "move_time": "--move-time",
+    "start": "--start",
+}
+
+
+@naming_options(OPTION_OF_FIELD)
 def run(args: argparse.Namespace) -> int:
     from lbrtrack.live.session import run_tracking_session
     from lbrtrack.live.status import status_printer
@@ -363,10 +437,12 @@ def run(args: argparse.Namespace) -> int:
     source, design, controller_options = session_design(args)
     planned_s = planned_duration(args, trajectory)
     printer = status_printer(args.quiet or link.emulated, planned_s=planned_s)
+    line, status = run_progress(args, "run", printer, planned_s)
     with contextlib.ExitStack() as stack:
         view = stack.enter_context(view_from_args(args))
         if printer is not None:
             stack.callback(printer.close)
+        stack.enter_context(line)
         result = run_tracking_session(
             args.controller,
             trajectory,
@@ -380,7 +456,7 @@ def run(args: argparse.Namespace) -> int:
             ripple_compensation=args.ripple_compensation,
             duration=args.duration,
             log_path=args.log,
-            status=printer,
+            status=status,
             view=view,
         )
     summary = result.summary
