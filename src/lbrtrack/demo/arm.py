@@ -326,7 +326,7 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
         # lockstep: wall-clock silence (a stalled process) is no gap, as in the identification
         link=LinkSettings(gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S) if config.quick else LinkSettings(),
         duration=config.hand_s,
-        native=None,  # the native loop when built; position mode and LBRTRACK_PYTHON_PATH=1: Python
+        native=None,  # the native loop when built; LBRTRACK_PYTHON_PATH=1: the Python path
         handle_sigint=False,
     )
     result = run_arm_session(settings, arm)
