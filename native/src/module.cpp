@@ -173,6 +173,22 @@ NB_MODULE(_core, m) {
       },
       "rows"_a, "gravity"_a, "q"_a,
       "g(q) of seven links (7 x 28 rows), N m: the arm loop's gravity view (tests).");
+  m.def(
+      "arm_mass_diagonal",
+      [](std::vector<double> rows, std::vector<double> q, std::vector<int> which) {
+        if (q.size() != std::size_t(kJoints) || which.size() != std::size_t(kJoints))
+          throw std::invalid_argument("q, which: seven values each");
+        rigid::Link links[kJoints];
+        links_from(rows, links);
+        bool w[kJoints];
+        for (int i = 0; i < kJoints; ++i) w[i] = which[i] != 0;
+        double out[kJoints];
+        mass_diagonal(links, q.data(), w, out);
+        return list7(out);
+      },
+      "rows"_a, "q"_a, "which"_a,
+      "M_ii(q) of the joints in `which` (others 0) from seven links (7 x 28 rows), kg m^2: "
+      "the arm loop's gain-scheduling inertia (tests).");
   m.def("crc32", [](nb::bytes data) {
     return crc32(reinterpret_cast<const uint8_t*>(data.c_str()), data.size());
   });
@@ -384,6 +400,59 @@ NB_MODULE(_core, m) {
              s.cyc.gravity_view = true;
            }, "rows"_a, "gravity"_a,
            "The arm's gravity view from the load data's links (7 x 28 rows), m/s^2.")
+      .def("set_schedule_links",
+           [](Session& s, std::vector<double> rows) {
+             if (!s.cyc.schedule) s.cyc.schedule = std::make_unique<ArmSchedule>();
+             links_from(rows, s.cyc.schedule->links);
+           }, "rows"_a,
+           "Gain scheduling on M(q): the load data's links (7 x 28 rows); then "
+           "set_joint_schedule per scheduled joint.")
+      .def("set_joint_schedule",
+           [](Session& s, int i, bool gains, bool ff_inertial, std::vector<double> grid,
+              std::vector<double> log_grid, std::vector<double> coef) {
+             if (!s.cyc.schedule) throw std::invalid_argument("set_schedule_links first");
+             if (i < 0 || i >= kJoints) throw std::invalid_argument("joint index 0..6");
+             std::size_t n = grid.size();
+             if (n < 2 || n > std::size_t(kMaxScheduleGrid) || log_grid.size() != n ||
+                 coef.size() != (n - 1) * 4 * kScheduleGains)
+               throw std::invalid_argument(
+                   "schedule: 2..257 grid points, as many logs, 16 coefficients per interval");
+             JointSchedule& j = s.cyc.schedule->joint[i];
+             j.on = true;
+             j.gains = gains;
+             j.ff_inertial = ff_inertial;
+             j.n = int(n);
+             for (std::size_t k = 0; k < n; ++k) {
+               j.grid[k] = grid[k];
+               j.log_grid[k] = log_grid[k];
+             }
+             for (std::size_t k = 0; k + 1 < n; ++k)
+               for (int c = 0; c < 4 * kScheduleGains; ++c)
+                 j.coef[k][c] = coef[k * 4 * kScheduleGains + c];
+           }, "joint"_a, "gains"_a, "ff_inertial"_a, "grid"_a, "log_grid"_a, "coef"_a,
+           "One joint's frozen schedule (lbrtrack.control.runtime.schedule.JointGainTable).")
+      .def("schedule_state",
+           [](Session& s) {
+             nb::dict d;
+             if (!s.cyc.schedule) return d;
+             const ArmSchedule& a = *s.cyc.schedule;
+             d["jl"] = list7(a.jl);
+             d["updates"] = a.updates;
+             d["held"] = a.held;
+             nb::list gains;
+             for (int i = 0; i < kJoints; ++i) {
+               const ControllerConfig& c = s.cyc.ctrl[i];
+               nb::list g;
+               g.append(c.Cp);
+               g.append(c.Cd);
+               g.append(c.Ct);
+               g.append(c.Cu);
+               gains.append(g);
+             }
+             d["gains"] = gains;
+             return d;
+           }, "The Jl in use per joint (kg m^2; 0: not scheduled), the gains in use, the "
+              "counts of set and held cycles (read after the run, or between stepped cycles).")
       .def("publish_arm_target",
            [](Session& s, int i, double t0, double th, double om, double al, double je,
               int status) {

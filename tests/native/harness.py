@@ -139,10 +139,13 @@ class ArmPair:
             self.latest_nat[i].publish(seg)
 
 
-def arm_pair(controller: str, mass: float, *, core_gravity: bool) -> ArmPair:
+def arm_pair(
+    controller: str, mass: float, *, core_gravity: bool, schedule: bool = False
+) -> ArmPair:
     """Both sessions on the coupled arm with a ``mass`` kg tool (centre of mass 6 cm out);
-    the Python client's ``g(q)`` is the core's own (bit-identical loops) with
-    ``core_gravity``, else pinocchio's (as ``run_arm_session`` gives it)."""
+    the Python client's ``g(q)`` (and with ``schedule`` its ``M_ii(q)`` of the live gain
+    schedule) is the core's own (bit-identical loops) with ``core_gravity``, else pinocchio's
+    (as ``run_arm_session`` gives it)."""
     import numpy as np
 
     from lbrtrack import _core
@@ -188,6 +191,27 @@ def arm_pair(controller: str, mass: float, *, core_gravity: bool) -> ArmPair:
     )
     params7 = scheduled_params(controller, ARM_PARAMS, dyn.mass_matrix(np.array(ARM_START_POSE)))
     controllers = build_controllers(controller, params7)
+    gains = None
+    mass_diagonal = None
+    if schedule:
+        from lbrtrack.control.gains import PAPER_FSF_POLES_HZ
+        from lbrtrack.control.runtime.schedule import build_arm_schedule
+
+        gains = build_arm_schedule(
+            controller, ARM_PARAMS, controllers, dyn.mass_matrix, ARM_START_POSE,
+            dyn.robot.position_max, poles_hz=PAPER_FSF_POLES_HZ, design_cutoff_hz=50.0,
+        )  # fmt: skip
+        which = [int(x) for x in gains.scheduled]
+        flat = rows.ravel().tolist()
+        if core_gravity:
+
+            def mass_diagonal(q):  # type: ignore[no-untyped-def]
+                return _core.arm_mass_diagonal(flat, list(q), which)
+        else:
+
+            def mass_diagonal(q):  # type: ignore[no-untyped-def]
+                return np.diag(dyn.mass_matrix(np.asarray(q)))
+
     session = FriSession(cfg)
     latest_py = [LatestTarget(math.nan) for _ in range(7)]
     latest_nat = [NativeLatestTarget(math.nan) for _ in range(7)]
@@ -199,6 +223,8 @@ def arm_pair(controller: str, mass: float, *, core_gravity: bool) -> ArmPair:
         controllers,
         [LiveTarget(x, clock) for x in latest_py],
         gravity=gravity_core if core_gravity else dyn.gravity,
+        schedule=gains,
+        mass_diagonal=mass_diagonal,
         clock=clock,
     )
     native = NativeArmTrackingSession(
@@ -207,6 +233,7 @@ def arm_pair(controller: str, mass: float, *, core_gravity: bool) -> ArmPair:
         controllers=controllers,
         gravity_rows=rows,
         gravity=grav,
+        schedule=gains,
         robot_clock_offset=ARM_CLOCK_OFFSET,
         connect_robot=False,
     )

@@ -51,8 +51,8 @@ def test_native_gravity_is_pinocchios():
     assert abs(g0[1]) > 40.0  # A2 carries the arm at the start pose
 
 
-def _run_arm(controller: str, mass: float):
-    pair = arm_pair(controller, mass, core_gravity=True)
+def _run_arm(controller: str, mass: float, schedule: bool = False):
+    pair = arm_pair(controller, mass, core_gravity=True, schedule=schedule)
     robot, loop, session = pair.robot, pair.loop, pair.session
     client, native = pair.client, pair.native
     session.open()
@@ -84,6 +84,14 @@ def _run_arm(controller: str, mass: float):
     assert client.errors == 0
     assert client.anchors == native.anchors >= 3  # entry, gap, re-entry
     assert replies > 800
+    if schedule:
+        live = client.live_schedule
+        state = native.schedule_state()
+        assert state["jl"] == live.jl  # the same inertias, to the bit
+        assert state["updates"] == live.updates > 800 and state["held"] == live.held
+        for i in range(7):
+            c = client.controllers[i]
+            assert state["gains"][i] == [c.Cp, c.Cd, c.Ct, c.Cu], i
     return client, native, py_cols, np.array(torques)
 
 
@@ -117,3 +125,32 @@ def test_native_arm_session_refuses_what_it_cannot_run():
         NativeArmTrackingSession(cfg, plain, controllers=controllers)
     with pytest.raises(ParameterError, match=r"gravity_rows: expected shape \(7, 28\)"):
         NativeArmTrackingSession(cfg, native, controllers=controllers, gravity_rows=np.zeros(7))
+
+
+@pytest.mark.parametrize(("controller", "mass"), [("fsf", 0.0), ("model-based", 2.0)])
+def test_live_gain_schedule_gives_the_same_commands_and_log(controller, mass):
+    """The gains follow M(q) every cycle on both loops: identical replies and logs with the
+    Python client given the core's M_ii (``_core.arm_mass_diagonal``)."""
+    client, native, _, _ = _run_arm(controller, mass, schedule=True)
+    live = client.live_schedule
+    assert live.schedule.scheduled == (True, True, True, True, False, False, False)
+    # the gains in use moved with the pose (the targets move every joint by 0.15 rad)
+    assert 0.0 < live.jl[0] != live.schedule.start_jl[0]
+    assert native.schedule.tables[0] is live.tables[0]
+
+
+def test_native_mass_diagonal_is_pinocchios():
+    from lbrtrack import _core
+
+    dyn = _dynamics(2.0)
+    rows = dyn.link_rows().ravel().tolist()
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _ in range(50):
+        q = rng.uniform(-2.5, 2.5, 7)
+        ref = np.diag(dyn.mass_matrix(q))
+        got = np.array(_core.arm_mass_diagonal(rows, q.tolist(), [1] * 7))
+        worst = max(worst, float(np.max(np.abs(got - ref) / ref)))
+    assert worst < 1e-12  # relative
+    only = _core.arm_mass_diagonal(rows, [0.0] * 7, [1, 0, 0, 0, 0, 0, 0])
+    assert only[0] > 0.0 and only[1:] == [0.0] * 6

@@ -10,11 +10,13 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "lbrtrack/codec.hpp"
 #include "lbrtrack/controller.hpp"
 #include "lbrtrack/rigid.hpp"
+#include "lbrtrack/schedule.hpp"
 
 namespace lbrtrack {
 
@@ -396,6 +398,8 @@ struct TrackingCycle {
   rigid::Link grav_links[kJoints];
   double gravity = 9.81;
   double view_q[kJoints] = {}, view_tj[kJoints] = {}, grav_g[kJoints] = {};
+  // gain scheduling on M(q) (schedule.hpp): the scheduled joints' gains in ctrl follow the pose
+  std::unique_ptr<ArmSchedule> schedule;
 
   Desired& joint_desired(int i) { return i ? arm_desired[i] : desired; }
 
@@ -625,6 +629,7 @@ struct TrackingCycle {
       joint_desired(i).sample(t, local, arm_ref[i]);
       arm_blend[i].apply(t, arm_ref[i]);
     }
+    if (schedule) schedule->apply(raw.theta_m, raw.tau_J, inv_K, ctrl);
     double u = t - t_active;
     int other = 0;
     for (int i = 0; i < kJoints; ++i) {

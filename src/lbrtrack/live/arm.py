@@ -22,6 +22,7 @@ import time
 from collections.abc import Callable, Sequence
 
 from lbrtrack.control.runtime import FAULT_REF_NONFINITE, TrackingController
+from lbrtrack.control.runtime.schedule import ArmGainSchedule, LiveSchedule
 from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.client import RobotCommand, RobotState
@@ -122,6 +123,15 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
         controllers: seven controller descriptions.
         desired: seven desired motions (A1 first).
         gravity: the gravity torques of the link positions, or None (no gravity view).
+        schedule: gain scheduling on M(q) during the run
+            (:class:`~lbrtrack.control.runtime.schedule.ArmGainSchedule`), or None (the
+            controllers' gains stay as built). Every commanding cycle, before the controllers
+            step, the scheduled joints' gains and ``Jl`` are set from ``mass_diagonal`` at the
+            eq. 3 link estimates of the measurement (``live_schedule``; the client steps its
+            working copies of those joints' descriptions).
+        mass_diagonal: ``theta_l (7, rad) -> M_ii`` (kg m^2), e.g. the diagonal of
+            :meth:`lbrtrack.model.rigid.ArmDynamics.mass_matrix` with the load data; needed
+            with ``schedule``.
         log_capacity, blend, clock: as :class:`~lbrtrack.live.client.TrackingClient`.
     """
 
@@ -131,11 +141,19 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
         desired: Sequence[Desired],
         *,
         gravity: Callable[[list[float]], Sequence[float]] | None = None,
+        schedule: ArmGainSchedule | None = None,
+        mass_diagonal: Callable[[list[float]], Sequence[float]] | None = None,
         log_capacity: int = 600_000,
         blend: ReanchorBlend | None = None,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self._arm_setup(desired, blend)
+        self.live_schedule: LiveSchedule | None = None
+        if schedule is not None:
+            if mass_diagonal is None:
+                raise ParameterError("arm client: a gain schedule needs mass_diagonal")
+            self.live_schedule = LiveSchedule(schedule, controllers, mass_diagonal)
+            controllers = self.live_schedule.controllers
         super().__init__(
             controllers, self.desired_all[0], log_capacity=log_capacity, blend=blend, clock=clock
         )
@@ -193,6 +211,10 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
         q = st.theta_m
         tj = st.tau_J
         self._sample_all(t)
+        live = self.live_schedule
+        if live is not None:  # the gains of this pose, before the controllers step
+            raw = self._raw
+            live.apply(raw.theta_m, raw.tau_J, self._inv_K)
         u = t - self.t_active  # type: ignore[operator]
         ctrls, states, refs = self.controllers, self.states, self.refs
         des, est = self._des, self._est

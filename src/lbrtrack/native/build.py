@@ -42,7 +42,7 @@ def controller_config(controller: TrackingController) -> Any:
     p = controller.params
     lim = controller.limits
     c.law = law
-    c.Jc, c.bc, c.Jl, c.bl, c.K = p.Jc, p.bc, p.Jl, p.bl, p.K
+    c.Jc, c.bc, c.Jl, c.bl, c.K = p.Jc, p.bc, controller._jl, p.bl, p.K
     c.Cp, c.Cd, c.Ct, c.Cu = controller.Cp, controller.Cd, controller.Ct, controller.Cu
     c.alpha_v = controller._alpha_v
     c.alpha_t = controller._alpha_t

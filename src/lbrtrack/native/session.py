@@ -423,6 +423,13 @@ class NativeArmTrackingSession(NativeTrackingSession):
         The links the gravity view uses (None: no gravity view).
     gravity : float
         m/s^2 along ``-z`` of the base.
+    schedule : ArmGainSchedule, optional
+        Gain scheduling on M(q) in the loop (``native/include/lbrtrack/schedule.hpp``, the
+        arithmetic of :class:`~lbrtrack.control.runtime.schedule.LiveSchedule`): the
+        scheduled joints' gains and ``Jl`` set every commanding cycle from ``M_ii`` at the eq. 3
+        link estimates, computed from ``schedule_rows``.
+    schedule_rows : (7, 28) array, optional
+        The links ``M(q)`` is computed from (the load data's; default ``gravity_rows``).
     blend, run_s, pace, robot_clock_offset, log_rows, connect_robot, mlock, busy_poll
         As :class:`NativeTrackingSession`.
     """
@@ -435,6 +442,8 @@ class NativeArmTrackingSession(NativeTrackingSession):
         controllers: Sequence[TrackingController],
         gravity_rows: Any = None,
         gravity: float = 9.81,
+        schedule: Any = None,
+        schedule_rows: Any = None,
         blend: ReanchorBlend | None = None,
         run_s: float = math.inf,
         pace: bool = False,
@@ -478,8 +487,40 @@ class NativeArmTrackingSession(NativeTrackingSession):
             if rows.shape != (7, 28):
                 raise ParameterError(f"gravity_rows: expected shape (7, 28), got {rows.shape}")
             self._s.set_gravity(rows.ravel().tolist(), float(gravity))
+        self.schedule = schedule
+        if schedule is not None:
+            self._set_schedule(schedule, gravity_rows if schedule_rows is None else schedule_rows)
         self.log = _LogView()
         self.log.names = LOG_NAMES + ARM_LOG_EXTRA
+
+    def _set_schedule(self, schedule: Any, rows: Any) -> None:
+        from lbrtrack.control.runtime.schedule import ArmGainSchedule
+
+        if not isinstance(schedule, ArmGainSchedule):
+            raise ParameterError(f"schedule: expected an ArmGainSchedule, got {schedule!r}")
+        if rows is None:
+            raise ParameterError("schedule: needs the links of M(q) (schedule_rows)")
+        rows = np.asarray(rows, dtype=float)
+        if rows.shape != (7, 28):
+            raise ParameterError(f"schedule_rows: expected shape (7, 28), got {rows.shape}")
+        self._s.set_schedule_links(rows.ravel().tolist())
+        for table in schedule.tables:
+            if table is not None:
+                self._s.set_joint_schedule(
+                    table.joint,
+                    table.gains,
+                    table.ff_inertial,
+                    list(table.grid),
+                    list(table.log_grid),
+                    list(table.coefficients),
+                )
+
+    def schedule_state(self) -> dict[str, Any]:
+        """The gains in use per joint (``gains``: ``[Cp, Cd, Ct, Cu]``), the ``Jl`` in use
+        (``jl``, kg m^2; 0 for a joint not scheduled) and the counts of cycles that set
+        (``updates``) or kept (``held``) the gains; empty without a schedule. Between stepped
+        cycles or after the run (the loop thread writes them)."""
+        return dict(self._s.schedule_state())
 
     @property
     def link_estimates(self) -> list[float]:

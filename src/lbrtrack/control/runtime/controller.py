@@ -196,6 +196,7 @@ class TrackingController:
     _alpha_t: float = field(init=False, repr=False, default=0.0)
     _inv_dt: float = field(init=False, repr=False, default=0.0)
     _inv_K: float = field(init=False, repr=False, default=0.0)
+    _jl: float = field(init=False, repr=False, default=0.0)
     _slew: float = field(init=False, repr=False, default=0.0)
     _r_mode: int = field(init=False, repr=False, default=0)
     _r_terms: tuple[tuple[float, float, float], ...] = field(init=False, repr=False, default=())
@@ -216,6 +217,9 @@ class TrackingController:
         object.__setattr__(self, "_alpha_t", lowpass_alpha(self.torque_rate_cutoff_hz, self.dt))
         object.__setattr__(self, "_inv_dt", 1.0 / self.dt)
         object.__setattr__(self, "_inv_K", 1.0 / self.params.K)
+        # the link inertia the feedforward uses (a live gain schedule sets it in the loop's
+        # working copy, lbrtrack.control.runtime.schedule)
+        object.__setattr__(self, "_jl", self.params.Jl)
         object.__setattr__(self, "_slew", self.limits.torque_rate * self.dt)
         self._setup_ripple()
 

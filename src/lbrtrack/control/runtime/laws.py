@@ -63,7 +63,7 @@ class PDInertial(TrackingController):
         state.omega_m_des = ref.vel
         state.tau_J_des = 0.0
         state.tau_J_dot_des = 0.0
-        state.tau_ff = self.params.Jl * ref.acc
+        state.tau_ff = self._jl * ref.acc
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -79,13 +79,13 @@ class PDStiffness(TrackingController):
 
     def _desired(self, state: ControllerState, ref: Reference) -> None:
         p = self.params
-        tau = p.Jl * ref.acc + p.bl * ref.vel
-        tau_dot = p.Jl * ref.jerk + p.bl * ref.acc
+        tau = self._jl * ref.acc + p.bl * ref.vel
+        tau_dot = self._jl * ref.jerk + p.bl * ref.acc
         state.tau_J_des = tau
         state.tau_J_dot_des = tau_dot
         state.theta_m_des = ref.pos + tau * self._inv_K
         state.omega_m_des = ref.vel + tau_dot * self._inv_K
-        state.tau_ff = p.Jl * ref.acc
+        state.tau_ff = self._jl * ref.acc
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -119,8 +119,8 @@ class FullStateFeedback(TrackingController):
 
     def _desired(self, state: ControllerState, ref: Reference) -> None:
         p = self.params
-        tau = p.Jl * ref.acc + p.bl * ref.vel
-        tau_dot = p.Jl * ref.jerk + p.bl * ref.acc
+        tau = self._jl * ref.acc + p.bl * ref.vel
+        tau_dot = self._jl * ref.jerk + p.bl * ref.acc
         state.tau_J_des = tau
         state.tau_J_dot_des = tau_dot
         state.theta_m_des = ref.pos + tau * self._inv_K
@@ -209,9 +209,9 @@ class ModelBased(TrackingController):
         h2 = -2.0 * h * h1 * ie
         f1 = g1 * h + g * h1 + self._bv
         f2 = g2 * h + 2.0 * g1 * h1 + g * h2
-        tau = p.Jl * a + g * h + self._bv * v
-        tau_dot = p.Jl * j + f1 * a
-        tau_ddot = p.Jl * ref.snap + f2 * a * a + f1 * j
+        tau = self._jl * a + g * h + self._bv * v
+        tau_dot = self._jl * j + f1 * a
+        tau_ddot = self._jl * ref.snap + f2 * a * a + f1 * j
         ik = self._inv_K
         theta_des = ref.pos + tau * ik
         # desired rates through the same lag as the measured ones (low-pass, and the backward
