@@ -123,6 +123,18 @@ def add_payload_arguments(parser: Any, applies: str) -> None:
     )
 
 
+def add_schedule_argument(parser: Any) -> None:
+    """Add ``--schedule live|start|off``: the whole arm's gains on the pose (M(q))."""
+    parser.add_argument(
+        "--schedule",
+        choices=("live", "start", "off"),
+        default="live",
+        help="the arm's FSF gains and feedforward inertia on M(q) (kg m^2): live (every 1 ms"
+        " cycle at the link estimates), start (once, at the start pose) or off (the joint"
+        " parameters' design); wrist joints lighter than their motors keep their design (live)",
+    )
+
+
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
     """Add ``--json``: print one JSON object on stdout and nothing else."""
     parser.add_argument(

@@ -8,6 +8,7 @@ from pathlib import Path
 from lbrtrack.cli.common import (
     add_json_argument,
     add_progress_argument,
+    add_schedule_argument,
     finish,
     positive_float,
     progress,
@@ -111,6 +112,7 @@ def _run_arm(args: argparse.Namespace) -> int:
         quick=args.quick,
         seed=args.seed,
         controllers=names,
+        schedule=args.schedule,
         hand_s=args.hand_seconds
         if args.hand_seconds is not None
         else (6.0 if args.quick else 20.0),
@@ -212,6 +214,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         " flange (report OUT/arm/index.html; --quick: lockstep targets)",
     )
     p.add_argument("-o", "--output", default="lbrtrack-report", help="report folder")
+    add_schedule_argument(p)
     p.add_argument("--seed", type=seed_arg, default=0, help="emulator and synthetic-hand seed")
     p.add_argument(
         "--log-format",

@@ -24,6 +24,7 @@ from lbrtrack.cli.common import (
     add_json_argument,
     add_params_argument,
     add_payload_arguments,
+    add_schedule_argument,
     finish,
     positive_float,
 )
@@ -108,6 +109,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the flange's place relative to the hand, robot base frame, m (0 0 0.10)",
     )
     add_payload_arguments(arm, "--arm")
+    add_schedule_argument(arm)
     arm.add_argument(
         "--lockstep-targets",
         action="store_true",
@@ -207,6 +209,7 @@ def _run_arm(args: argparse.Namespace) -> int:
         payload_mass=args.payload_mass,
         payload_com=tuple(args.payload_com),
         load_error=args.load_error,
+        schedule=args.schedule,
         lockstep=args.lockstep_targets,
     )
     settings = RunSettings(

@@ -48,6 +48,8 @@ class ArmDemoConfig:
         load_error: the load-data error of the robustness run (0.2: 20 %).
         robot_model: the arm.
         report: write the HTML report.
+        schedule: the gains on M(q), ``"live"``, ``"start"`` or ``"off"``
+            (:class:`~lbrtrack.live.arm_session.ArmTargetSettings`).
         identify: ``(joint, pose name)`` pairs identified at a pose (0-based joints,
             :data:`IDENTIFICATION_POSES`); empty: none.
     """
@@ -60,6 +62,7 @@ class ArmDemoConfig:
     payload_mass: float = 2.0
     payload_com: tuple[float, float, float] = (0.0, 0.0, 0.06)
     load_error: float = 0.2
+    schedule: str = "live"
     robot_model: str = "iiwa14"
     report: bool = True
     identify: tuple[tuple[int, str], ...] = (
@@ -225,6 +228,7 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
         payload_mass=config.payload_mass,
         payload_com=config.payload_com,
         load_error=load_error,
+        schedule=config.schedule,
         lockstep=config.quick,
     )
     settings = RunSettings(

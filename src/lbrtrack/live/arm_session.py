@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from lbrtrack.control.runtime import IIWA14_LIMITS
+from lbrtrack.control.runtime.schedule import SCHEDULE_MODES
 from lbrtrack.core.modes import command_mode, is_position_mode
 from lbrtrack.errors import DesignError, ParameterError
 from lbrtrack.fri.guard import GuardLimits
@@ -82,8 +83,13 @@ class ArmTargetSettings:
             robot's gravity compensation) or ``"independent"`` (seven single joints).
         payload_mass, payload_com: the tool on the emulated arm (kg; m, flange frame).
         load_error: relative error of the load data the emulated robot compensates with.
-        schedule: place each joint's FSF gains on ``Jl = M(q)[i, i]`` at the start pose (a
-            joint whose poles cannot be placed there keeps its parameters' design).
+        schedule: the gains on the pose (``SCHEDULE_MODES``): ``"live"`` (default) each
+            joint's FSF gains and feedforward inertia follow ``Jl = M(q)[i, i]`` at the eq. 3
+            link estimates every cycle of the run
+            (:mod:`lbrtrack.control.runtime.schedule`, in the native loop too); ``"start"``
+            placed once on ``M(q)`` at the start pose; ``"off"`` the parameters' own design.
+            A joint whose link is lighter than its motor, or whose poles cannot be placed,
+            keeps its parameters' design in both (``True``/``False``: ``"start"``/``"off"``).
         gravity_view: the controllers see the gravity-free joint torques
             (:class:`~lbrtrack.live.arm.ArmTrackingClient`, the load data of
             ``payload_mass``/``payload_com`` with ``load_error``).
@@ -102,7 +108,7 @@ class ArmTargetSettings:
     payload_mass: float = 0.0
     payload_com: tuple[float, float, float] = (0.0, 0.0, 0.0)
     load_error: float = 0.0
-    schedule: bool = True
+    schedule: str | bool = "live"
     gravity_view: bool = True
     lockstep: bool = False
 
@@ -133,6 +139,67 @@ def scheduled_params(
             scheduled = p
         out.append(scheduled)
     return tuple(out)
+
+
+def _schedule_mode(value: str | bool) -> str:
+    if value is True:
+        return "start"
+    if value is False:
+        return "off"
+    if value not in SCHEDULE_MODES:
+        raise ParameterError(
+            f"ArmTargetSettings.schedule: expected one of {list(SCHEDULE_MODES)}, got {value!r}"
+        )
+    return str(value)
+
+
+def _live_schedule(
+    controller: str,
+    params: Sequence[JointParams],
+    controllers: Sequence[Any],
+    dyn: Any,
+    robot: Any,
+    start_pose: Sequence[float],
+    options: dict[str, Any],
+) -> Any:
+    """The live gain schedule of the run's controllers (their pole set and filter cut-off)."""
+    from lbrtrack.control.fsf import DEFAULT_DESIGN_CUTOFF_HZ
+    from lbrtrack.control.gains import PAPER_FSF_AGGRESSIVE_POLES_HZ, PAPER_FSF_POLES_HZ
+    from lbrtrack.control.runtime.schedule import build_arm_schedule
+
+    if controller == "fsf-aggressive":
+        poles = options.get("aggressive_poles_hz", PAPER_FSF_AGGRESSIVE_POLES_HZ)
+    else:
+        poles = options.get("fsf_poles_hz", PAPER_FSF_POLES_HZ)
+    return build_arm_schedule(
+        controller,
+        params,
+        controllers,
+        dyn.mass_matrix,
+        start_pose,
+        robot.position_max,
+        poles_hz=poles,
+        design_cutoff_hz=options.get("design_cutoff_hz", DEFAULT_DESIGN_CUTOFF_HZ),
+    )
+
+
+def _schedule_summary(mode: str, schedule: Any, client: Any, position: bool) -> dict[str, Any]:
+    """The summary's ``"schedule"``: the mode, per joint what it ran, the cycles that set or
+    kept the gains (live)."""
+    if position:
+        return {"mode": "none (position mode)"}
+    out: dict[str, Any] = {"mode": mode}
+    if schedule is None:
+        return out
+    out["joints"] = schedule.describe()
+    live = getattr(client, "live_schedule", None)
+    if live is not None:
+        out["updates"], out["held"], jl = live.updates, live.held, live.jl
+    else:
+        state = client.schedule_state()
+        out["updates"], out["held"], jl = state["updates"], state["held"], state["jl"]
+    out["jl_last"] = [float(v) for v in jl]
+    return out
 
 
 def flange_errors(
@@ -174,6 +241,8 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
     if not (run_s > 0.0 and math.isfinite(run_s)):
         raise ParameterError(f"session duration must be > 0 s, got {run_s!r}")
     params7, other_source = settings.joint_params()
+    schedule_mode = _schedule_mode(arm.schedule)
+    gain_schedule = None
     position = is_position_mode(controller)
     if position and settings.native:
         raise ParameterError("the native arm loop runs the torque-mode controllers only")
@@ -220,9 +289,14 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
         )
     else:
         options = dict(settings.controller_options or {})
-        if arm.schedule:
+        own_params = params7
+        if schedule_mode != "off":
             params7 = scheduled_params(controller, params7, dyn.mass_matrix(arm.start_pose))
         controllers = build_controllers(controller, params7, guard, **options)
+        if schedule_mode == "live":
+            gain_schedule = _live_schedule(
+                controller, own_params, controllers, dyn, robot, arm.start_pose, options
+            )
         if use_native:
 
             def factory(cfg: Any) -> NativeArmTrackingSession:
@@ -232,6 +306,8 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
                     controllers=controllers,
                     gravity_rows=dyn.link_rows() if arm.gravity_view else None,
                     gravity=dyn.gravity_constant,
+                    schedule=gain_schedule,
+                    schedule_rows=dyn.link_rows(),
                     blend=settings.blend,
                     run_s=run_s,
                     pace=pace and not lockstep,
@@ -243,6 +319,8 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
                 controllers,
                 feeds,
                 gravity=dyn.gravity if arm.gravity_view else None,
+                schedule=gain_schedule,
+                mass_diagonal=lambda q: np.diag(dyn.mass_matrix(np.asarray(q))),
                 log_capacity=capacity,
                 blend=settings.blend,
                 clock=clock,
@@ -371,7 +449,8 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
     summary = summarise(
         log, client, client_stats, outcome, truth=truth, emulator_stats=emulator_stats
     )
-    summary["gains"] = None if position else controller_gains(client.controllers[0])
+    summary["gains"] = None if position else controller_gains(controllers[0])
+    summary["schedule"] = _schedule_summary(schedule_mode, gain_schedule, client, position)
     summary["loop"] = "native" if use_native else "python"
     summary["arm"] = _arm_summary(log, dyn, source, conditioner, conditioning, arm, truth, true_q)
     if outcome.reason != "done":
