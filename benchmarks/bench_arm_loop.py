@@ -9,7 +9,9 @@ clients, in lockstep, in this process:
 - Python: ``ArmTrackingClient.command`` (the hook alone: pinocchio's g(q), seven controllers,
   log row; no decode, encode or socket), and the whole ``FriSession.step`` (socket included).
 
-Medians of the per-cycle wall times over the commanding cycles (p50, p99), and their ratio.
+Medians of the per-cycle wall times over the commanding cycles (p50, p99), and their ratio;
+a second native session with the live gain schedule on M(q) (A1-A4, ``schedule.hpp``) gets
+the same datagrams: its row gives the schedule's per-cycle cost against the unscheduled loop.
 The Python client's g(q) is pinocchio's, the core's its own Newton-Euler (within 1e-11 N m),
 so replies agree to the last bits, not byte for byte (the byte-for-byte test gives both the
 same g: tests/native/test_arm_differential.py); the largest torque difference is printed.
@@ -34,6 +36,9 @@ def main() -> None:
     pair = arm_pair("fsf", 2.0, core_gravity=False)
     robot, loop, session = pair.robot, pair.loop, pair.session
     client, native = pair.client, pair.native
+    # the same native loop with the live gain schedule on M(q) (A1-A4), fed the same stream
+    scheduled = arm_pair("fsf", 2.0, core_gravity=True, schedule=True)
+    live = scheduled.native
     hook = client.command
     hook_ns: list[int] = []
 
@@ -45,21 +50,25 @@ def main() -> None:
     client.command = timed  # type: ignore[method-assign]
     session.open()
     steps = [Step(READY)] * 5 + [Step(WAIT)] * 3 + [Step(ACTIVE)] * CYCLES
-    nat_ns, py_ns = [], []
+    nat_ns, py_ns, live_ns = [], [], []
     worst = 0.0
     try:
         for k, step in enumerate(steps):
             if k % 4 == 0:
                 pair.publish(session.state.t + ARM_CLOCK_OFFSET)
+                scheduled.publish(session.state.t + ARM_CLOCK_OFFSET)
             d = robot.datagram(step)
             t0 = time.perf_counter_ns()
             a = loop.exchange(session, d)
             t1 = time.perf_counter_ns()
             b = native.process(d, k * 1_000_000)
             t2 = time.perf_counter_ns()
+            live.process(d, k * 1_000_000)
+            t3 = time.perf_counter_ns()
             if step.state == ACTIVE:
                 py_ns.append(t1 - t0)
                 nat_ns.append(t2 - t1)
+                live_ns.append(t3 - t2)
             if a is not None and b is not None and step.state == ACTIVE:
                 ta, tb = robot.dec.decode(a).joint_torque, robot.dec.decode(b).joint_torque
                 worst = max(worst, max(abs(x - y) for x, y in zip(ta, tb, strict=True)))
@@ -67,7 +76,10 @@ def main() -> None:
     finally:
         session.close()
         loop.close()
+        scheduled.session.close()
+        scheduled.loop.close()
     native.drain()
+    live.drain()
 
     def pct(x: list[int], q: float) -> float:
         return float(np.percentile(np.array(x), q)) * 1e-3
@@ -77,12 +89,18 @@ def main() -> None:
     n50, n99 = pct(nat_ns, 50), pct(nat_ns, 99)
     for name, x in (
         ("native process() (decode, 7 controllers, g(q), encode)", nat_ns),
+        ("native process() + live gain schedule (M_ii, A1-A4)", live_ns),
         ("Python ArmTrackingClient.command (hook only)", hook_ns[-CYCLES:]),
         ("Python FriSession.step (socket included)", py_ns),
     ):
         print(f"{name:52s} {pct(x, 50):8.1f} {pct(x, 99):8.1f} {pct(x, 50) / n50:12.1f}x")
     print(f"largest torque difference native - Python (pinocchio g): {worst:.2e} N m")
     print(f"native p99 {n99:.1f} us")
+    added = pct(live_ns, 50) - n50
+    print(
+        f"live gain schedule: +{added:.2f} us per cycle (p50), {pct(live_ns, 50) / n50:.2f}x the"
+        f" unscheduled native cycle; {live.schedule_state()['updates']} cycles scheduled"
+    )
 
 
 if __name__ == "__main__":
