@@ -401,12 +401,13 @@ NB_MODULE(_core, m) {
            }, "rows"_a, "gravity"_a,
            "The arm's gravity view from the load data's links (7 x 28 rows), m/s^2.")
       .def("set_schedule_links",
-           [](Session& s, std::vector<double> rows) {
+           [](Session& s, std::vector<double> rows, double lead) {
              if (!s.cyc.schedule) s.cyc.schedule = std::make_unique<ArmSchedule>();
              links_from(rows, s.cyc.schedule->links);
-           }, "rows"_a,
-           "Gain scheduling on M(q): the load data's links (7 x 28 rows); then "
-           "set_joint_schedule per scheduled joint.")
+             s.cyc.schedule->lead = lead;
+           }, "rows"_a, "lead"_a,
+           "Gain scheduling on M(q): the load data's links (7 x 28 rows) and the lead (s) of "
+           "the pose it is evaluated at; then set_joint_schedule per scheduled joint.")
       .def("set_joint_schedule",
            [](Session& s, int i, bool gains, bool ff_inertial, std::vector<double> grid,
               std::vector<double> log_grid, std::vector<double> coef) {

@@ -78,9 +78,10 @@ def test_live_schedule_holds_on_a_nan_measurement(table):
     live = LiveSchedule(sched, ctrls, lambda q: [3.0] * 7)
     assert live.controllers[0] is not ctrls[0] and live.controllers[1] is ctrls[1]
     inv_K = [1e-4] * 7
-    live.apply([0.1] * 7, [1.0] * 7, inv_K)
+    states = [c.new_state() for c in ctrls]
+    live.apply([0.1] * 7, [1.0] * 7, inv_K, states)
     assert live.jl[0] == 3.0 and live.updates == 1
-    live.apply([math.nan] + [0.1] * 6, [1.0] * 7, inv_K)
+    live.apply([math.nan] + [0.1] * 6, [1.0] * 7, inv_K, states)
     assert live.held == 1 and live.controllers[0].Cp == table.gains_at(3.0)[0]
     with pytest.raises(ParameterError, match="seven tables"):
         ArmGainSchedule((table,), ("live",))

@@ -1,9 +1,9 @@
 """Live gain scheduling on M(q) on the coupled emulated arm, in lockstep, native loop.
 
-A2 and A4 stretch the arm from the start pose (A1's ``M_11`` 2.16 kg m^2) to 4.3 kg m^2 and
+A2 and A4 stretch the arm from the start pose (A1's ``M_11`` 2.16 kg m^2) to 4.2 kg m^2 and
 back while A1 swings; with the live schedule the closed-loop poles of A1's loop (its gains in
-use, the instantaneous ``M_11`` of the true link positions) stay within 1 % of the asked ones,
-with the start-pose gains they move far off.
+use, at the ``M_11`` the loop computes and at the true one of the emulator's link positions)
+stay where asked, with the start-pose gains they move 45 % off.
 """
 
 from __future__ import annotations
@@ -101,15 +101,18 @@ def _run(mode: str, controller: str = "fsf") -> dict:
                 latest[i].publish((now, q, v, 0.0, 0.0, "ok"))
         d = robot.datagram(step)
         reply = native.process(d, k * 1_000_000)
-        if step.state == ACTIVE and k % 20 == 0 and k > 20:
+        sampled = step.state == ACTIVE and k % 20 == 0 and k > 20
+        if sampled:
             state = native.schedule_state()
             gains = state["gains"][0] if state else _gains(controllers[0])
-            q_true = robot.arm.coupled.link_positions()
-            est = np.array(native.link_estimates)
-            rows.append(
-                (float(dyn.mass_matrix(q_true)[0, 0]), float(dyn.mass_matrix(est)[0, 0]), gains)
-            )
+            m_before = dyn.mass_matrix(robot.arm.coupled.link_positions())[0, 0]
+            # the M_11 the loop uses (start-pose gains: M_11 at its link estimates)
+            own = state["jl"][0] if state else dyn.mass_matrix(np.array(native.link_estimates))
         robot.apply(step, reply)
+        if sampled:
+            # the true M_11 over the sample this command is held for (mean of its two ends)
+            m_after = dyn.mass_matrix(robot.arm.coupled.link_positions())[0, 0]
+            rows.append((0.5 * float(m_before + m_after), float(np.ravel(own)[0]), gains))
     native.drain()
     cols = native.log.columns()
     active = cols["active"] > 0.5
@@ -144,10 +147,12 @@ def test_live_schedule_keeps_a1_poles_where_asked_while_the_arm_stretches():
     # at the inertia the loop computes (its link estimates): the poles where asked
     assert own_live.max() < 0.01
     assert own_start.max() > 0.3  # start-pose gains: far off on the stretched arm
-    # at the true M_11 (the emulator's link positions, a sample or two ahead of the
-    # measurement): this pole set is so sensitive to Jl (a 0.05 % error moves a pole 11 %)
-    # that the lag shows, but the schedule keeps it a fraction of the start gains' error
-    assert true_live.max() < 0.15 and true_live.max() < 0.4 * true_start.max()
+    # at the true M_11 over the sample the command is held for (the emulator's link
+    # positions): this pole set's close pairs split as the square root of an inertia error,
+    # so the eq. 3 estimate's 1e-5 rad (2e-5 of M_11) shows as up to 1-2 %; the median is
+    # well within 1 % and the start-pose gains are 30 times farther off
+    assert np.median(true_live) < 0.006 and true_live.max() < 0.025
+    assert true_live.max() < 0.1 * true_start.max()
     # the start-pose gains never change; the live ones follow M_11 (Cp roughly with Jl)
     assert len({tuple(r[2]) for r in start["rows"]}) == 1
     cp = np.array([r[2][0] for r in live["rows"]])
@@ -158,7 +163,8 @@ def test_live_schedule_keeps_a1_poles_where_asked_while_the_arm_stretches():
     print(
         f"A1 M_11 {jl.min():.2f}-{jl.max():.2f} kg m^2; pole deviation at the loop's M_11"
         f" live {100 * own_live.max():.2e} %, start {100 * own_start.max():.1f} %; at the true"
-        f" M_11 live {100 * true_live.max():.1f} %, start {100 * true_start.max():.1f} %;"
+        f" M_11 live {100 * true_live.max():.2f} % (median {100 * np.median(true_live):.2f} %),"
+        f" start {100 * true_start.max():.1f} %;"
         f" A1 RMS error live {1e3 * rms_live:.3f} mrad, start {1e3 * rms_start:.3f} mrad"
     )
     assert rms_live < 1.1 * rms_start

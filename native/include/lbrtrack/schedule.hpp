@@ -3,7 +3,9 @@
 // last bit on the same link estimates.
 //
 // Every commanding cycle, at the eq. 3 link estimates theta_l = theta_m - tau_J/K of the raw
-// measurement, the diagonal M_ii(theta_l) of the load data's mass matrix is computed for the
+// measurement moved on by `lead` seconds at the controllers' filtered motor velocities (the
+// pose of the coming sample: the measurement is a sample old and the command is held over the
+// next one), the diagonal M_ii of the load data's mass matrix is computed for the
 // scheduled joints (one Newton-Euler column each, rigid::mass_column), clamped to the joint's
 // grid, and the joint's FSF gains Cp, Cd, Ct, Cu are evaluated from the cubic spline in
 // log Jl (coefficients per interval, GainSchedule.place) and written into the loop's own copy
@@ -92,16 +94,19 @@ struct JointSchedule {
 struct ArmSchedule {
   JointSchedule joint[kJoints];
   rigid::Link links[kJoints];
+  double lead = 0.0;        // s: M(q) at theta_l + lead * omega_m (the coming sample's pose)
   double jl[kJoints] = {};  // the Jl in use, kg m^2 (0 until the first evaluation)
   long updates = 0;         // cycles whose gains were set
   long held = 0;            // cycles that kept the last gains (non-finite estimate)
 
-  // Cycle: the link estimates of the raw measurement -> gains of the scheduled joints.
+  // Cycle: the link estimates of the raw measurement, moved on by `lead` at the controllers'
+  // filtered motor velocities of the last cycle (st) -> gains of the scheduled joints.
   void apply(const double* theta_m, const double* tau_J, const double* inv_K,
-             ControllerConfig* ctrl) {
+             const ControllerState* st, ControllerConfig* ctrl) {
     double q[kJoints];
     for (int i = 0; i < kJoints; ++i) {
       q[i] = theta_m[i] - tau_J[i] * inv_K[i];
+      q[i] = q[i] + lead * st[i].omega_m;
       if (!std::isfinite(q[i])) {
         held += 1;
         return;

@@ -629,7 +629,7 @@ struct TrackingCycle {
       joint_desired(i).sample(t, local, arm_ref[i]);
       arm_blend[i].apply(t, arm_ref[i]);
     }
-    if (schedule) schedule->apply(raw.theta_m, raw.tau_J, inv_K, ctrl);
+    if (schedule) schedule->apply(raw.theta_m, raw.tau_J, inv_K, st, ctrl);
     double u = t - t_active;
     int other = 0;
     for (int i = 0; i < kJoints; ++i) {

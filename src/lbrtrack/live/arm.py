@@ -214,7 +214,7 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
         live = self.live_schedule
         if live is not None:  # the gains of this pose, before the controllers step
             raw = self._raw
-            live.apply(raw.theta_m, raw.tau_J, self._inv_K)
+            live.apply(raw.theta_m, raw.tau_J, self._inv_K, self.states)
         u = t - self.t_active  # type: ignore[operator]
         ctrls, states, refs = self.controllers, self.states, self.refs
         des, est = self._des, self._est

@@ -503,7 +503,7 @@ class NativeArmTrackingSession(NativeTrackingSession):
         rows = np.asarray(rows, dtype=float)
         if rows.shape != (7, 28):
             raise ParameterError(f"schedule_rows: expected shape (7, 28), got {rows.shape}")
-        self._s.set_schedule_links(rows.ravel().tolist())
+        self._s.set_schedule_links(rows.ravel().tolist(), float(schedule.lead_s))
         for table in schedule.tables:
             if table is not None:
                 self._s.set_joint_schedule(

@@ -15,7 +15,9 @@ Here the gains follow the pose during a run:
 - :class:`LiveSchedule` is the run state: the loop's working copy of each scheduled joint's
   controller description, the ``Jl`` in use. Every commanding cycle, before the controllers
   step, :meth:`LiveSchedule.apply` takes the eq. 3 link estimates ``theta_l = theta_m - tau_J/K``
-  of the raw measurement, ``M_ii(theta_l)`` (the ``mass_diagonal`` function: pinocchio's mass
+  of the raw measurement moved on by ``lead_s`` (1.5 ms) at the controllers' filtered motor
+  velocities (the pose of the coming sample: the measurement is a sample old, the command is
+  held over the next one), ``M_ii`` there (the ``mass_diagonal`` function: pinocchio's mass
   matrix, or the native core's Newton-Euler columns), clamps each to its grid and writes the
   gains and ``Jl`` into the working copy. The description the run was built from is never
   changed; the native core does the same in its own copy of the controller config
@@ -43,6 +45,7 @@ from lbrtrack.control.runtime.laws import FullStateFeedback, PDInertial, PDStiff
 from lbrtrack.errors import ParameterError
 
 __all__ = [
+    "DEFAULT_LEAD_S",
     "MAX_SCHEDULE_GRID",
     "SCHEDULE_MODES",
     "ArmGainSchedule",
@@ -57,7 +60,9 @@ __all__ = [
 SCHEDULE_MODES = ("live", "start", "off")
 #: Most grid points of a joint's schedule (the native core's fixed arrays).
 MAX_SCHEDULE_GRID = 257
-_N_GAINS = 4
+#: The lead of the pose the schedule is evaluated at (s): FRI's measurement is one sample old
+#: and the command is held over the coming sample, so its middle is 1.5 samples ahead.
+DEFAULT_LEAD_S = 1.5e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,15 +174,22 @@ class ArmGainSchedule:
         tables: seven :class:`JointGainTable` or None, A1 first.
         notes: per joint what it runs (``"live"``, or the reason it keeps its design).
         start_jl: ``M_ii`` at the start pose per joint, kg m^2.
+        lead_s: ``M(q)`` is evaluated at ``theta_l + lead_s * omega_m`` (s; the controllers'
+            filtered motor velocities of the last cycle): the pose of the coming sample.
     """
 
     tables: tuple[JointGainTable | None, ...]
     notes: tuple[str, ...]
     start_jl: tuple[float, ...] = ()
+    lead_s: float = DEFAULT_LEAD_S
 
     def __post_init__(self) -> None:
         if len(self.tables) != 7 or len(self.notes) != 7:
             raise ParameterError("ArmGainSchedule: seven tables and seven notes")
+        if not (math.isfinite(self.lead_s) and 0.0 <= self.lead_s <= 0.1):
+            raise ParameterError(
+                f"ArmGainSchedule: lead_s must be in [0, 0.1] s, got {self.lead_s}"
+            )
         for i, t in enumerate(self.tables):
             if t is not None and t.joint != i:
                 raise ParameterError(f"ArmGainSchedule: table {i} is joint {t.joint}'s")
@@ -238,19 +250,28 @@ class LiveSchedule:
             for c, t in zip(controllers, schedule.tables, strict=True)
         )
         self.mass_diagonal = mass_diagonal
+        self.lead = float(schedule.lead_s)
         self.jl = [0.0] * 7
         self.updates = 0
         self.held = 0
         self._q = [0.0] * 7
 
     def apply(
-        self, theta_m: Sequence[float], tau_J: Sequence[float], inv_K: Sequence[float]
+        self,
+        theta_m: Sequence[float],
+        tau_J: Sequence[float],
+        inv_K: Sequence[float],
+        states: Sequence[Any],
     ) -> None:
-        """One cycle: link estimates of the raw measurement -> the scheduled joints' gains."""
+        """One cycle: the link estimates of the raw measurement, moved on by ``lead_s`` at
+        the controllers' filtered motor velocities of the last cycle (``states``, their
+        :class:`~lbrtrack.control.runtime.ControllerState`) -> the scheduled joints' gains."""
         q = self._q
         isfinite = math.isfinite
+        lead = self.lead
         for i in range(7):
             v = theta_m[i] - tau_J[i] * inv_K[i]
+            v = v + lead * states[i].omega_m
             if not isfinite(v):
                 self.held += 1
                 return
@@ -308,6 +329,7 @@ def build_arm_schedule(
     points: int = 129,
     margin: float = 0.05,
     gain_tolerance: float = 1e-3,
+    lead_s: float = DEFAULT_LEAD_S,
 ) -> ArmGainSchedule:
     """The live schedule of ``controller`` on the arm (module doc).
 
@@ -372,4 +394,6 @@ def build_arm_schedule(
             continue
         tables.append(table)
         notes.append("live")
-    return ArmGainSchedule(tuple(tables), tuple(notes), tuple(float(v) for v in start))
+    return ArmGainSchedule(
+        tuple(tables), tuple(notes), tuple(float(v) for v in start), float(lead_s)
+    )
