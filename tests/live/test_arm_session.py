@@ -10,6 +10,7 @@ import pytest
 pytest.importorskip("pinocchio")
 
 from lbrtrack.control.runtime import make_controller
+from lbrtrack.errors import ParameterError
 from lbrtrack.fri.client import RobotCommand, RobotState
 from lbrtrack.fri.schema import ClientCommandMode, SessionState
 from lbrtrack.live.arm import ARM_LOG_EXTRA, ArmTrackingClient
@@ -103,3 +104,19 @@ def test_the_flange_follows_the_3d_hand_on_the_coupled_arm(native: bool) -> None
     moved = np.ptp(des[active], axis=0)
     assert np.all(moved[[0, 1, 3, 5]] > 0.05)  # A1, A2, A4, A6 all move
     assert math.isfinite(float(np.max(np.abs(est))))
+    # the live gain schedule ran every commanding cycle on A1-A4, the wrist kept its design
+    sched = s["schedule"]
+    assert sched["mode"] == "live" and sched["held"] == 0
+    assert sched["updates"] == pytest.approx(2000, abs=2)
+    assert [sched["joints"][f"A{i}"]["schedule"] == "live" for i in range(1, 8)] == [
+        True, True, True, True, False, False, False,
+    ]  # fmt: skip
+    jl = sched["jl_last"]
+    assert all(sched["joints"][f"A{i + 1}"]["jl_min"] <= jl[i] for i in range(4))
+    assert jl[0] != pytest.approx(sched["joints"]["A1"]["jl_start"], rel=1e-6)
+
+
+def test_arm_schedule_mode_is_checked() -> None:
+    settings = RunSettings("fsf", TargetSettings(source="synthetic3d:1"), duration=1.0)
+    with pytest.raises(ParameterError, match=r"schedule: expected one of \['live', 'start'"):
+        run_arm_session(settings, ArmTargetSettings(lockstep=True, schedule="sometimes"))
