@@ -84,8 +84,8 @@ class ArmTargetSettings:
         payload_mass, payload_com: the tool on the emulated arm (kg; m, flange frame).
         load_error: relative error of the load data the emulated robot compensates with.
         schedule: the gains on the pose (``SCHEDULE_MODES``): ``"live"`` (default) each
-            joint's FSF gains and feedforward inertia follow ``Jl = M(q)[i, i]`` at the eq. 3
-            link estimates every cycle of the run
+            joint's FSF gains and feedforward inertia follow ``Jl = M(q)[i, i]`` every cycle
+            of the run, at the pose of the coming sample from the eq. 3 link estimates
             (:mod:`lbrtrack.control.runtime.schedule`, in the native loop too); ``"start"``
             placed once on ``M(q)`` at the start pose; ``"off"`` the parameters' own design.
             A joint whose link is lighter than its motor, or whose poles cannot be placed,
