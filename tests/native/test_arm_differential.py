@@ -154,3 +154,34 @@ def test_native_mass_diagonal_is_pinocchios():
     assert worst < 1e-12  # relative
     only = _core.arm_mass_diagonal(rows, [0.0] * 7, [1, 0, 0, 0, 0, 0, 0])
     assert only[0] > 0.0 and only[1:] == [0.0] * 6
+
+
+def test_live_gain_schedule_with_pinocchios_dynamics_agrees_to_the_last_bits():
+    """As run_arm_session gives it (pinocchio's g and M_ii on the Python path): the commands
+    of the two loops agree within 1e-9 N m on the same stream."""
+    pair = arm_pair("fsf", 2.0, core_gravity=False, schedule=True)
+    robot, loop, session = pair.robot, pair.loop, pair.session
+    native = pair.native
+    session.open()
+    worst = 0.0
+    compared = 0
+    try:
+        for k, step in enumerate(script()):
+            if k % 4 == 0 and 20 < k < 640:
+                pair.publish(session.state.t + ARM_CLOCK_OFFSET)
+            d = robot.datagram(step)
+            a = loop.exchange(session, d)
+            b = native.process(d, k * 1_000_000)
+            assert (a is None) == (b is None), k
+            if a is not None:
+                ta, tb = robot.dec.decode(a).joint_torque, robot.dec.decode(b).joint_torque
+                if ta is not None:
+                    worst = max(worst, max(abs(x - y) for x, y in zip(ta, tb, strict=True)))
+                    compared += 1
+            robot.apply(step, a)
+    finally:
+        session.close()
+        loop.close()
+    assert compared >= 800
+    assert worst < 1e-9  # N m
+    print(f"largest torque difference with pinocchio's g and M_ii: {worst:.2e} N m")
