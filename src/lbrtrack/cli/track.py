@@ -25,6 +25,7 @@ from lbrtrack.cli.common import (
     add_params_argument,
     add_payload_arguments,
     add_progress_argument,
+    add_schedule_argument,
     finish,
     finite_float,
     naming_options,
@@ -114,6 +115,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="the flange's place relative to the hand, robot base frame, m (0 0 0.10)",
     )
     add_payload_arguments(arm, "--arm")
+    add_schedule_argument(arm)
     arm.add_argument(
         "--lockstep-targets",
         action="store_true",
@@ -226,6 +228,7 @@ def _run_arm(args: argparse.Namespace) -> int:
         payload_mass=args.payload_mass,
         payload_com=tuple(args.payload_com),
         load_error=args.load_error,
+        schedule=args.schedule,
         lockstep=args.lockstep_targets,
     )
     settings = RunSettings(
