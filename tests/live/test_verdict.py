@@ -31,6 +31,10 @@ def test_a_complete_session_has_no_failures():
     [
         ({"emulator": {"rejected": 0, "safety_stops": 1}}, "emulator safety stops: 1"),
         ({"emulator": {"rejected": 3, "safety_stops": 0}}, "commands rejected by the robot: 3"),
+        (
+            {"emulator": {"rejected": 3, "rejected_reasons": {"jump": 1, "late": 2}}},
+            "commands rejected by the robot: 3 (late 2, jump 1)",
+        ),
         ({"left_commanding_s": 3.47}, "robot left COMMANDING_ACTIVE 3.47 s after"),
         ({"active_s": 3.47}, "commanded 3.47 s of the planned 10.20 s"),
         ({"faults": ["reference-nonfinite"]}, "controller faults: reference-nonfinite"),

@@ -170,6 +170,7 @@ def summarise(
                 "lost_cycles",
                 "malformed",
                 "rejected",
+                "rejected_reasons",
                 "safety_stops",
             )
         }

@@ -59,7 +59,11 @@ def _emulator(summary: Mapping[str, Any]) -> list[str]:
     if emulator.get("safety_stops"):
         out.append(f"emulator safety stops: {emulator['safety_stops']}")
     if emulator.get("rejected"):
-        out.append(f"commands rejected by the robot: {emulator['rejected']}")
+        reasons = emulator.get("rejected_reasons") or {}
+        why = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1]))
+        out.append(
+            f"commands rejected by the robot: {emulator['rejected']}" + (f" ({why})" if why else "")
+        )
     return out
 
 
