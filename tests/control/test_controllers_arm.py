@@ -44,3 +44,31 @@ def test_a_bad_joint_sample_faults_that_joint_only():
     assert all(math.isfinite(x) for x in tau_d)
     faults = [s.fault for s in states]
     assert faults[2] and not any(faults[:2] + faults[3:])
+
+
+def _least_damped(params, gains, delay_samples):
+    from lbrtrack.control.sampled import sampled_closed_loop_poles
+    from lbrtrack.model import describe_roots
+
+    poles = sampled_closed_loop_poles(params, gains, delay_samples=delay_samples)
+    return poles.stable, min(r.zeta for r in describe_roots(poles.s))
+
+
+def test_pd_gains_carried_over_by_motor_inertia_keep_every_arm_joint_damped():
+    from lbrtrack.control.gains import PAPER_PD
+    from lbrtrack.control.runtime import joint_pd_gains
+    from lbrtrack.live.client import build_controllers
+
+    # the paper's A1 gains on the wrist: A7's loop (one sample of sensor delay) is all but
+    # undamped, and a second sample of delay makes it unstable
+    assert _least_damped(ARM_PARAMS[6], PAPER_PD, 1)[1] < 0.05
+    assert not _least_damped(ARM_PARAMS[6], PAPER_PD, 2)[0]
+    built = build_controllers("pd-stiffness", ARM_PARAMS)
+    assert (built[0].Cp, built[0].Cd) == (PAPER_PD.Cp, PAPER_PD.Cd)  # A1: the paper's gains
+    for p, ctrl in zip(ARM_PARAMS, built, strict=True):
+        gains = joint_pd_gains(p)
+        assert (ctrl.Cp, ctrl.Cd) == pytest.approx((gains.Cp, gains.Cd), rel=1e-12)
+        assert ctrl.Cp / p.Jc == pytest.approx(PAPER_PD.Cp / 1.03, rel=1e-12)
+        for delay in (1, 2):
+            stable, zeta = _least_damped(p, gains, delay)
+            assert stable and zeta > 0.2, (p.name, delay, zeta)

@@ -103,3 +103,25 @@ def test_the_flange_follows_the_3d_hand_on_the_coupled_arm(native: bool) -> None
     moved = np.ptp(des[active], axis=0)
     assert np.all(moved[[0, 1, 3, 5]] > 0.05)  # A1, A2, A4, A6 all move
     assert math.isfinite(float(np.max(np.abs(est))))
+
+
+def test_pd_stiffness_holds_the_wrist_on_the_coupled_arm() -> None:
+    """The PD with stiffness feedforward (eq. 12-13) on all seven joints: with the paper's A1
+    gains on every joint A7 ran away (40 N m, 3 rad off its target within 1 s), the client
+    withheld its replies to the implausible messages (A7 beyond 3.5 rad) and the lockstep run
+    lasted until its wall-clock limit."""
+    settings = RunSettings(
+        "pd-stiffness",
+        TargetSettings(source="synthetic3d:0"),
+        duration=2.0,
+        handle_sigint=False,
+    )
+    result = run_arm_session(settings, ArmTargetSettings(lockstep=True))
+    s = result.summary
+    assert s["ended"] == "done" and s["active_s"] == pytest.approx(2.0, abs=0.01)
+    assert s["emulator"]["lost_cycles"] == 0 and s["emulator"]["safety_stops"] == 0
+    assert result.client_stats["implausible"] == 0
+    active = result.log.column("active") > 0.5
+    # A7's command stays near what model-based needs (4.6 N m peak over 10 s), far from 40 N m
+    assert np.max(np.abs(result.log.column("tau_d_A7")[active])) < 10.0
+    assert s["arm"]["rms_flange_m"] < 12e-3 and s["arm"]["max_flange_m"] < 25e-3

@@ -53,6 +53,7 @@ from lbrtrack.control.runtime import (
     IIWA14_LIMITS,
     ControllerState,
     TrackingController,
+    joint_pd_gains,
     make_controller,
 )
 from lbrtrack.core.reference import Reference
@@ -119,15 +120,21 @@ def build_controllers(
 ) -> tuple[TrackingController, ...]:
     """``make_controller(name, params[i])`` for the seven joints, limits from the guard; A1
     (``params[0]``) with the ripple model and compensation (the ripple is A1's, identified on
-    it), A2-A7 uncompensated."""
+    it), A2-A7 uncompensated. The PD controllers (``pd``, ``pd-stiffness``) run the paper's
+    gains on A1 and, unless ``pd_gains`` is given, the same gains carried over to each of
+    A2-A7 by its motor inertia (:func:`lbrtrack.control.runtime.joint_pd_gains`: the A1
+    gains drive the wrist unstable)."""
     if len(params) != N_JOINTS:
         raise ParameterError(f"need {N_JOINTS} joint parameter sets, got {len(params)}")
     limits = guarded_limits(guard or GuardLimits())
     a1_ripple = {"ripple": ripple, "ripple_compensation": ripple_compensation}
-    return tuple(
-        make_controller(name, p, limits=lim, **(a1_ripple if i == 0 else {}), **kwargs)  # type: ignore[arg-type]
-        for i, (p, lim) in enumerate(zip(params, limits, strict=True))
-    )
+    out = []
+    for i, (p, lim) in enumerate(zip(params, limits, strict=True)):
+        extra: dict[str, object] = dict(a1_ripple) if i == 0 else {}
+        if i > 0 and "pd_gains" not in kwargs:
+            extra["pd_gains"] = joint_pd_gains(p)
+        out.append(make_controller(name, p, limits=lim, **extra, **kwargs))  # type: ignore[arg-type]
+    return tuple(out)
 
 
 class TrackingClient(LBRClient):

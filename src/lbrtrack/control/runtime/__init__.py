@@ -19,6 +19,7 @@ from lbrtrack.control.runtime.factory import (
     CONTROLLER_NAMES,
     STUCK_LINK_STIFFNESS_FRACTION,
     fsf_poles_for,
+    joint_pd_gains,
     make_controller,
     stuck_link_stiffness,
 )
@@ -60,6 +61,7 @@ __all__ = [
     "TrackingController",
     "describe_fault",
     "fsf_poles_for",
+    "joint_pd_gains",
     "make_controller",
     "stuck_link_stiffness",
 ]

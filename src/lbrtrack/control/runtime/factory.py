@@ -32,7 +32,7 @@ from lbrtrack.control.runtime.laws import FullStateFeedback, ModelBased, PDInert
 from lbrtrack.control.runtime.limits import A1_LIMITS, JointLimits
 from lbrtrack.errors import ParameterError
 from lbrtrack.model.friction import LinkFriction
-from lbrtrack.model.params import JointParams
+from lbrtrack.model.params import PAPER_A1, JointParams
 from lbrtrack.model.ripple import RippleModel
 
 __all__ = [
@@ -43,6 +43,7 @@ __all__ = [
     "MAX_POLE_SCALE",
     "STUCK_LINK_STIFFNESS_FRACTION",
     "fsf_poles_for",
+    "joint_pd_gains",
     "make_controller",
     "stuck_link_stiffness",
 ]
@@ -55,6 +56,28 @@ FSF_CONTROLLERS = ("fsf", "fsf-aggressive", "model-based")
 
 #: The controllers a ``design`` argument applies to (``fsf-aggressive`` is its own pole set).
 DESIGN_CONTROLLERS = ("fsf", "model-based")
+
+
+def joint_pd_gains(
+    params: JointParams, gains: PDGains = PAPER_PD, tuned_on: JointParams = PAPER_A1
+) -> PDGains:
+    """The PD gains (eq. 11-12) ``gains``, tuned on the joint ``tuned_on``, carried over to
+    the joint ``params``: ``Cp`` and ``Cd`` scaled by the ratio of the controlled motor
+    inertias ``Jc / Jc_tuned`` (eq. 8).
+
+    The PD acts on the motor side (``Jc theta_m'' + bc theta_m' = tau_d - tau_J``, eq. 6), so
+    with ``Cp / Jc`` and ``Cd / Jc`` kept the motor loop has the bandwidth and damping it had
+    on the joint the gains were tuned for (the iiwa's smaller drives scale ``Jc``, ``bc`` and
+    ``K`` together). The paper's A1 gains on a lighter drive are not: on the emulated arm's
+    A7 (``Jc`` 0.155 kg m²) the sampled loop with the sensors' sample of delay
+    (:func:`lbrtrack.control.sampled.sampled_closed_loop_poles`, ``delay_samples=1``) has two
+    pole pairs at 34 and 165 Hz with damping ratio 0.047, and one more sample of delay makes
+    it unstable (``|z|`` 1.12 at 114 Hz); A5 and A6 are left at 0.16 and 0.13. With the scaled
+    gains (A7: 300 N m/rad, 21 N m s/rad) the least damped pair of every joint has at least
+    0.2 (A7: 39 Hz, 0.22) and two samples of delay keep it stable.
+    """
+    scale = params.Jc / tuned_on.Jc  # both > 0 (JointParams)
+    return PDGains(Cp=gains.Cp * scale, Cd=gains.Cd * scale)
 
 
 def make_controller(
