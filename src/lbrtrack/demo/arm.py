@@ -29,7 +29,7 @@ from lbrtrack.errors import ParameterError
 __all__ = ["ARM_DEMO_CONTROLLERS", "ArmDemoConfig", "ArmRun", "pose_grid", "run_arm_demo"]
 
 #: Controllers of ``demo --arm`` (torque mode) and the baseline.
-ARM_DEMO_CONTROLLERS = ("fsf", "model-based", POSITION_MODE)
+ARM_DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "model-based", POSITION_MODE)
 #: The FSF poles of the pole-spread table (the paper's, Hz).
 SPREAD_POLES_HZ = (9.5, 9.0, 7.5, 7.0)
 
