@@ -60,9 +60,12 @@ def test_a_stalled_process_does_not_change_the_lockstep_identification(monkeypat
     assert plain.keys() == stalled.keys()
     for name in plain:
         assert np.array_equal(plain[name], stalled[name]), name
-    # with the client's default 0.1 s gap timeout the same stall resyncs the client and the
-    # chirp restarts: the log differs (what made repeated runs differ by a few per cent)
-    default = _chirp_log(LinkSettings(emulator=template), 500, monkeypatch)
+    # with a wall-clock timeout shorter than the stall (here the emulator's own reply timeout,
+    # 0.1 s; the client's silence gap was 0.1 s too before lockstep links raised it) the same
+    # stall loses cycles, the client resyncs and the chirp restarts: the log differs (what made
+    # repeated runs differ by a few per cent)
+    short = replace(template, lockstep_timeout_s=0.1)
+    default = _chirp_log(LinkSettings(emulator=short), 500, monkeypatch)
     assert len(default["t"]) != len(plain["t"]) or not np.array_equal(
         default["theta_m"], plain["theta_m"]
     )
