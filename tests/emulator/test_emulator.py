@@ -408,3 +408,19 @@ def test_a_late_reply_is_judged_by_the_state_of_the_message_it_answers():
     assert st.late_replies == 1 and st.lost_cycles == 0  # the late reply made up its cycle
     assert st.replies_on_time == 119
     assert S.COMMANDING_ACTIVE in _states(emu) and st.safety_stops == 0
+
+
+def test_a_joint_driven_beyond_its_range_stops_the_motion():
+    """Torque mode has no position check of its own: the axis range monitoring stops a joint
+    driven past its software limit (A7, 175 deg) with a safety stop that names it."""
+    kw = {"overlay": "torque_sine", "amplitude": 10.0, "frequency_hz": 0.05, "joint_mask": 0x40}
+    emu, _ = _session(kw, max_cycles=6000)
+    st = emu.stats
+    stop = [t for t in st.transitions if t.safety_stop]
+    assert len(stop) == 1 and st.safety_stops == 1
+    assert stop[0].old is S.COMMANDING_ACTIVE and stop[0].reason.startswith("A7 beyond its range")
+    limit = emu.arm._limits_q[6]
+    assert limit == pytest.approx(math.radians(175.0))
+    # stopped within a cycle of crossing: the hold brakes it at most a few degrees further
+    assert limit < abs(emu.arm.measured_position[6]) < limit + math.radians(10.0)
+    assert emu.arm.holding

@@ -249,6 +249,18 @@ class EmulatedArm:
         if self.torque_mode:
             self.ipo_position[:] = mp
 
+    def range_violation(self) -> int:
+        """The first joint (0-based) whose measured position is beyond its range, else -1.
+
+        The robot's axis range monitoring: a joint driven past its software limit in any mode
+        (in torque mode nothing else stops it) ends the motion with a safety stop."""
+        mp = self.measured_position
+        lim = self._limits_q
+        for i in range(N_JOINTS):
+            if abs(mp[i]) > lim[i]:
+                return i
+        return -1
+
     def check(
         self, joint_position: list[float] | None, joint_torque: list[float] | None
     ) -> str | None:

@@ -577,7 +577,12 @@ class Emulator:
         stats.cycles += 1
         stats.quality_cycles[quality] += 1
         stats.state_cycles[session.state] += 1
-        t = session.step(k, quality, hit or not due)
+        beyond = None
+        if session.state >= _COMMANDING_WAIT:
+            j = self.arm.range_violation()
+            if j >= 0:
+                beyond = f"A{j + 1} beyond its range ({self.arm.measured_position[j]:+.3f} rad)"
+        t = session.step(k, quality, hit or not due, beyond)
         if t is not None:
             self._record(t)
         state = session.state

@@ -12,8 +12,8 @@ reply was judged, with the connection quality and whether a valid command arrive
 - COMMANDING_WAIT -> COMMANDING_ACTIVE after ``wait_cycles`` valid commands (the robot checks the
   client's commands for consistency before it lets them act).
 - COMMANDING_* -> MONITORING_* when the motion ends (:meth:`end_motion`), or as a **safety stop**
-  when quality stays POOR for ``stop_poor_cycles`` or no valid command came for
-  ``reply_timeout_cycles``. A safety stop aborts the queued motion: commanding resumes only after
+  when quality stays POOR for ``stop_poor_cycles``, no valid command came for
+  ``reply_timeout_cycles`` or a joint is beyond its range (the axis range monitoring). A safety stop aborts the queued motion: commanding resumes only after
   a new :meth:`request_motion`.
 - any -> IDLE on :meth:`close`.
 
@@ -105,8 +105,17 @@ class SessionMachine:
         """End the queued or running motion normally (no safety stop)."""
         self._motion_requested = False
 
-    def step(self, cycle: int, quality: ConnectionQuality, valid_reply: bool) -> Transition | None:
-        """Apply the rules at the end of ``cycle``; return the transition taken, if any."""
+    def step(
+        self,
+        cycle: int,
+        quality: ConnectionQuality,
+        valid_reply: bool,
+        range_violation: str | None = None,
+    ) -> Transition | None:
+        """Apply the rules at the end of ``cycle``; return the transition taken, if any.
+
+        ``range_violation``: why a joint is beyond its range (the arm's axis range
+        monitoring), which stops a commanding session (a safety stop)."""
         self.cycles_in_state += 1
         state = self.state
         good = quality >= ConnectionQuality.GOOD
@@ -132,6 +141,9 @@ class SessionMachine:
             return self._go(
                 cycle, back, f"no valid command for {self._no_reply_run} cycles", safety_stop=True
             )
+        if range_violation is not None:
+            self._motion_requested = False
+            return self._go(cycle, back, range_violation, safety_stop=True)
         if self._poor_run >= policy.stop_poor_cycles:
             self._motion_requested = False
             return self._go(
