@@ -13,8 +13,8 @@ reply was judged, with the connection quality and whether a valid command arrive
   client's commands for consistency before it lets them act).
 - COMMANDING_* -> MONITORING_* when the motion ends (:meth:`end_motion`), or as a **safety stop**
   when quality stays POOR for ``stop_poor_cycles``, no valid command came for
-  ``reply_timeout_cycles`` or a joint is beyond its range (the axis range monitoring). A safety stop aborts the queued motion: commanding resumes only after
-  a new :meth:`request_motion`.
+  ``reply_timeout_cycles`` or a joint is beyond its range (the axis range monitoring). A safety
+  stop aborts the queued motion: commanding resumes only after a new :meth:`request_motion`.
 - any -> IDLE on :meth:`close`.
 
 Pure logic, no I/O; one small record is allocated per transition only.
