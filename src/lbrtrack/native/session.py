@@ -400,7 +400,47 @@ class NativeTrackingSession(_NativeLoop):
         return describe_fault(self.fault)
 
 
-class NativeArmTrackingSession(NativeTrackingSession):
+class _NativeArmSession(NativeTrackingSession):
+    """What the two seven-joint sessions share: seven live targets, each read from its own
+    seqlock slot (a :class:`NativeLatestTarget` each, A1 first, one ``max_age``), the arm
+    client's log columns and the eq. 3 link estimates of the seven joints.
+
+    ``loop`` is :class:`NativeTrackingSession`'s keyword arguments. A subclass with
+    ``_torque`` set needs seven ``controllers`` (checked before the loop is built).
+    """
+
+    _torque = False
+
+    def __init__(self, config: ClientConfig, desired: Sequence[LiveTarget], **loop: Any) -> None:
+        from lbrtrack.live.arm import ARM_LOG_EXTRA
+
+        desired = tuple(desired)
+        if len(desired) != 7 or not all(isinstance(d, LiveTarget) for d in desired):
+            raise ParameterError("the native arm session needs seven live targets (A1 first)")
+        latest = [d.latest for d in desired]
+        if not all(isinstance(x, NativeLatestTarget) for x in latest):
+            raise ParameterError("a native live target must read a NativeLatestTarget")
+        if len({x.max_age for x in latest}) != 1:
+            raise ParameterError("the seven live targets must share one max_age")
+        if self._torque:
+            controllers = loop.get("controllers")
+            if controllers is None or len(controllers) != 7:
+                raise ParameterError("the native arm session needs seven controllers")
+        super().__init__(config, desired[0], **loop)
+        self.desired_all = desired
+        self._s.set_arm(latest[0].max_age)
+        for i in range(1, 7):
+            latest[i].bind(self._s, i)
+        self.log = _LogView()
+        self.log.names = LOG_NAMES + ARM_LOG_EXTRA
+
+    @property
+    def link_estimates(self) -> list[float]:
+        """The last cycle's eq. 3 link estimates of the seven joints, rad."""
+        return [float(x) for x in self._s.arm_state()["est"]]
+
+
+class NativeArmTrackingSession(_NativeArmSession):
     """Seven joints follow seven live targets on the native loop
     (:class:`~lbrtrack.live.arm.ArmTrackingClient`'s cycle, torque mode).
 
@@ -435,6 +475,8 @@ class NativeArmTrackingSession(NativeTrackingSession):
         As :class:`NativeTrackingSession`.
     """
 
+    _torque = True
+
     def __init__(
         self,
         config: ClientConfig,
@@ -454,21 +496,9 @@ class NativeArmTrackingSession(NativeTrackingSession):
         mlock: bool = False,
         busy_poll: bool = False,
     ) -> None:
-        from lbrtrack.live.arm import ARM_LOG_EXTRA
-
-        desired = tuple(desired)
-        if len(desired) != 7 or not all(isinstance(d, LiveTarget) for d in desired):
-            raise ParameterError("the native arm session needs seven live targets (A1 first)")
-        latest = [d.latest for d in desired]
-        if not all(isinstance(x, NativeLatestTarget) for x in latest):
-            raise ParameterError("a native live target must read a NativeLatestTarget")
-        if len({x.max_age for x in latest}) != 1:
-            raise ParameterError("the seven live targets must share one max_age")
-        if controllers is None or len(controllers) != 7:
-            raise ParameterError("the native arm session needs seven controllers")
         super().__init__(
             config,
-            desired[0],
+            desired,
             controllers=controllers,
             blend=blend,
             run_s=run_s,
@@ -479,10 +509,6 @@ class NativeArmTrackingSession(NativeTrackingSession):
             mlock=mlock,
             busy_poll=busy_poll,
         )
-        self.desired_all = desired
-        self._s.set_arm(latest[0].max_age)
-        for i in range(1, 7):
-            latest[i].bind(self._s, i)
         if gravity_rows is not None:
             rows = np.asarray(gravity_rows, dtype=float)
             if rows.shape != (7, 28):
@@ -491,8 +517,6 @@ class NativeArmTrackingSession(NativeTrackingSession):
         self.schedule = schedule
         if schedule is not None:
             self._set_schedule(schedule, gravity_rows if schedule_rows is None else schedule_rows)
-        self.log = _LogView()
-        self.log.names = LOG_NAMES + ARM_LOG_EXTRA
 
     def _set_schedule(self, schedule: Any, rows: Any) -> None:
         from lbrtrack.control.runtime.schedule import ArmGainSchedule
@@ -522,11 +546,6 @@ class NativeArmTrackingSession(NativeTrackingSession):
         (``updates``) or kept (``held``) the gains; empty without a schedule. Between stepped
         cycles or after the run (the loop thread writes them)."""
         return dict(self._s.schedule_state())
-
-    @property
-    def link_estimates(self) -> list[float]:
-        """The last cycle's eq. 3 link estimates of the seven joints, rad."""
-        return [float(x) for x in self._s.arm_state()["est"]]
 
 
 class NativeExcitationSession(_NativeLoop):
@@ -605,7 +624,7 @@ class NativeExcitationSession(_NativeLoop):
         )
 
 
-class NativeArmPositionSession(NativeTrackingSession):
+class NativeArmPositionSession(_NativeArmSession):
     """The built-in position mode streaming seven live joint targets on the native loop
     (:class:`~lbrtrack.live.arm.ArmPositionClient`'s cycle).
 
@@ -644,19 +663,9 @@ class NativeArmPositionSession(NativeTrackingSession):
         mlock: bool = False,
         busy_poll: bool = False,
     ) -> None:
-        from lbrtrack.live.arm import ARM_LOG_EXTRA
-
-        desired = tuple(desired)
-        if len(desired) != 7 or not all(isinstance(d, LiveTarget) for d in desired):
-            raise ParameterError("the native arm session needs seven live targets (A1 first)")
-        latest = [d.latest for d in desired]
-        if not all(isinstance(x, NativeLatestTarget) for x in latest):
-            raise ParameterError("a native live target must read a NativeLatestTarget")
-        if len({x.max_age for x in latest}) != 1:
-            raise ParameterError("the seven live targets must share one max_age")
         super().__init__(
             config,
-            desired[0],
+            desired,
             params=params,
             blend=blend,
             run_s=run_s,
@@ -667,14 +676,3 @@ class NativeArmPositionSession(NativeTrackingSession):
             mlock=mlock,
             busy_poll=busy_poll,
         )
-        self.desired_all = desired
-        self._s.set_arm(latest[0].max_age)
-        for i in range(1, 7):
-            latest[i].bind(self._s, i)
-        self.log = _LogView()
-        self.log.names = LOG_NAMES + ARM_LOG_EXTRA
-
-    @property
-    def link_estimates(self) -> list[float]:
-        """The last cycle's eq. 3 link estimates of the seven joints, rad."""
-        return [float(x) for x in self._s.arm_state()["est"]]
