@@ -403,6 +403,28 @@ struct TrackingCycle {
 
   Desired& joint_desired(int i) { return i ? arm_desired[i] : desired; }
 
+  // Joint i's blended reference at `t` into arm_ref[i] (the arm clients' per-joint target read).
+  void sample_joint(int i, double t, double local) {
+    joint_desired(i).sample(t, local, arm_ref[i]);
+    arm_blend[i].apply(t, arm_ref[i]);
+  }
+
+  // Re-anchor joint i's desired motion at `anchor_pos` (rad) moving at `omega` (rad/s), the
+  // blend removing the reference's acceleration (the arm clients' _anchor_all, one joint).
+  void anchor_joint(int i, double t, double local, double anchor_pos, double omega) {
+    Desired& d = joint_desired(i);
+    if (!d.started) d.anchor(t, anchor_pos);
+    d.sample(t, local, arm_ref[i]);
+    arm_blend[i].start(t, anchor_pos - arm_ref[i].pos, omega - arm_ref[i].vel, -arm_ref[i].acc);
+  }
+
+  // The bookkeeping every re-anchor ends with: the first one starts the controllers' clock.
+  void anchored(double t) {
+    if (std::isnan(t_active)) t_active = t;
+    anchors += 1;
+    need_anchor = false;
+  }
+
   void reset_run() {
     for (int i = 1; i < kJoints; ++i) arm_desired[i].reset_run();
     for (auto& b : arm_blend) b.active = false;
@@ -539,16 +561,11 @@ struct TrackingCycle {
     }
     if (arm) {  // ArmTrackingClient._anchor_all: each joint onto its own link estimate
       for (int i = 0; i < kJoints; ++i) {
-        Desired& d = joint_desired(i);
         double anchor_i = q[i] - tj[i] * inv_K[i];
         double vel_i = bridge ? (q[i] - last_q[i]) / span : 0.0;
-        if (!d.started) d.anchor(t, anchor_i);
-        d.sample(t, local, arm_ref[i]);
-        arm_blend[i].start(t, anchor_i - arm_ref[i].pos, vel_i - arm_ref[i].vel, -arm_ref[i].acc);
+        anchor_joint(i, t, local, anchor_i, vel_i);
       }
-      if (std::isnan(t_active)) t_active = t;
-      anchors += 1;
-      need_anchor = false;
+      anchored(t);
       return;
     }
     double theta_l = q[0] - tj[0] * inv_K[0];
@@ -569,9 +586,7 @@ struct TrackingCycle {
       desired.sample(t, local, ref);
       blend.start(t, anchor_pos + carried - ref.pos, omega - ref.vel, at_rest ? -ref.acc : 0.0);
     }
-    if (std::isnan(t_active)) t_active = t;
-    anchors += 1;
-    need_anchor = false;
+    anchored(t);
   }
 
   // COMMANDING_ACTIVE in torque mode: seven torques into `tau`.
@@ -625,10 +640,7 @@ struct TrackingCycle {
     if (need_anchor) anchor_torque_mode(in, local);
     remember(in);
     double t = in.t;
-    for (int i = 0; i < kJoints; ++i) {
-      joint_desired(i).sample(t, local, arm_ref[i]);
-      arm_blend[i].apply(t, arm_ref[i]);
-    }
+    for (int i = 0; i < kJoints; ++i) sample_joint(i, t, local);
     if (schedule) schedule->apply(raw.theta_m, raw.tau_J, inv_K, st, ctrl);
     double u = t - t_active;
     int other = 0;
@@ -722,15 +734,10 @@ struct TrackingCycle {
     double t = in.t;
     for (int i = 0; i < kJoints; ++i) {
       double anchor_i = in.ipo ? in.ipo[i] : in.theta_m[i];
-      Desired& d = joint_desired(i);
-      if (!d.started) d.anchor(t, anchor_i);
-      d.sample(t, local, arm_ref[i]);
-      arm_blend[i].start(t, anchor_i - arm_ref[i].pos, 0.0 - arm_ref[i].vel, -arm_ref[i].acc);
+      anchor_joint(i, t, local, anchor_i, 0.0);
       arm_q_cmd[i] = anchor_i;
     }
-    if (std::isnan(t_active)) t_active = t;
-    anchors += 1;
-    need_anchor = false;
+    anchored(t);
   }
 
   // COMMANDING_ACTIVE in position mode, whole arm (ArmPositionClient._command_position): each
@@ -743,8 +750,7 @@ struct TrackingCycle {
     double t = in.t;
     bool finite = true;
     for (int i = 0; i < kJoints; ++i) {
-      joint_desired(i).sample(t, local, arm_ref[i]);
-      arm_blend[i].apply(t, arm_ref[i]);
+      sample_joint(i, t, local);
       if (!(std::isfinite(arm_ref[i].pos) && std::isfinite(arm_ref[i].vel))) finite = false;
     }
     ControllerState& s0 = st[0];
