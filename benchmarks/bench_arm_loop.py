@@ -45,13 +45,9 @@ def _pct(x: list[int], q: float) -> float:
     return float(np.percentile(np.array(x), q)) * 1e-3
 
 
-def position_mode() -> None:
-    """The built-in position mode streaming the seven targets: ``NativeArmPositionSession.
-    process()`` against ``ArmPositionClient.command`` (hook only) and ``FriSession.step``, on
-    the coupled emulated arm in position mode; replies byte for byte (the same arithmetic)."""
-    pair = arm_position_pair()
-    robot, loop, session = pair.robot, pair.loop, pair.session
-    client, native = pair.client, pair.native
+def _timed_hook(client) -> list[int]:  # type: ignore[no-untyped-def]
+    """Time every call of ``client.command`` (the Python client's hook): the returned list
+    gets each call's wall time (ns)."""
     hook = client.command
     hook_ns: list[int] = []
 
@@ -61,6 +57,28 @@ def position_mode() -> None:
         hook_ns.append(time.perf_counter_ns() - t0)
 
     client.command = timed  # type: ignore[method-assign]
+    return hook_ns
+
+
+def _print_table(title: str, rows: tuple[tuple[str, list[int]], ...]) -> float:
+    """Print ``title`` and one row a figure (p50, p99 in us, p50 against the first row's);
+    returns the first row's p50 (us)."""
+    print(title)
+    print(f"{'figure':52s} {'p50':>8s} {'p99':>8s} {'p50 / native':>13s}")
+    n50 = _pct(rows[0][1], 50)
+    for name, x in rows:
+        print(f"{name:52s} {_pct(x, 50):8.1f} {_pct(x, 99):8.1f} {_pct(x, 50) / n50:12.1f}x")
+    return n50
+
+
+def position_mode() -> None:
+    """The built-in position mode streaming the seven targets: ``NativeArmPositionSession.
+    process()`` against ``ArmPositionClient.command`` (hook only) and ``FriSession.step``, on
+    the coupled emulated arm in position mode; replies byte for byte (the same arithmetic)."""
+    pair = arm_position_pair()
+    robot, loop, session = pair.robot, pair.loop, pair.session
+    client, native = pair.client, pair.native
+    hook_ns = _timed_hook(client)
     session.open()
     steps = [Step(READY)] * 5 + [Step(WAIT)] * 3 + [Step(ACTIVE)] * CYCLES
     nat_ns, py_ns = [], []
@@ -84,15 +102,14 @@ def position_mode() -> None:
         session.close()
         loop.close()
     native.drain()
-    print(f"whole-arm position mode cycle, {CYCLES} commanding cycles, in process (us)")
-    print(f"{'figure':52s} {'p50':>8s} {'p99':>8s} {'p50 / native':>13s}")
-    n50 = _pct(nat_ns, 50)
-    for name, x in (
-        ("native process() (decode, 7 targets, guard, encode)", nat_ns),
-        ("Python ArmPositionClient.command (hook only)", hook_ns[-CYCLES:]),
-        ("Python FriSession.step (socket included)", py_ns),
-    ):
-        print(f"{name:52s} {_pct(x, 50):8.1f} {_pct(x, 99):8.1f} {_pct(x, 50) / n50:12.1f}x")
+    _print_table(
+        f"whole-arm position mode cycle, {CYCLES} commanding cycles, in process (us)",
+        (
+            ("native process() (decode, 7 targets, guard, encode)", nat_ns),
+            ("Python ArmPositionClient.command (hook only)", hook_ns[-CYCLES:]),
+            ("Python FriSession.step (socket included)", py_ns),
+        ),
+    )
     print(f"replies that differ native - Python: {differ} of {len(steps)}")
 
 
@@ -104,15 +121,7 @@ def main() -> None:
     # the same native loop with the live gain schedule on M(q) (A1-A4), fed the same stream
     scheduled = arm_pair("fsf", 2.0, core_gravity=True, schedule=True)
     live = scheduled.native
-    hook = client.command
-    hook_ns: list[int] = []
-
-    def timed(state, command):  # type: ignore[no-untyped-def]
-        t0 = time.perf_counter_ns()
-        hook(state, command)
-        hook_ns.append(time.perf_counter_ns() - t0)
-
-    client.command = timed  # type: ignore[method-assign]
+    hook_ns = _timed_hook(client)
     session.open()
     steps = [Step(READY)] * 5 + [Step(WAIT)] * 3 + [Step(ACTIVE)] * CYCLES
     nat_ns, py_ns, live_ns = [], [], []
@@ -145,25 +154,20 @@ def main() -> None:
         scheduled.loop.close()
     native.drain()
     live.drain()
-
-    def pct(x: list[int], q: float) -> float:
-        return float(np.percentile(np.array(x), q)) * 1e-3
-
-    print(f"whole-arm tracking cycle, {CYCLES} commanding cycles, in process (us)")
-    print(f"{'figure':52s} {'p50':>8s} {'p99':>8s} {'p50 / native':>13s}")
-    n50, n99 = pct(nat_ns, 50), pct(nat_ns, 99)
-    for name, x in (
-        ("native process() (decode, 7 controllers, g(q), encode)", nat_ns),
-        ("native process() + live gain schedule (M_ii, A1-A4)", live_ns),
-        ("Python ArmTrackingClient.command (hook only)", hook_ns[-CYCLES:]),
-        ("Python FriSession.step (socket included)", py_ns),
-    ):
-        print(f"{name:52s} {pct(x, 50):8.1f} {pct(x, 99):8.1f} {pct(x, 50) / n50:12.1f}x")
+    n50 = _print_table(
+        f"whole-arm tracking cycle, {CYCLES} commanding cycles, in process (us)",
+        (
+            ("native process() (decode, 7 controllers, g(q), encode)", nat_ns),
+            ("native process() + live gain schedule (M_ii, A1-A4)", live_ns),
+            ("Python ArmTrackingClient.command (hook only)", hook_ns[-CYCLES:]),
+            ("Python FriSession.step (socket included)", py_ns),
+        ),
+    )
     print(f"largest torque difference native - Python (pinocchio g): {worst:.2e} N m")
-    print(f"native p99 {n99:.1f} us")
-    added = pct(live_ns, 50) - n50
+    print(f"native p99 {_pct(nat_ns, 99):.1f} us")
+    added = _pct(live_ns, 50) - n50
     print(
-        f"live gain schedule: +{added:.2f} us per cycle (p50), {pct(live_ns, 50) / n50:.2f}x the"
+        f"live gain schedule: +{added:.2f} us per cycle (p50), {_pct(live_ns, 50) / n50:.2f}x the"
         f" unscheduled native cycle; {live.schedule_state()['updates']} cycles scheduled"
     )
     print()
