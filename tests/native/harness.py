@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from lbrtrack.control.runtime import IIWA14_LIMITS
 from lbrtrack.emulator.config import arm_config
 from lbrtrack.emulator.robot import EmulatedArm
+from lbrtrack.fri.client import ClientConfig
 from lbrtrack.fri.protocol import CommandDecoder, MonitoringData, MonitoringEncoder
 from lbrtrack.fri.schema import ClientCommandMode, ConnectionQuality, OverlayType, SessionState
 
@@ -113,6 +114,53 @@ class LoopbackRobot:
 ARM_CLOCK_OFFSET = 100.0
 
 
+def loopback_config(
+    loop: LoopbackRobot, mode: str, version: str = "2.7", **options: object
+) -> ClientConfig:
+    """The Python session's :class:`~lbrtrack.fri.client.ClientConfig` towards ``loop``
+    (FRI ``version``, ``mode``; ``options`` more fields), gaps from counters only."""
+    return ClientConfig(
+        robot_host="127.0.0.1",
+        robot_port=loop.port,
+        port=0,
+        bind_host="127.0.0.1",
+        version=version,
+        mode=mode,
+        gap_timeout_s=1e6,  # gaps from counters only: no wall clock in the comparison
+        **options,
+    )
+
+
+def _arm_targets(session):  # type: ignore[no-untyped-def]
+    """Seven Python and seven native latest-target slots, and the targets' clock (robot time
+    of ``session`` + :data:`ARM_CLOCK_OFFSET`, s)."""
+    from lbrtrack.native.session import NativeLatestTarget
+    from lbrtrack.targets.handoff import LatestTarget
+
+    latest_py = [LatestTarget(math.nan) for _ in range(7)]
+    latest_nat = [NativeLatestTarget(math.nan) for _ in range(7)]
+
+    def clock() -> float:
+        return session.state.t + ARM_CLOCK_OFFSET
+
+    return latest_py, latest_nat, clock
+
+
+def same_logs(client, native, skip: tuple[str, ...] = ()) -> dict:  # type: ignore[no-untyped-def]
+    """Drain ``native``'s log ring and check its log against the Python ``client``'s: the same
+    columns, each equal to the bit (but those named in ``skip``); returns the Python columns."""
+    import numpy as np
+
+    native.drain()
+    py_cols = client.log.columns()
+    nat_cols = native.log.columns()
+    assert set(py_cols) == set(nat_cols)
+    for name in py_cols:
+        if name not in skip:
+            np.testing.assert_array_equal(nat_cols[name], py_cols[name], err_msg=name)
+    return py_cols
+
+
 @dataclass
 class ArmPair:
     """The coupled emulated arm (2.7, torque mode, start pose) scripted into a Python
@@ -150,16 +198,15 @@ def arm_pair(
     import numpy as np
 
     from lbrtrack import _core
-    from lbrtrack.fri.client import ClientConfig, FriSession
+    from lbrtrack.fri.client import FriSession
     from lbrtrack.live.arm import ArmTrackingClient
     from lbrtrack.live.arm_session import ARM_START_POSE, scheduled_params
     from lbrtrack.live.client import build_controllers
     from lbrtrack.live.desired import LiveTarget
     from lbrtrack.model.rigid import ArmDynamics, Payload
     from lbrtrack.model.robot import load_robot_model
-    from lbrtrack.native.session import NativeArmTrackingSession, NativeLatestTarget
+    from lbrtrack.native.session import NativeArmTrackingSession
     from lbrtrack.simulation import ARM_PARAMS
-    from lbrtrack.targets.handoff import LatestTarget
 
     dyn = ArmDynamics(load_robot_model("iiwa14"), payload=Payload(mass, (0.0, 0.0, 0.06)))
     rows = dyn.link_rows()
@@ -181,15 +228,7 @@ def arm_pair(
         1,
     )
     loop = LoopbackRobot()
-    cfg = ClientConfig(
-        robot_host="127.0.0.1",
-        robot_port=loop.port,
-        port=0,
-        bind_host="127.0.0.1",
-        version="2.7",
-        mode="torque",
-        gap_timeout_s=1e6,  # gaps from counters only: no wall clock in the comparison
-    )
+    cfg = loopback_config(loop, "torque")
     params7 = scheduled_params(controller, ARM_PARAMS, dyn.mass_matrix(np.array(ARM_START_POSE)))
     controllers = build_controllers(controller, params7)
     gains = None
@@ -214,12 +253,7 @@ def arm_pair(
                 return np.diag(dyn.mass_matrix(np.asarray(q)))
 
     session = FriSession(cfg)
-    latest_py = [LatestTarget(math.nan) for _ in range(7)]
-    latest_nat = [NativeLatestTarget(math.nan) for _ in range(7)]
-
-    def clock() -> float:
-        return session.state.t + ARM_CLOCK_OFFSET
-
+    latest_py, latest_nat, clock = _arm_targets(session)
     client = ArmTrackingClient(
         controllers,
         [LiveTarget(x, clock) for x in latest_py],
@@ -249,37 +283,22 @@ POSITION_VMAX = tuple(v.velocity for v in IIWA14_LIMITS)
 def arm_position_pair() -> ArmPair:
     """Both position-mode sessions on the coupled emulated arm at the start pose, with seven
     live targets on robot time + :data:`ARM_CLOCK_OFFSET`."""
-    from lbrtrack.fri.client import ClientConfig, FriSession
+    from lbrtrack.fri.client import FriSession
     from lbrtrack.fri.guard import GuardLimits
     from lbrtrack.live.arm import ArmPositionClient
     from lbrtrack.live.arm_session import ARM_START_POSE
     from lbrtrack.live.desired import LiveTarget
-    from lbrtrack.native.session import NativeArmPositionSession, NativeLatestTarget
+    from lbrtrack.native.session import NativeArmPositionSession
     from lbrtrack.simulation import ARM_PARAMS
-    from lbrtrack.targets.handoff import LatestTarget
 
     robot = ScriptedRobot("2.7", "position")
     robot.arm = EmulatedArm(
         arm_config("position", seed=3, dynamics="coupled", initial_position=ARM_START_POSE), 1
     )
     loop = LoopbackRobot()
-    cfg = ClientConfig(
-        robot_host="127.0.0.1",
-        robot_port=loop.port,
-        port=0,
-        bind_host="127.0.0.1",
-        version="2.7",
-        mode="position",
-        gap_timeout_s=1e6,  # gaps from counters only: no wall clock in the comparison
-        guard=GuardLimits(max_joint_velocity=POSITION_VMAX),
-    )
+    cfg = loopback_config(loop, "position", guard=GuardLimits(max_joint_velocity=POSITION_VMAX))
     session = FriSession(cfg)
-    latest_py = [LatestTarget(math.nan) for _ in range(7)]
-    latest_nat = [NativeLatestTarget(math.nan) for _ in range(7)]
-
-    def clock() -> float:
-        return session.state.t + ARM_CLOCK_OFFSET
-
+    latest_py, latest_nat, clock = _arm_targets(session)
     client = ArmPositionClient(ARM_PARAMS, [LiveTarget(x, clock) for x in latest_py], clock=clock)
     native = NativeArmPositionSession(
         cfg,

@@ -25,7 +25,7 @@ from lbrtrack.model.robot import load_robot_model
 from lbrtrack.simulation import ARM_PARAMS
 from lbrtrack.targets.handoff import LatestTarget
 from tests.native.conftest import requires_core
-from tests.native.harness import ARM_CLOCK_OFFSET, arm_pair, script
+from tests.native.harness import ARM_CLOCK_OFFSET, arm_pair, same_logs, script
 
 pytestmark = requires_core
 
@@ -75,12 +75,7 @@ def _run_arm(controller: str, mass: float, schedule: bool = False):
     finally:
         session.close()
         loop.close()
-    native.drain()
-    py_cols = client.log.columns()
-    nat_cols = native.log.columns()
-    assert set(py_cols) == set(nat_cols)
-    for name in py_cols:
-        np.testing.assert_array_equal(nat_cols[name], py_cols[name], err_msg=name)
+    py_cols = same_logs(client, native)
     assert client.errors == 0
     assert client.anchors == native.anchors >= 3  # entry, gap, re-entry
     assert replies > 800

@@ -27,6 +27,7 @@ from tests.native.harness import (
     ArmPair,
     Step,
     arm_position_pair,
+    same_logs,
     script,
 )
 
@@ -65,12 +66,7 @@ def _run(
     finally:
         session.close()
         loop.close()
-    native.drain()
-    py_cols = client.log.columns()
-    nat_cols = native.log.columns()
-    assert set(py_cols) == set(nat_cols)
-    for name in py_cols:
-        np.testing.assert_array_equal(nat_cols[name], py_cols[name], err_msg=name)
+    py_cols = same_logs(client, native)
     assert client.errors == 0
     assert native.guard_counts() == session.guard.counts()
     assert native.link_estimates == pytest.approx(client.link_estimates, abs=0.0)

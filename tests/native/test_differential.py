@@ -12,7 +12,7 @@ import pytest
 from lbrtrack.control.runtime import make_controller
 from lbrtrack.control.runtime.friction import LinkFriction
 from lbrtrack.control.runtime.reference import Reference
-from lbrtrack.fri.client import ClientConfig, FriSession
+from lbrtrack.fri.client import FriSession
 from lbrtrack.fri.protocol import (
     CommandData,
     FriDecodeError,
@@ -29,7 +29,7 @@ from lbrtrack.targets.handoff import LatestTarget
 from lbrtrack.testing.fuzz import _random_datagram, mutate, seed_datagrams
 from lbrtrack.trajectories import MinimumJerk, SampledTrajectory, Sinusoid
 from tests.native.conftest import requires_core
-from tests.native.harness import LoopbackRobot, ScriptedRobot, script
+from tests.native.harness import LoopbackRobot, ScriptedRobot, loopback_config, same_logs, script
 
 pytestmark = requires_core
 
@@ -183,19 +183,6 @@ def test_controller_step_equals_the_python_law(name):
         assert any(state.notch)  # the notch adapted
 
 
-def _py_session(robot_port, version, mode="torque"):
-    cfg = ClientConfig(
-        robot_host="127.0.0.1",
-        robot_port=robot_port,
-        port=0,
-        bind_host="127.0.0.1",
-        version=version,
-        mode=mode,
-        gap_timeout_s=1e6,  # gaps from counters only: no wall clock in the comparison
-    )
-    return cfg
-
-
 def _native_session(cfg, desired, **kw):
     from lbrtrack.native.session import NativeTrackingSession
 
@@ -205,7 +192,7 @@ def _native_session(cfg, desired, **kw):
 def _run_both(version, mode, make_desired, *, controllers=None, publish=None, clock=False):
     robot = ScriptedRobot(version, mode)
     loop = LoopbackRobot()
-    cfg = _py_session(loop.port, version, mode)
+    cfg = loopback_config(loop, mode, version)
     params7 = (PAPER_A1, *ARM_PARAMS[1:])
     session = FriSession(cfg)
     kw = {}
@@ -241,14 +228,8 @@ def _run_both(version, mode, make_desired, *, controllers=None, publish=None, cl
     finally:
         session.close()
         loop.close()
-    native.drain()
-    py_cols = client.log.columns()
-    nat_cols = native.log.columns()
     assert replies > 800
-    for name in py_cols:
-        if name == "t_local" and not clock:
-            continue
-        np.testing.assert_array_equal(nat_cols[name], py_cols[name], err_msg=name)
+    py_cols = same_logs(client, native, skip=() if clock else ("t_local",))
     py_stats = session.stats.summary()
     nat_stats = native.stats.summary()
     for key in ("accepted", "missed", "resyncs", "skipped_stale", "quality_seen", "state_seen"):
@@ -352,7 +333,7 @@ def _excitation_pair(loop_settings: dict) -> None:
     )
     robot = ScriptedRobot("2.5", "torque")
     loop = LoopbackRobot()
-    cfg = _py_session(loop.port, "2.5")
+    cfg = loopback_config(loop, "torque", "2.5")
     py = make()
     session = FriSession(cfg, ControllerClient(py)).open()
     native = NativeExcitationSession(cfg, make())
