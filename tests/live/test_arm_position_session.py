@@ -7,19 +7,11 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from lbrtrack.live.arm_session import ArmTargetSettings, run_arm_session
-from lbrtrack.live.settings import RunSettings, TargetSettings
+from tests.live.lockstep_arm import run_lockstep_arm
 
 
 def _run(native: bool | None):
-    settings = RunSettings(
-        "position-mode",
-        TargetSettings(source="synthetic3d:1"),
-        duration=2.0,
-        native=native,
-        handle_sigint=False,
-    )
-    return run_arm_session(settings, ArmTargetSettings(lockstep=True)).summary
+    return run_lockstep_arm("position-mode", native=native).summary
 
 
 def test_position_mode_runs_on_the_native_loop_and_agrees_with_python() -> None:

@@ -27,6 +27,7 @@ from lbrtrack.model.rigid import ArmDynamics
 from lbrtrack.model.robot import load_robot_model
 from lbrtrack.simulation import ARM_PARAMS
 from lbrtrack.targets import LatestTarget
+from tests.live.lockstep_arm import run_lockstep_arm
 
 
 def test_gravity_view_keeps_the_link_estimate_and_removes_the_weight() -> None:
@@ -82,14 +83,7 @@ def test_the_flange_follows_the_3d_hand_on_the_coupled_arm(native: bool) -> None
 
     if native and native_core._core is None:
         pytest.skip("the native core is not built (no C++ compiler at install)")
-    settings = RunSettings(
-        "fsf",
-        TargetSettings(source="synthetic3d:1"),
-        duration=2.0,
-        native=native,
-        handle_sigint=False,
-    )
-    result = run_arm_session(settings, ArmTargetSettings(lockstep=True))
+    result = run_lockstep_arm("fsf", native=native)
     s = result.summary
     assert s["loop"] == ("native" if native else "python")
     arm = s["arm"]
@@ -127,13 +121,7 @@ def test_pd_stiffness_holds_the_wrist_on_the_coupled_arm() -> None:
     gains on every joint A7 ran away (40 N m, 3 rad off its target within 1 s), the client
     withheld its replies to the implausible messages (A7 beyond 3.5 rad) and the lockstep run
     lasted until its wall-clock limit."""
-    settings = RunSettings(
-        "pd-stiffness",
-        TargetSettings(source="synthetic3d:0"),
-        duration=2.0,
-        handle_sigint=False,
-    )
-    result = run_arm_session(settings, ArmTargetSettings(lockstep=True))
+    result = run_lockstep_arm("pd-stiffness", source="synthetic3d:0")
     s = result.summary
     assert s["ended"] == "done" and s["active_s"] == pytest.approx(2.0, abs=0.01)
     assert s["emulator"]["lost_cycles"] == 0 and s["emulator"]["safety_stops"] == 0
