@@ -34,9 +34,9 @@ from lbrtrack.control.fsf import (
     MAX_FILTERED_POLE_SCALE,
     RUNTIME_DELAY_SAMPLES,
     RUNTIME_SAMPLE_TIME,
-    fsf_design,
 )
 from lbrtrack.control.gains import PAPER_FSF_POLES_HZ, FSFGains
+from lbrtrack.control.scheduling import placed_gains
 from lbrtrack.errors import DesignError, ParameterError
 from lbrtrack.model.params import JointParams
 
@@ -141,12 +141,9 @@ def light_link_design(
     def attempt(jl_design: float, scale: float, rule: str) -> LightLinkDesign | None:
         poles = asked if scale == 1.0 else tuple(scale * p for p in asked)
         try:
-            gains = fsf_design(
-                replace(params, Jl=jl_design),
-                poles,
-                derivative_cutoff_hz=derivative_cutoff_hz,
-                stuck_link_fraction=None,
-            ).gains
+            gains = placed_gains(
+                params, jl_design, poles, derivative_cutoff_hz=derivative_cutoff_hz
+            )
         except DesignError:
             return None
         damping, sampled_ok = inertia_robustness(

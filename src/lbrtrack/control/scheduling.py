@@ -35,9 +35,28 @@ __all__ = [
     "PoleSpread",
     "arm_pole_spread",
     "asked_poles",
+    "placed_gains",
     "pole_deviation",
     "pole_spread",
 ]
+
+
+def placed_gains(
+    params: JointParams,
+    jl: float,
+    poles_hz: Sequence[float | complex],
+    *,
+    derivative_cutoff_hz: float | None = DEFAULT_DESIGN_CUTOFF_HZ,
+) -> FSFGains:
+    """The FSF gains (eq. 14) that place ``poles_hz`` as asked on ``params`` with its link
+    inertia set to ``jl`` (kg m^2): no stuck-link rescaling. Raises the design's
+    :class:`~lbrtrack.errors.DesignError` when the poles cannot be placed."""
+    return fsf_design(
+        replace(params, Jl=jl),
+        poles_hz,
+        derivative_cutoff_hz=derivative_cutoff_hz,
+        stuck_link_fraction=None,
+    ).gains
 
 
 def asked_poles(poles_hz: Sequence[float | complex]) -> np.ndarray:
@@ -112,12 +131,7 @@ class GainSchedule:
             points = 1
         grid = tuple(float(v) for v in np.geomspace(jl_min, jl_max, points))
         gains = tuple(
-            fsf_design(
-                replace(params, Jl=jl),
-                poles_hz,
-                derivative_cutoff_hz=derivative_cutoff_hz,
-                stuck_link_fraction=None,
-            ).gains
+            placed_gains(params, jl, poles_hz, derivative_cutoff_hz=derivative_cutoff_hz)
             for jl in grid
         )
         coefficients: tuple = ()
@@ -211,12 +225,9 @@ def pole_spread(
     if not jl or any(not (math.isfinite(v) and v > 0.0) for v in jl):
         raise ParameterError("pole_spread: jl_values must be a non-empty list of inertias > 0")
     design_jl = params.Jl if jl_design is None else float(jl_design)
-    fixed_gains = fsf_design(
-        replace(params, Jl=design_jl),
-        poles_hz,
-        derivative_cutoff_hz=derivative_cutoff_hz,
-        stuck_link_fraction=None,
-    ).gains
+    fixed_gains = placed_gains(
+        params, design_jl, poles_hz, derivative_cutoff_hz=derivative_cutoff_hz
+    )
     schedule = GainSchedule.place(
         params,
         poles_hz,
