@@ -7,7 +7,7 @@ import contextlib
 import json
 import math
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -58,37 +58,33 @@ def seed_arg(text: str) -> int:
     return value
 
 
-def positive_float(text: str) -> float:
-    """argparse type of a duration, period, frequency or amplitude: a finite number > 0."""
+def _checked_float(
+    text: str, bound: str = "", within: Callable[[float], bool] | None = None
+) -> float:
+    """``text`` as a finite number for which ``within`` (if given) holds; else an argparse
+    error that says what was expected (``bound``: the range in words, " > 0")."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text}")
+        raise argparse.ArgumentTypeError(f"expected a number{bound}, got {text!r}") from None
+    if not math.isfinite(value) or (within is not None and not within(value)):
+        raise argparse.ArgumentTypeError(f"expected a finite number{bound}, got {text}")
     return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type of a duration, period, frequency or amplitude: a finite number > 0."""
+    return _checked_float(text, " > 0", lambda v: v > 0.0)
 
 
 def nonnegative_float(text: str) -> float:
     """argparse type of a mass or an offset in time: a finite number >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not math.isfinite(value) or value < 0.0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text}")
-    return value
+    return _checked_float(text, " >= 0", lambda v: v >= 0.0)
 
 
 def finite_float(text: str) -> float:
     """argparse type of a coordinate (m) or a signed value: a finite number."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
-    return value
+    return _checked_float(text)
 
 
 def load_fraction(text: str) -> float:
