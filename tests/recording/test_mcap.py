@@ -20,6 +20,7 @@ from lbrtrack.recording.channels import (
 )
 from lbrtrack.recording.mcap_log import read_mcap_extras
 from lbrtrack.recording.view import foxglove_layout_path
+from tests.recording.layout_refs import layout_references
 
 LAYOUT = foxglove_layout_path()  # installed with the package
 SESSION = [
@@ -123,19 +124,7 @@ def test_the_foxglove_layout_plots_fields_the_channels_carry() -> None:
         "/statistics": None,
         TARGET_STREAM_TOPIC: set(TARGET_STREAM_SCHEMA["properties"]),
     }
-    paths: list[str] = []
-
-    def walk(node: object) -> None:
-        if isinstance(node, dict):
-            for key, value in node.items():
-                if key in ("value", "topicPath") and isinstance(value, str):
-                    paths.append(value)
-                walk(value)
-        elif isinstance(node, list):
-            for item in node:
-                walk(item)
-
-    walk(layout)
+    paths = layout_references(layout, ("value", "topicPath"))
     assert len(paths) >= 10
     for path in paths:
         topic, _, field = path.partition(".")

@@ -18,6 +18,7 @@ from lbrtrack.recording import read_log, write_log
 from lbrtrack.recording.channels import TARGET_STREAM_TOPIC, target_stream_messages, time_ns
 from lbrtrack.recording.mcap_log import read_mcap_extras
 from lbrtrack.recording.view import foxglove_layout_path
+from tests.recording.layout_refs import layout_references
 
 
 def _sample(t_receive, x=0.5, t_send=1.0, valid=True, result="ok"):
@@ -112,19 +113,7 @@ def test_the_shipped_layout_plots_only_channels_a_session_file_has(track_mcap: P
         reader = make_reader(f)
         for _, channel, message in reader.iter_messages():
             fields.setdefault(channel.topic, set()).update(json.loads(message.data))
-    refs: list[str] = []
-
-    def walk(node: object) -> None:
-        if isinstance(node, dict):
-            for key, value in node.items():
-                if key in ("value", "topicPath", "topic", "path") and isinstance(value, str):
-                    refs.append(value)
-                walk(value)
-        elif isinstance(node, list):
-            for item in node:
-                walk(item)
-
-    walk(layout)
+    refs = layout_references(layout, ("value", "topicPath", "topic", "path"))
     assert len(refs) >= 15
     for ref in refs:
         topic, _, field = ref.partition(".")
