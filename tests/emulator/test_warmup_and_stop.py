@@ -35,17 +35,23 @@ def _client_socket():
     return sock
 
 
-def test_cycles_before_the_first_reply_are_warm_up_not_lost():
+def _lockstep_run(max_cycles, client):
+    """An emulator of ``max_cycles`` lockstep cycles with ``client(sock)`` at the other end
+    of a socket; its statistics once it has ended. A warm-up cycle ends at the lockstep
+    timeout (no reply can end it): it is kept short."""
     sock = _client_socket()
-    # a warm-up cycle ends at the lockstep timeout (no reply can end it): keep it short
-    emu = _emulator(sock.getsockname()[1], max_cycles=53, lockstep_timeout_s=0.2)
+    emu = _emulator(sock.getsockname()[1], max_cycles=max_cycles, lockstep_timeout_s=0.2)
     try:
-        _serve(sock, 53, ignore_first=3)
+        client(sock)
         assert emu.wait(10.0)
     finally:
         emu.stop()
         sock.close()
-    st = emu.stats
+    return emu.stats
+
+
+def test_cycles_before_the_first_reply_are_warm_up_not_lost():
+    st = _lockstep_run(53, lambda sock: _serve(sock, 53, ignore_first=3))
     assert st.cycles == 53
     assert st.warmup_cycles == 3
     assert st.lost_cycles == 0 and st.late_replies == 0 and st.late_fraction == 0.0
@@ -55,36 +61,25 @@ def test_cycles_before_the_first_reply_are_warm_up_not_lost():
 
 
 def test_a_lost_cycle_after_the_first_reply_is_still_lost():
-    sock = _client_socket()
-    emu = _emulator(sock.getsockname()[1], max_cycles=20, lockstep_timeout_s=0.2)
     dec, enc = MonitoringDecoder("1.16"), CommandEncoder("1.16")
-    try:
+
+    def client(sock):
         for i in range(20):
             data, addr = sock.recvfrom(2048)
             if i in (0, 10):
                 continue  # 0: warm-up; 10: a miss once the client answers
             m = dec.decode(data)
             sock.sendto(enc.encode(CommandData(i, m.sequence_counter)), addr)
-        assert emu.wait(10.0)
-    finally:
-        emu.stop()
-        sock.close()
-    st = emu.stats
+
+    st = _lockstep_run(20, client)
     assert (st.warmup_cycles, st.lost_cycles, st.replies_on_time) == (1, 1, 18)
     assert st.late_fraction == 1 / 19
     assert st.lost_after_last_reply == 0  # the client answered again after the miss
 
 
 def test_cycles_after_the_clients_last_reply_are_lost_and_told_apart():
-    sock = _client_socket()
-    emu = _emulator(sock.getsockname()[1], max_cycles=23, lockstep_timeout_s=0.2)
-    try:
-        _serve(sock, 20, ignore_first=0)  # then the client ends; the emulator runs 3 more
-        assert emu.wait(10.0)
-    finally:
-        emu.stop()
-        sock.close()
-    st = emu.stats
+    # the client answers 20 messages, then ends; the emulator runs 3 more cycles
+    st = _lockstep_run(23, lambda sock: _serve(sock, 20, ignore_first=0))
     assert (st.replies_on_time, st.lost_cycles, st.lost_after_last_reply) == (20, 3, 3)
     assert st.as_dict()["lost_after_last_reply"] == 3
 
