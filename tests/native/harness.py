@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import socket
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from lbrtrack.control.runtime import IIWA14_LIMITS
@@ -186,6 +187,43 @@ class ArmPair:
                    0.15 * w * math.cos(w * t), 0.0, 0.0, "ok")  # fmt: skip
             self.latest_py[i].publish(seg)
             self.latest_nat[i].publish(seg)
+
+
+def stream_pair(
+    pair: ArmPair,
+    steps: list[Step],
+    *,
+    stop: int = 640,
+    extra: Callable[[int, float, ArmPair], None] | None = None,
+) -> tuple[list[tuple[int, Step, bytes | None]], dict]:
+    """Stream ``steps`` into both sessions of ``pair`` in lockstep (every joint's target at
+    250 Hz for 20 < k < ``stop``, then ``extra(k, now, pair)`` each cycle, ``now`` the targets'
+    clock): the replies agree byte for byte every cycle, then the logs column for column and
+    the Python client counted no error. Returns ``(k, step, reply)`` per cycle and the Python
+    log's columns."""
+    robot, loop, session = pair.robot, pair.loop, pair.session
+    client, native = pair.client, pair.native
+    session.open()
+    cycles = []
+    try:
+        for k, step in enumerate(steps):
+            now = session.state.t + ARM_CLOCK_OFFSET
+            if k % 4 == 0 and 20 < k < stop:
+                pair.publish(now)
+            if extra is not None:
+                extra(k, now, pair)
+            d = robot.datagram(step)
+            a = loop.exchange(session, d)
+            b = native.process(d, k * 1_000_000)
+            assert a == b, f"cycle {k}: replies differ"
+            cycles.append((k, step, a))
+            robot.apply(step, a)
+    finally:
+        session.close()
+        loop.close()
+    py_cols = same_logs(client, native)
+    assert client.errors == 0
+    return cycles, py_cols
 
 
 def arm_pair(

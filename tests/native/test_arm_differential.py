@@ -25,7 +25,7 @@ from lbrtrack.model.robot import load_robot_model
 from lbrtrack.simulation import ARM_PARAMS
 from lbrtrack.targets.handoff import LatestTarget
 from tests.native.conftest import requires_core
-from tests.native.harness import ARM_CLOCK_OFFSET, arm_pair, same_logs, script
+from tests.native.harness import ARM_CLOCK_OFFSET, arm_pair, script, stream_pair
 
 pytestmark = requires_core
 
@@ -53,32 +53,14 @@ def test_native_gravity_is_pinocchios():
 
 def _run_arm(controller: str, mass: float, schedule: bool = False):
     pair = arm_pair(controller, mass, core_gravity=True, schedule=schedule)
-    robot, loop, session = pair.robot, pair.loop, pair.session
     client, native = pair.client, pair.native
-    session.open()
-    replies = 0
-    torques = []
-    try:
-        for k, step in enumerate(script()):
-            if k % 4 == 0 and 20 < k < 640:  # a 250 Hz target per joint, then it stops
-                pair.publish(session.state.t + ARM_CLOCK_OFFSET)
-            d = robot.datagram(step)
-            a = loop.exchange(session, d)
-            b = native.process(d, k * 1_000_000)
-            assert a == b, f"cycle {k}: replies differ"
-            if a is not None:
-                replies += 1
-                tau = robot.dec.decode(a).joint_torque
-                if tau is not None:
-                    torques.append(list(tau))
-            robot.apply(step, a)
-    finally:
-        session.close()
-        loop.close()
-    py_cols = same_logs(client, native)
-    assert client.errors == 0
+    # a 250 Hz target per joint until cycle 640, then it stops
+    cycles, py_cols = stream_pair(pair, script())
+    replies = [a for _, _, a in cycles if a is not None]
+    decoded = (pair.robot.dec.decode(a).joint_torque for a in replies)
+    torques = [list(tau) for tau in decoded if tau is not None]
     assert client.anchors == native.anchors >= 3  # entry, gap, re-entry
-    assert replies > 800
+    assert len(replies) > 800
     if schedule:
         live = client.live_schedule
         state = native.schedule_state()

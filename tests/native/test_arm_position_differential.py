@@ -27,8 +27,8 @@ from tests.native.harness import (
     ArmPair,
     Step,
     arm_position_pair,
-    same_logs,
     script,
+    stream_pair,
 )
 
 pytestmark = requires_core
@@ -45,30 +45,14 @@ def _run(
     """Stream ``steps`` into both sessions (targets at 250 Hz for 20 < k < ``stop``, then
     ``extra(k, now, pair)``); the decoded commanded positions per reply and both logs."""
     pair = arm_position_pair()
-    robot, loop, session = pair.robot, pair.loop, pair.session
     client, native = pair.client, pair.native
-    session.open()
-    commands: list[tuple[int, list[float]]] = []
-    try:
-        for k, step in enumerate(steps):
-            now = session.state.t + ARM_CLOCK_OFFSET
-            if k % 4 == 0 and 20 < k < stop:
-                pair.publish(now)
-            if extra is not None:
-                extra(k, now, pair)
-            d = robot.datagram(step)
-            a = loop.exchange(session, d)
-            b = native.process(d, k * 1_000_000)
-            assert a == b, f"cycle {k}: replies differ"
-            if a is not None and step.state == ACTIVE:
-                commands.append((k, list(robot.dec.decode(a).joint_position)))
-            robot.apply(step, a)
-    finally:
-        session.close()
-        loop.close()
-    py_cols = same_logs(client, native)
-    assert client.errors == 0
-    assert native.guard_counts() == session.guard.counts()
+    cycles, py_cols = stream_pair(pair, steps, stop=stop, extra=extra)
+    commands = [
+        (k, list(pair.robot.dec.decode(a).joint_position))
+        for k, step, a in cycles
+        if a is not None and step.state == ACTIVE
+    ]
+    assert native.guard_counts() == pair.session.guard.counts()
     assert native.link_estimates == pytest.approx(client.link_estimates, abs=0.0)
     return pair, commands, py_cols
 
