@@ -28,6 +28,7 @@ from tests.native.harness import (
     Step,
     arm_position_pair,
     script,
+    stream_pair,
 )
 
 pytestmark = requires_core
@@ -44,35 +45,14 @@ def _run(
     """Stream ``steps`` into both sessions (targets at 250 Hz for 20 < k < ``stop``, then
     ``extra(k, now, pair)``); the decoded commanded positions per reply and both logs."""
     pair = arm_position_pair()
-    robot, loop, session = pair.robot, pair.loop, pair.session
     client, native = pair.client, pair.native
-    session.open()
-    commands: list[tuple[int, list[float]]] = []
-    try:
-        for k, step in enumerate(steps):
-            now = session.state.t + ARM_CLOCK_OFFSET
-            if k % 4 == 0 and 20 < k < stop:
-                pair.publish(now)
-            if extra is not None:
-                extra(k, now, pair)
-            d = robot.datagram(step)
-            a = loop.exchange(session, d)
-            b = native.process(d, k * 1_000_000)
-            assert a == b, f"cycle {k}: replies differ"
-            if a is not None and step.state == ACTIVE:
-                commands.append((k, list(robot.dec.decode(a).joint_position)))
-            robot.apply(step, a)
-    finally:
-        session.close()
-        loop.close()
-    native.drain()
-    py_cols = client.log.columns()
-    nat_cols = native.log.columns()
-    assert set(py_cols) == set(nat_cols)
-    for name in py_cols:
-        np.testing.assert_array_equal(nat_cols[name], py_cols[name], err_msg=name)
-    assert client.errors == 0
-    assert native.guard_counts() == session.guard.counts()
+    cycles, py_cols = stream_pair(pair, steps, stop=stop, extra=extra)
+    commands = [
+        (k, list(pair.robot.dec.decode(a).joint_position))
+        for k, step, a in cycles
+        if a is not None and step.state == ACTIVE
+    ]
+    assert native.guard_counts() == pair.session.guard.counts()
     assert native.link_estimates == pytest.approx(client.link_estimates, abs=0.0)
     return pair, commands, py_cols
 
