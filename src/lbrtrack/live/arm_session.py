@@ -28,6 +28,7 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
+from contextlib import ExitStack, nullcontext
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -38,6 +39,7 @@ from lbrtrack.control.runtime.schedule import SCHEDULE_MODES
 from lbrtrack.core.modes import command_mode, is_position_mode
 from lbrtrack.errors import DesignError, ParameterError
 from lbrtrack.fri.guard import GuardLimits
+from lbrtrack.fri.rt import RealtimeOptions, realtime
 from lbrtrack.live.arm import ArmPositionClient, ArmTrackingClient
 from lbrtrack.live.client import build_controllers
 from lbrtrack.live.desired import LiveTarget
@@ -217,6 +219,29 @@ def _error_stats(err: np.ndarray) -> dict[str, float]:
     return {"max": float(np.max(err)), "rms": float(np.sqrt(np.mean(err**2)))}
 
 
+def python_thread_realtime(options: RealtimeOptions) -> RealtimeOptions | None:
+    """Scheduling for a real-time arm session's Python threads (the hand's thread with the
+    conditioner and the IK, the thread that polls the loop, the in-process emulator) when the
+    loop asks for SCHED_FIFO: one priority below the loop's, no CPU pinning, the garbage
+    collector left alone; None when the loop runs without SCHED_FIFO."""
+    if options.fifo_priority is None:
+        return None
+    return RealtimeOptions(fifo_priority=max(1, int(options.fifo_priority) - 1), hold_gc=False)
+
+
+def _thread_reports(pump: Any, main: Any, emulator: Any) -> dict[str, Any]:
+    """What the Python threads' scheduling took (``RealtimeReport.as_dict`` each, or None)."""
+
+    def as_dict(report: Any) -> dict[str, Any] | None:
+        return report.as_dict() if report is not None else None
+
+    return {
+        "target_thread": as_dict(getattr(pump, "realtime_report", None)),
+        "poll_thread": as_dict(main),
+        "emulator": as_dict(getattr(emulator, "realtime_report", None)),
+    }
+
+
 def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None) -> SessionResult:
     """Run ``settings.controller`` on all seven joints following ``settings.desired`` (a live
     target) through the arm's differential IK (module doc)."""
@@ -253,6 +278,7 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
     if lockstep and not link.emulated:
         raise ParameterError("lockstep targets need the emulated link (--emulate)")
     robot_clock: list[Any] = [None]
+    thread_rt = None if lockstep else python_thread_realtime(link.realtime)
 
     def clock() -> float:
         return robot_clock[0].t if lockstep else time.monotonic()
@@ -278,7 +304,14 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
         )
         template = link.emulator or made
         arm_cfg = replace(made.arm, initial_position=arm.start_pose, seed=template.arm.seed)
-        link = replace(link, emulator=replace(template, arm=arm_cfg, trace_arm=True))
+        emulator_rt = template.realtime
+        if emulator_rt is None and thread_rt is not None:
+            # the in-process emulator is the robot: when it falls behind the wall clock the
+            # emulated arm stops while the hand moves on (docs/arm.md, loaded machine)
+            emulator_rt = replace(thread_rt, hold_gc=True)
+        link = replace(
+            link, emulator=replace(template, arm=arm_cfg, trace_arm=True, realtime=emulator_rt)
+        )
     capacity = round((run_s + link.connect_timeout + 5.0) / 1e-3) + 1000
     pace = (not lockstep) if settings.pace is None else settings.pace
     client: Any
@@ -379,14 +412,21 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
                 source.start(client.t)
                 next_tick[0] = client.t
             else:
-                pump = ArmTargetPump(source, conditioner).start()
+                pump = ArmTargetPump(source, conditioner, realtime=thread_rt).start()
 
     # paced: robot time is the wall clock; lockstep: as fast as the emulated arm steps
     wall_limit = link.connect_timeout + (run_s * 20.0 + 10.0 if lockstep else run_s * 1.5 + 5.0)
     switch = sys.getswitchinterval()
     sys.setswitchinterval(LIVE_SWITCH_INTERVAL_S)
     handle_sigint = settings.handle_sigint and threading.current_thread() is threading.main_thread()
+    # this thread polls the loop and holds the GIL at times: below the hand's thread it would
+    # stall it (and the in-process emulator) on a loaded machine
+    main_rt = ExitStack()
+    main_report = None
     try:
+        main_report = main_rt.enter_context(
+            realtime(thread_rt) if thread_rt is not None else nullcontext(None)
+        )
         if use_native and lockstep:
             outcome = _run_native_stepped(
                 opened,
@@ -415,6 +455,7 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
                 handle_sigint=handle_sigint,
             )
     finally:
+        main_rt.close()
         sys.setswitchinterval(switch)
         if pump is not None:
             pump.stop()
@@ -466,6 +507,10 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
     summary["schedule"] = _schedule_summary(schedule_mode, gain_schedule, client, position)
     summary["loop"] = "native" if use_native else "python"
     summary["arm"] = _arm_summary(log, dyn, source, conditioner, conditioning, arm, truth, true_q)
+    if thread_rt is not None:
+        summary["arm"]["python_threads_realtime"] = _thread_reports(
+            pump, main_report, opened.emulator
+        )
     if outcome.reason != "done":
         summary["warning"] = outcome.reason
     out_log = None

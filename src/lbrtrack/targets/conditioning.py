@@ -69,6 +69,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from lbrtrack.errors import ParameterError
+from lbrtrack.fri.rt import RealtimeOptions, RealtimeReport, realtime
 from lbrtrack.targets.handoff import LatestTarget
 from lbrtrack.targets.latency import LatencyEstimator
 from lbrtrack.targets.mapping import A1PointingMapping, JointTargetMapping, UnmappableTargetError
@@ -661,15 +662,19 @@ class TargetPump:
     The thread reads samples (waiting no longer than the next tick), feeds the conditioner and
     publishes each tick to ``conditioner.output``; the 1 kHz loop only calls
     ``conditioner.output.read(t)``. ``clock`` must be the loop's clock (``time.monotonic``).
+    ``realtime``: scheduling for the thread (:func:`lbrtrack.fri.rt.realtime`, e.g. SCHED_FIFO);
+    what took effect, or why not (the thread runs on either way), is in ``realtime_report``.
     """
 
     source: TargetSource
     conditioner: TargetConditioner
     clock: Callable[[], float] = time.monotonic
     on_sample: Callable[[TargetSample, str], None] | None = None
+    realtime: RealtimeOptions | None = None
     _thread: threading.Thread | None = field(default=None, init=False, repr=False)
     _stop: threading.Event = field(default_factory=threading.Event, init=False, repr=False)
     error: BaseException | None = field(default=None, init=False)
+    realtime_report: RealtimeReport | None = field(default=None, init=False)
     _thread_name: ClassVar[str] = "lbrtrack-target"
 
     def start(self) -> TargetPump:
@@ -681,6 +686,14 @@ class TargetPump:
         return self
 
     def _run(self) -> None:
+        if self.realtime is None:
+            self._pump()
+            return
+        with realtime(self.realtime) as report:
+            self.realtime_report = report
+            self._pump()
+
+    def _pump(self) -> None:
         cond = self.conditioner
         period = cond.config.tick_period
         next_tick = self.clock()
