@@ -76,6 +76,7 @@ __all__ = [
 
 OUTSIDE_WORKSPACE_STATUS = "outside workspace"
 N_JOINTS = 7
+LATE_TICK = 1.25  # a tick more than this many periods after the last one is late
 
 
 @dataclass(frozen=True, slots=True)
@@ -212,6 +213,8 @@ class ArmTargetConditioner:
         self.status = "no target yet"
         self.flange_target = p0.copy()
         self.position_error = 0.0
+        self.late_ticks = 0
+        self._t_tick = -math.inf
 
     # -- per sample ----------------------------------------------------------------------
     def add_sample(self, sample: TargetSample) -> str:
@@ -302,6 +305,13 @@ class ArmTargetConditioner:
                 self._hold = flange(self.kinematics, self.q)[0]
             self._stale = True
             target, vel = self._hold, np.zeros(3)
+        if math.isfinite(self._t_tick) and now - self._t_tick > LATE_TICK * dt:
+            # a late tick (a loaded machine): the loop has run each joint's last segment on
+            # past its end; start from where it got, so the published position does not step
+            # back by the rate times the delay
+            self.late_ticks += 1
+            self.q = np.array([out.read(now)[0] for out in self.outputs])
+        self._t_tick = now
         step = dls_step(
             self.kinematics, self.q, self.qd, target, self.rotation, vel, dt, self.ik,
             self.workspace,
@@ -340,6 +350,7 @@ class ArmTargetConditioner:
             "accepted": self.accepted,
             "rejected": self.rejected,
             "clamped_ticks": self.clamped_ticks,
+            "late_ticks": self.late_ticks,
             "max_clamped_by_m": self.max_clamped_by,
             "q": [float(v) for v in self.q],
         }
