@@ -90,7 +90,12 @@ def add_link_arguments(p: argparse.ArgumentParser) -> None:
         default=30.0,
         help="s to reach COMMANDING_ACTIVE (30)",
     )
-    p.add_argument("--fifo", type=int, metavar="PRIO", help="SCHED_FIFO priority for the loop")
+    p.add_argument(
+        "--fifo",
+        type=int,
+        metavar="PRIO",
+        help="SCHED_FIFO priority 1-99 for the loop (--arm: its Python threads at PRIO - 1)",
+    )
     p.add_argument("--cpu", type=int, action="append", help="pin the loop to this CPU")
     p.add_argument(
         "--torque-sign",

@@ -309,7 +309,8 @@ def identify_at_pose(
 
 
 def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRun:
-    from lbrtrack.demo.pipeline import LOCKSTEP_GAP_TIMEOUT_S
+    from lbrtrack.demo.pipeline import CLIENT_FIFO_PRIORITY, LOCKSTEP_GAP_TIMEOUT_S
+    from lbrtrack.fri.rt import RealtimeOptions
     from lbrtrack.live.arm_session import ArmTargetSettings, arm_columns, run_arm_session
     from lbrtrack.live.link import LinkSettings
     from lbrtrack.live.settings import RunSettings, TargetSettings
@@ -328,7 +329,11 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
         controller,
         TargetSettings(source=f"synthetic3d:{config.seed}"),
         # lockstep: wall-clock silence (a stalled process) is no gap, as in the identification
-        link=LinkSettings(gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S) if config.quick else LinkSettings(),
+        # real time: SCHED_FIFO for the loop and the session's Python threads where permitted
+        # (a stalled in-process emulator stops the arm while the hand moves on; docs/arm.md)
+        link=LinkSettings(gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S)
+        if config.quick
+        else LinkSettings(realtime=RealtimeOptions(fifo_priority=CLIENT_FIFO_PRIORITY)),
         duration=config.hand_s,
         native=None,  # the native loop when built; LBRTRACK_PYTHON_PATH=1: the Python path
         handle_sigint=False,
