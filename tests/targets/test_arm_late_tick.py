@@ -1,9 +1,11 @@
-"""A late IK tick (the hand's thread starved on a loaded machine), on a simulated clock.
+"""A late or early IK tick (the hand's thread starved on a loaded machine, then catching up),
+on a simulated clock.
 
 Between ticks the loop runs each joint's last segment on (position plus rate times the time
 since the tick); a tick that comes ``D`` s late used to publish the position the IK planned for
 the nominal tick time, so every joint's target stepped back by its rate times ``D`` (up to
-23 mrad measured at load 7-10). The conditioner now starts a late tick where the loop got.
+23 mrad measured at load 7-10), and an early one stepped it forward. The conditioner now
+starts a tick off its schedule where the loop got.
 """
 
 from __future__ import annotations
@@ -33,9 +35,11 @@ def arm() -> ArmDynamics:
     return ArmDynamics(load_robot_model("iiwa14"))
 
 
-def _run(arm: ArmDynamics, late_at: float | None) -> dict[str, np.ndarray | float]:
+def _run(
+    arm: ArmDynamics, late_at: float | None, shift: float = DELAY
+) -> dict[str, np.ndarray | float]:
     """Hand and conditioner on a simulated clock, the loop reading every joint each 1 ms; the
-    tick due at ``late_at`` s comes ``DELAY`` s late (None: none late)."""
+    tick due at ``late_at`` s comes ``shift`` s late (negative: early; None: all on time)."""
     robot = load_robot_model("iiwa14")
     ik = IKConfig.for_robot(robot, q_rest=tuple(Q0))
     hand = SyntheticHand3D(SyntheticHand3DConfig(seed=0, duration=6.0))
@@ -54,7 +58,9 @@ def _run(arm: ArmDynamics, late_at: float | None) -> dict[str, np.ndarray | floa
         for s in src.pending(t):
             cond.add_sample(s)
         due = late_at is not None and abs(next_tick - late_at) < 1e-9
-        if t >= next_tick - 1e-9 and not (due and t < late_at + DELAY - 1e-9):
+        if due and shift < 0.0 and abs(t - (late_at + shift)) < 1e-9:
+            next_tick = t  # the early tick: now
+        if t >= next_tick - 1e-9 and not (due and t < late_at + shift - 1e-9):
             before = np.array([out.read(t)[0] for out in cond.outputs])
             cond.tick(t)
             after = np.array([out.read(t)[0] for out in cond.outputs])
@@ -66,7 +72,12 @@ def _run(arm: ArmDynamics, late_at: float | None) -> dict[str, np.ndarray | floa
     t = np.arange(n) * 1e-3
     truth = hand.base_positions(t, tremor=False) + np.array(cfg.offset)
     target_err = np.linalg.norm(np.array([flange(arm, q)[0] for q in reads]) - truth, axis=1)
-    return {"reads": reads, "step": step_at_late, "err": target_err, "late": cond.late_ticks}
+    return {
+        "reads": reads,
+        "step": step_at_late,
+        "err": target_err,
+        "late": cond.off_schedule_ticks,
+    }
 
 
 def _fastest_tick(arm: ArmDynamics) -> float:
@@ -84,12 +95,12 @@ def test_a_late_tick_starts_where_the_loop_got(arm) -> None:
     # continuous: the loop's read does not move when the late tick publishes
     assert fixed["step"] < 1e-9
     # without the catch-up the same tick stepped every joint back by its rate times the delay
-    old = arm_module.LATE_TICK
+    old = arm_module.OFF_SCHEDULE
     try:
-        arm_module.LATE_TICK = math.inf
+        arm_module.OFF_SCHEDULE = math.inf
         stepped = _run(arm, late_at)
     finally:
-        arm_module.LATE_TICK = old
+        arm_module.OFF_SCHEDULE = old
     assert stepped["late"] == 0
     assert stepped["step"] > 10e-3  # rad: > 0.5 rad/s on a joint for 20 ms
     # the target the loop reads stays within what the same run without a late tick gives
@@ -101,3 +112,14 @@ def test_a_late_tick_starts_where_the_loop_got(arm) -> None:
     rows = np.abs(np.diff(fixed["reads"][window], axis=0)).max()
     rows_stepped = np.abs(np.diff(stepped["reads"][window], axis=0)).max()
     assert rows < 0.5 * rows_stepped
+
+
+def test_an_early_tick_starts_where_the_loop_got(arm, monkeypatch) -> None:
+    """A pump catching up its schedule ticks again soon after a late tick."""
+    early_at = _fastest_tick(arm)
+    fixed = _run(arm, early_at, shift=-0.002)
+    assert fixed["late"] == 1
+    assert fixed["step"] < 1e-9
+    monkeypatch.setattr(arm_module, "OFF_SCHEDULE", math.inf)
+    stepped = _run(arm, early_at, shift=-0.002)
+    assert stepped["step"] > 1e-3  # rad: forward by the rate times the 2 ms

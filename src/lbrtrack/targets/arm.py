@@ -76,7 +76,7 @@ __all__ = [
 
 OUTSIDE_WORKSPACE_STATUS = "outside workspace"
 N_JOINTS = 7
-LATE_TICK = 1.25  # a tick more than this many periods after the last one is late
+OFF_SCHEDULE = 0.25  # a tick more than this share of a period late or early is off schedule
 
 
 @dataclass(frozen=True, slots=True)
@@ -213,7 +213,7 @@ class ArmTargetConditioner:
         self.status = "no target yet"
         self.flange_target = p0.copy()
         self.position_error = 0.0
-        self.late_ticks = 0
+        self.off_schedule_ticks = 0
         self._t_tick = -math.inf
 
     # -- per sample ----------------------------------------------------------------------
@@ -305,11 +305,11 @@ class ArmTargetConditioner:
                 self._hold = flange(self.kinematics, self.q)[0]
             self._stale = True
             target, vel = self._hold, np.zeros(3)
-        if math.isfinite(self._t_tick) and now - self._t_tick > LATE_TICK * dt:
-            # a late tick (a loaded machine): the loop has run each joint's last segment on
-            # past its end; start from where it got, so the published position does not step
-            # back by the rate times the delay
-            self.late_ticks += 1
+        if math.isfinite(self._t_tick) and abs(now - self._t_tick - dt) > OFF_SCHEDULE * dt:
+            # a late tick (a loaded machine), or an early one as a thread catches up: the loop
+            # has run each joint's last segment past its end, or not to it; start from where it
+            # got, so the published position does not step by the rate times the difference
+            self.off_schedule_ticks += 1
             self.q = np.array([out.read(now)[0] for out in self.outputs])
         self._t_tick = now
         step = dls_step(
@@ -350,7 +350,7 @@ class ArmTargetConditioner:
             "accepted": self.accepted,
             "rejected": self.rejected,
             "clamped_ticks": self.clamped_ticks,
-            "late_ticks": self.late_ticks,
+            "off_schedule_ticks": self.off_schedule_ticks,
             "max_clamped_by_m": self.max_clamped_by,
             "q": [float(v) for v in self.q],
         }
