@@ -71,7 +71,9 @@ __all__ = [
     "ArmConditioningConfig",
     "ArmTargetConditioner",
     "ArmTargetPump",
+    "central_acceleration",
     "condition_arm_lockstep",
+    "smoothing_transition",
 ]
 
 OUTSIDE_WORKSPACE_STATUS = "outside workspace"
@@ -97,6 +99,17 @@ class ArmConditioningConfig:
         offset: the flange's target relative to the hand, base frame, m.
         max_feedforward_speed: bound on the predicted hand velocity used as feedforward, m/s.
         latency_window, transit_floor: of the latency estimator, s.
+        acceleration_feedforward: publish the joint targets' acceleration with each segment
+            (:func:`central_acceleration`, from this tick's IK step, the last one and one
+            step ahead); False: the rate only, ``(t, q, qd, 0, 0)``. Either way the positions
+            at the ticks are the IK's.
+        smoothing_hz: 0, or the triple pole (Hz) at which the flange target's correction
+            after each hand sample dies out (:func:`smoothing_transition`): the Kalman
+            filter's prediction jumps at every sample, its corrections then enter the
+            target continuous in position, velocity and acceleration.
+        max_feedforward_acceleration: bound on a published acceleration, rad/s^2 (below the
+            controllers' 15 rad/s^2 plausibility bound; the IK's rate change may reach its
+            ``max_acceleration``).
     """
 
     tick_period: float = 0.004
@@ -112,6 +125,9 @@ class ArmConditioningConfig:
     max_feedforward_speed: float = 1.5
     latency_window: float = 10.0
     transit_floor: float = 0.0
+    acceleration_feedforward: bool = False
+    max_feedforward_acceleration: float = 12.0
+    smoothing_hz: float = 0.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -123,6 +139,7 @@ class ArmConditioningConfig:
             "max_hand_speed",
             "max_feedforward_speed",
             "latency_window",
+            "max_feedforward_acceleration",
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
@@ -135,6 +152,10 @@ class ArmConditioningConfig:
             raise ParameterError("ArmConditioningConfig: stale_after must exceed tick_period")
         if not isinstance(self.reacquire_samples, int) or self.reacquire_samples < 1:
             raise ParameterError("ArmConditioningConfig.reacquire_samples must be an integer >= 1")
+        if not (math.isfinite(self.smoothing_hz) and self.smoothing_hz >= 0.0):
+            raise ParameterError("ArmConditioningConfig.smoothing_hz must be >= 0 (Hz)")
+        if not isinstance(self.acceleration_feedforward, bool):
+            raise ParameterError("ArmConditioningConfig.acceleration_feedforward must be a bool")
 
 
 def _ik_status(flags: int) -> str:
@@ -147,6 +168,38 @@ def _ik_status(flags: int) -> str:
     if flags & NEAR_SINGULAR:
         return "near singularity"
     return OK
+
+
+def smoothing_transition(omega: float, dt: float) -> np.ndarray:
+    """``exp(A dt)`` of the error ``e`` with ``(d/dt + omega)^3 e = 0`` (triple pole at
+    ``-omega`` rad/s), state ``(e, de/dt, d2e/dt2)``: how a correction of the flange target
+    dies out over ``dt`` s (Taylor series; ``omega dt`` is well below 1 at a tick)."""
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-(omega**3), -3.0 * omega**2, -3.0 * omega]])
+    Ad = A * dt
+    term = np.eye(3)
+    phi = np.eye(3)
+    for n in range(1, 25):
+        term = term @ Ad / n
+        phi = phi + term
+    return phi
+
+
+def central_acceleration(
+    qd_prev: np.ndarray, qd: np.ndarray, qd_next: np.ndarray, dt: float, max_acceleration: float
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Rate and acceleration at a tick's start of the segment over the tick (rad/s, rad/s^2).
+
+    The IK's joint targets are a polygon: rate ``qd_prev`` over the last tick, ``qd`` over
+    this one, ``qd_next`` over the next (predicted). The acceleration over this tick is the
+    central difference ``a = (qd_next - qd_prev) / (2 dt)`` (the mean of the second
+    differences of the positions at the tick's two ends), clipped to ``max_acceleration``;
+    the rate at the start, ``v_0 = qd - a dt / 2``, makes the segment end exactly at the next
+    tick's target ``q + qd dt``, so positions stay continuous whatever the clip. Returns
+    ``(v_0, a, clipped)``.
+    """
+    a_raw = (qd_next - qd_prev) / (2.0 * dt)
+    a = np.clip(a_raw, -max_acceleration, max_acceleration)
+    return qd - 0.5 * dt * a, a, bool(np.any(a != a_raw))
 
 
 class ArmTargetConditioner:
@@ -200,6 +253,9 @@ class ArmTargetConditioner:
         self.accepted = 0
         self.rejected = 0
         self.clamped_ticks = 0
+        self.accel_limited_ticks = 0
+        self._smooth: np.ndarray | None = None  # (3 axes, pos/vel/acc) at _smooth_t
+        self._smooth_t = math.nan
         self.clamped_by = 0.0
         self.max_clamped_by = 0.0
         self._last_t_capture = -math.inf
@@ -242,9 +298,12 @@ class ArmTargetConditioner:
                     return self._reject(JUMP_REJECTED, sample.t_receive)
                 for k in self.kalman:
                     k.initialised = False
+                self._smooth = None
         self._pending = None
         self.latency.update(sample)
         restart = t_cap - self._last_t_capture > cfg.stale_after
+        if restart:
+            self._smooth = None
         for axis, k in enumerate(self.kalman):
             if restart or not k.initialised:
                 k.reset(t_cap, float(p[axis]))
@@ -287,14 +346,59 @@ class ArmTargetConditioner:
             vel *= cfg.max_feedforward_speed / speed
         return pos, vel
 
+    def _eval_time(self, now: float) -> float:
+        k = self.kalman[0]
+        return min(now - self.latency.offset, k.t + self.config.max_prediction)
+
+    def _prediction(self, t_eval: float) -> np.ndarray:
+        return np.array([k.predict(t_eval)[:3] for k in self.kalman])
+
+    def _bounded(self, vel: np.ndarray) -> np.ndarray:
+        speed = float(np.linalg.norm(vel))
+        limit = self.config.max_feedforward_speed
+        return vel * (limit / speed) if speed > limit else vel
+
+    def smoothed_estimate(
+        self, now: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The hand (position m, velocity m/s, base frame) at ``now + dt`` and one tick
+        further, the Kalman prediction plus the decaying correction (``smoothing_hz``).
+
+        The smoothed state ``S`` (position, velocity, acceleration per axis) at the last
+        tick's evaluation time ``t0`` is compared with the current filter's prediction ``R``
+        at ``t0``; the difference (the prediction's jump at the samples since) decays as
+        :func:`smoothing_transition` to ``t1``: ``S(t1) = R(t1) + Phi (S(t0) - R(t0))``.
+        Without new samples ``S`` moves as the prediction. Advances the state to ``t1``.
+        """
+        dt = self.config.tick_period
+        omega = 2.0 * math.pi * self.config.smoothing_hz
+        t1 = self._eval_time(now + dt)
+        r1 = self._prediction(t1)
+        if self._smooth is None or not self.config.predict:
+            s1 = r1
+        else:
+            err = self._smooth - self._prediction(self._smooth_t)
+            s1 = r1 + err @ smoothing_transition(omega, t1 - self._smooth_t).T
+        t2 = self._eval_time(now + 2.0 * dt)
+        s2 = self._prediction(t2) + (s1 - r1) @ smoothing_transition(omega, t2 - t1).T
+        self._smooth, self._smooth_t = s1, t1
+        return s1[:, 0], self._bounded(s1[:, 1]), s2[:, 0], self._bounded(s2[:, 1])
+
     def tick(self, now: float, source_status: str = OK) -> str:
         """Advance to local time ``now`` (s): one IK step, publish seven segments."""
         cfg = self.config
         dt = cfg.tick_period
         age = now - self._last_accept_receive
         fresh = all(k.initialised for k in self.kalman) and age <= cfg.stale_after
+        ahead: tuple[np.ndarray, np.ndarray] | None = None
         if fresh:
-            hand, vel = self.hand_estimate(now + dt)
+            if cfg.smoothing_hz > 0.0:
+                if self._stale:
+                    self._smooth = None
+                hand, vel, hand2, vel2 = self.smoothed_estimate(now)
+                ahead = (hand2 + self.offset, vel2)
+            else:
+                hand, vel = self.hand_estimate(now + dt)
             target = hand + self.offset
             self._stale = False
         else:
@@ -306,7 +410,7 @@ class ArmTargetConditioner:
             self.kinematics, self.q, self.qd, target, self.rotation, vel, dt, self.ik,
             self.workspace,
         )  # fmt: skip
-        q_now = self.q
+        q_now, qd_prev = self.q, self.qd
         self.q, self.qd = step.q, step.qd
         self.clamped_by = step.clamped_by
         if step.clamped_by > 0.0:
@@ -327,8 +431,29 @@ class ArmTargetConditioner:
         else:
             status = f"stale: no sample for {age:.2f} s"
         self.status = status
+        if not cfg.acceleration_feedforward:
+            for i, out in enumerate(self.outputs):
+                out.publish((now, float(q_now[i]), float(step.qd[i]), 0.0, 0.0, status))
+            return status
+        # the next tick's step, from the hand predicted one tick further (same limits)
+        if ahead is not None:
+            target2, vel2 = ahead
+        elif fresh:
+            hand2, vel2 = self.hand_estimate(now + 2.0 * dt)
+            target2 = hand2 + self.offset
+        else:
+            target2, vel2 = target, np.zeros(3)
+        qd_next = dls_step(
+            self.kinematics, step.q, step.qd, target2, self.rotation, vel2, dt, self.ik,
+            self.workspace,
+        ).qd  # fmt: skip
+        v0, a, clipped = central_acceleration(
+            qd_prev, step.qd, qd_next, dt, cfg.max_feedforward_acceleration
+        )
+        if clipped:
+            self.accel_limited_ticks += 1
         for i, out in enumerate(self.outputs):
-            out.publish((now, float(q_now[i]), float(step.qd[i]), 0.0, 0.0, status))
+            out.publish((now, float(q_now[i]), float(v0[i]), float(a[i]), 0.0, status))
         return status
 
     def stats(self) -> dict[str, Any]:
@@ -340,6 +465,7 @@ class ArmTargetConditioner:
             "accepted": self.accepted,
             "rejected": self.rejected,
             "clamped_ticks": self.clamped_ticks,
+            "acceleration_limited_ticks": self.accel_limited_ticks,
             "max_clamped_by_m": self.max_clamped_by,
             "q": [float(v) for v in self.q],
         }
