@@ -77,3 +77,18 @@ def test_a1_identified_at_two_poses_follows_the_mass_matrix(demo) -> None:
         assert 0.65 < row["ratio"] < 0.95
         assert 0.7 < row["ratio_to_expected"] < 0.9
         assert row["Jl_others_free"] < row["Jl_identified"]
+
+
+def test_acceleration_feedforward_lowers_the_model_based_flange_error() -> None:
+    # lockstep, 3 s of the hand: max / RMS 10.6 / 3.87 mm without, 9.08 / 3.39 mm with
+    from lbrtrack.demo.arm import _session
+
+    figures = {}
+    for on in (False, True):
+        config = ArmDemoConfig(hand_s=3.0, acceleration_feedforward=on, report=False)
+        run = _session(config, "model-based", 0.0).figures()
+        assert run["ended"] == "done"
+        figures[on] = run
+    assert figures[True]["rms_flange_m"] < 0.93 * figures[False]["rms_flange_m"]
+    assert figures[True]["max_flange_m"] < 0.93 * figures[False]["max_flange_m"]
+    assert figures[True]["rms_flange_m"] < 4e-3

@@ -113,6 +113,7 @@ def _run_arm(args: argparse.Namespace) -> int:
         seed=args.seed,
         controllers=names,
         schedule=args.schedule,
+        acceleration_feedforward=args.acceleration_feedforward,
         hand_s=args.hand_seconds
         if args.hand_seconds is not None
         else (6.0 if args.quick else 20.0),
@@ -215,6 +216,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-o", "--output", default="lbrtrack-report", help="report folder")
     add_schedule_argument(p)
+    p.add_argument(
+        "--acceleration-feedforward",
+        action="store_true",
+        help="--arm: the joint targets carry their acceleration (rad/s^2, at most 12) and the"
+        " hand prediction's per-sample corrections are smoothed (5 Hz)",
+    )
     p.add_argument("--seed", type=seed_arg, default=0, help="emulator and synthetic-hand seed")
     p.add_argument(
         "--log-format",
