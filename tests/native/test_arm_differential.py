@@ -162,3 +162,37 @@ def test_live_gain_schedule_with_pinocchios_dynamics_agrees_to_the_last_bits():
     assert compared >= 800
     assert worst < 1e-9  # N m
     print(f"largest torque difference with pinocchio's g and M_ii: {worst:.2e} N m")
+
+
+def _sine_with_acceleration(scale: float):
+    """Every joint's 250 Hz segment of a 0.15 rad sine with its acceleration and jerk times
+    ``scale`` (the arm conditioner publishes ``(t, q, v, a, 0)``; jerk too, to check both)."""
+
+    def extra(k: int, now: float, pair) -> None:  # type: ignore[no-untyped-def]
+        if k % 4 or not 20 < k < 640:
+            return
+        t = now - ARM_CLOCK_OFFSET
+        for i in range(7):
+            w = 1.0 + 0.3 * i
+            s, c = math.sin(w * t), math.cos(w * t)
+            seg = (now - 0.002, ARM_START_POSE[i] + 0.15 * s, 0.15 * w * c,
+                   -scale * 0.15 * w * w * s, -scale * 0.15 * w**3 * c, "ok")  # fmt: skip
+            pair.latest_py[i].publish(seg)
+            pair.latest_nat[i].publish(seg)
+
+    return extra
+
+
+@pytest.mark.parametrize("controller", ["pd-stiffness", "model-based"])
+def test_segment_acceleration_and_jerk_reach_both_loops_alike(controller):
+    """Segments with acceleration and jerk: the two loops' replies and logs agree to the bit
+    (in stream_pair), and the acceleration changes the commands (it is used)."""
+    torques = []
+    for scale in (1.0, 0.0):
+        pair = arm_pair(controller, 2.0, core_gravity=True)
+        cycles, _ = stream_pair(pair, script(), stop=20, extra=_sine_with_acceleration(scale))
+        assert all(f == 0 for f in pair.client.faults) and pair.native.faults == pair.client.faults
+        decoded = (pair.robot.dec.decode(a).joint_torque for _, _, a in cycles if a is not None)
+        torques.append(np.array([list(tau) for tau in decoded if tau is not None]))
+    n = min(len(torques[0]), len(torques[1]))
+    assert np.max(np.abs(torques[0][:n] - torques[1][:n])) > 0.05  # N m
