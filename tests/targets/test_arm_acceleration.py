@@ -84,10 +84,10 @@ def test_off_publishes_the_rate_only() -> None:
 def test_central_acceleration_clips_and_keeps_the_end_position() -> None:
     dt = 0.004
     qd_prev, qd, qd_next = np.zeros(7), np.full(7, 0.04), np.full(7, 0.2)
-    v0, a, clipped = central_acceleration(qd_prev, qd, qd_next, dt, 12.0)
+    v0, a, _, clipped = central_acceleration(qd_prev, qd, qd_next, dt, 12.0)
     assert clipped and np.all(a == 12.0)  # (0.2 - 0) / 0.008 = 25 rad/s^2, clipped
     assert np.allclose(v0 * dt + 0.5 * a * dt**2, qd * dt, rtol=0, atol=1e-15)
-    v0, a, clipped = central_acceleration(qd_prev, qd, np.full(7, 0.08), dt, 12.0)
+    v0, a, _, clipped = central_acceleration(qd_prev, qd, np.full(7, 0.08), dt, 12.0)
     assert not clipped and a == pytest.approx(np.full(7, 10.0))
 
 
@@ -104,3 +104,25 @@ def test_smoothing_transition_is_the_triple_pole() -> None:
         ArmConditioningConfig(smoothing_hz=-1.0)
     with pytest.raises(ParameterError, match="acceleration_feedforward"):
         ArmConditioningConfig(acceleration_feedforward=1)  # type: ignore[arg-type]
+
+
+def test_linear_profile_starts_at_the_second_difference_and_is_continuous() -> None:
+    cfg = ArmConditioningConfig(
+        acceleration_feedforward=True, acceleration_profile="linear", smoothing_hz=5.0
+    )
+    seg = _published(cfg, 500)
+    dt = cfg.tick_period
+    q, v, a, jerk = seg[:, :, 1], seg[:, :, 2], seg[:, :, 3], seg[:, :, 4]
+    end = q[:-1] + dt * (v[:-1] + dt * (0.5 * a[:-1] + dt * jerk[:-1] / 6.0))
+    assert np.max(np.abs(end - q[1:])) < 1e-12
+    sd = (q[2:] - 2.0 * q[1:-1] + q[:-2]) / dt**2  # at ticks 1 .. n-2
+    unclipped = np.abs(sd) < cfg.max_feedforward_acceleration
+    assert unclipped.mean() > 0.95
+    # the acceleration at a tick's start is the positions' second difference there
+    assert np.max(np.abs(a[1:-1] - sd)[unclipped]) < 1e-6
+    # and the segment's end meets the next start within the look-ahead's miss (rad/s^2)
+    gap = a[:-1] + dt * jerk[:-1] - a[1:]
+    assert np.sqrt(np.mean(gap**2)) < 0.5
+    assert np.max(np.abs(jerk)) < 1.0e4  # below the controllers' jerk plausibility bound
+    with pytest.raises(ParameterError, match="acceleration_profile"):
+        ArmConditioningConfig(acceleration_profile="cubic")

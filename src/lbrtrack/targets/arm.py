@@ -103,6 +103,9 @@ class ArmConditioningConfig:
             (:func:`central_acceleration`, from this tick's IK step, the last one and one
             step ahead); False: the rate only, ``(t, q, qd, 0, 0)``. Either way the positions
             at the ticks are the IK's.
+        acceleration_profile: ``"constant"`` (the mean over the tick, no jerk) or
+            ``"linear"`` (from the path's acceleration at the tick's start to the one at its
+            end, with that jerk) (:func:`central_acceleration`).
         smoothing_hz: 0, or the triple pole (Hz) at which the flange target's correction
             after each hand sample dies out (:func:`smoothing_transition`): the Kalman
             filter's prediction jumps at every sample, its corrections then enter the
@@ -127,6 +130,7 @@ class ArmConditioningConfig:
     transit_floor: float = 0.0
     acceleration_feedforward: bool = False
     max_feedforward_acceleration: float = 12.0
+    acceleration_profile: str = "constant"
     smoothing_hz: float = 0.0
 
     def __post_init__(self) -> None:
@@ -154,6 +158,11 @@ class ArmConditioningConfig:
             raise ParameterError("ArmConditioningConfig.reacquire_samples must be an integer >= 1")
         if not (math.isfinite(self.smoothing_hz) and self.smoothing_hz >= 0.0):
             raise ParameterError("ArmConditioningConfig.smoothing_hz must be >= 0 (Hz)")
+        if self.acceleration_profile not in ("constant", "linear"):
+            raise ParameterError(
+                "ArmConditioningConfig.acceleration_profile must be 'constant' or 'linear', got "
+                f"{self.acceleration_profile!r}"
+            )
         if not isinstance(self.acceleration_feedforward, bool):
             raise ParameterError("ArmConditioningConfig.acceleration_feedforward must be a bool")
 
@@ -185,21 +194,36 @@ def smoothing_transition(omega: float, dt: float) -> np.ndarray:
 
 
 def central_acceleration(
-    qd_prev: np.ndarray, qd: np.ndarray, qd_next: np.ndarray, dt: float, max_acceleration: float
-) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Rate and acceleration at a tick's start of the segment over the tick (rad/s, rad/s^2).
+    qd_prev: np.ndarray,
+    qd: np.ndarray,
+    qd_next: np.ndarray,
+    dt: float,
+    max_acceleration: float,
+    linear: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Rate, acceleration and jerk at a tick's start of the segment over the tick (rad/s,
+    rad/s^2, rad/s^3).
 
     The IK's joint targets are a polygon: rate ``qd_prev`` over the last tick, ``qd`` over
-    this one, ``qd_next`` over the next (predicted). The acceleration over this tick is the
-    central difference ``a = (qd_next - qd_prev) / (2 dt)`` (the mean of the second
-    differences of the positions at the tick's two ends), clipped to ``max_acceleration``;
-    the rate at the start, ``v_0 = qd - a dt / 2``, makes the segment end exactly at the next
-    tick's target ``q + qd dt``, so positions stay continuous whatever the clip. Returns
-    ``(v_0, a, clipped)``.
+    this one, ``qd_next`` over the next (predicted). Its acceleration at the tick's start is
+    the second difference of the positions ``A_0 = (qd - qd_prev) / dt``, at its end
+    ``A_1 = (qd_next - qd) / dt``, each clipped to ``max_acceleration``. ``linear``: the
+    acceleration goes from ``A_0`` to ``A_1`` over the tick (jerk ``(A_1 - A_0) / dt``: the
+    acceleration is continuous across ticks); otherwise it is their mean (the central
+    difference ``(qd_next - qd_prev) / (2 dt)``), jerk 0. The rate at the start,
+    ``v_0 = qd - dt (2 a_0 + a_1) / 6`` (``a_0``, ``a_1`` the segment's accelerations at its
+    ends), makes the segment end exactly at the next tick's target ``q + qd dt``, so the
+    positions stay continuous whatever the clip. Returns ``(v_0, a_0, jerk, clipped)``.
     """
-    a_raw = (qd_next - qd_prev) / (2.0 * dt)
-    a = np.clip(a_raw, -max_acceleration, max_acceleration)
-    return qd - 0.5 * dt * a, a, bool(np.any(a != a_raw))
+    a0_raw = (qd - qd_prev) / dt
+    a1_raw = (qd_next - qd) / dt
+    a0 = np.clip(a0_raw, -max_acceleration, max_acceleration)
+    a1 = np.clip(a1_raw, -max_acceleration, max_acceleration)
+    clipped = bool(np.any(a0 != a0_raw) or np.any(a1 != a1_raw))
+    if not linear:
+        a0 = a1 = np.clip(0.5 * (a0_raw + a1_raw), -max_acceleration, max_acceleration)
+    jerk = (a1 - a0) / dt
+    return qd - dt * (2.0 * a0 + a1) / 6.0, a0, jerk, clipped
 
 
 class ArmTargetConditioner:
@@ -447,13 +471,14 @@ class ArmTargetConditioner:
             self.kinematics, step.q, step.qd, target2, self.rotation, vel2, dt, self.ik,
             self.workspace,
         ).qd  # fmt: skip
-        v0, a, clipped = central_acceleration(
-            qd_prev, step.qd, qd_next, dt, cfg.max_feedforward_acceleration
-        )
+        v0, a, jerk, clipped = central_acceleration(
+            qd_prev, step.qd, qd_next, dt, cfg.max_feedforward_acceleration,
+            cfg.acceleration_profile == "linear",
+        )  # fmt: skip
         if clipped:
             self.accel_limited_ticks += 1
         for i, out in enumerate(self.outputs):
-            out.publish((now, float(q_now[i]), float(v0[i]), float(a[i]), 0.0, status))
+            out.publish((now, float(q_now[i]), float(v0[i]), float(a[i]), float(jerk[i]), status))
         return status
 
     def stats(self) -> dict[str, Any]:
