@@ -19,7 +19,11 @@ its orientation when the conditioner started. One damped-least-squares step
 damping, workspace clamp) gives the seven joint targets at the tick's end and their rates.
 Each joint's :class:`~lbrtrack.targets.handoff.LatestTarget` gets the segment
 ``(t, q_i, qd_i, 0, 0, status)``: position continuous across ticks (each segment ends where the
-next starts), the rate as velocity feedforward. With no accepted sample for ``stale_after`` s
+next starts), the rate as velocity feedforward. With ``acceleration_feedforward`` the segment
+also carries the IK path's acceleration (a second IK step one tick ahead,
+:func:`central_acceleration`), and ``smoothing_hz`` lets the hand prediction's jump at each
+sample enter the flange target continuous in position, velocity and acceleration
+(:meth:`ArmTargetConditioner.smoothed_estimate`). With no accepted sample for ``stale_after`` s
 the flange's target freezes where it is and the joints brake within their limits.
 
 Statuses: ``"ok"``, ``"outside workspace"`` (the target was clamped to the nearest reachable
