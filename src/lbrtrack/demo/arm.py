@@ -398,6 +398,7 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
         "mode": "lockstep" if config.quick else "real time",
         "robot_model": config.robot_model,
         "payload": {"mass_kg": config.payload_mass, "com_m": list(config.payload_com)},
+        "acceleration_feedforward": config.acceleration_feedforward,
         "controllers": {r.name: r.figures() for r in runs},
         "best": best.name if best is not None else None,
         "pole_spread": [s.as_dict() for s in spread],

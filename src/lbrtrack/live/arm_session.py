@@ -538,6 +538,8 @@ def _arm_summary(
         "max_flange_target_m": _error_stats(to_target)["max"],
         "rms_flange_target_m": _error_stats(to_target)["rms"],
         "offset_m": list(conditioning.offset),
+        "acceleration_feedforward": conditioning.acceleration_feedforward,
+        "smoothing_hz": conditioning.smoothing_hz,
     }
     path = getattr(source, "path", None)
     t_start = getattr(source, "t_start", None)
@@ -564,6 +566,7 @@ def _arm_summary(
     if conditioner is not None:
         st = conditioner.stats()
         out["clamped_ticks"] = st["clamped_ticks"]
+        out["acceleration_limited_ticks"] = st["acceleration_limited_ticks"]
         out["max_clamped_by_m"] = st["max_clamped_by_m"]
         out["target_status"] = st["status"]
     codes = log.column("target")[keep].astype(int)
