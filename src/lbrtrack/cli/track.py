@@ -117,6 +117,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_payload_arguments(arm, "--arm")
     add_schedule_argument(arm)
     arm.add_argument(
+        "--acceleration-feedforward",
+        action="store_true",
+        help="the joint targets carry their acceleration (rad/s^2, at most 12) and the hand"
+        " prediction's per-sample corrections are smoothed (5 Hz)",
+    )
+    arm.add_argument(
         "--lockstep-targets",
         action="store_true",
         help="drive the synthetic hand and the IK from the loop on the robot clock"
@@ -224,7 +230,11 @@ def _run_arm(args: argparse.Namespace) -> int:
         source = "synthetic3d" + source[len("synthetic") :]
     arm = ArmTargetSettings(
         robot_model=args.robot_model,
-        conditioning=ArmConditioningConfig(offset=tuple(args.offset)),
+        conditioning=ArmConditioningConfig(
+            offset=tuple(args.offset),
+            acceleration_feedforward=args.acceleration_feedforward,
+            smoothing_hz=5.0 if args.acceleration_feedforward else 0.0,
+        ),
         payload_mass=args.payload_mass,
         payload_com=tuple(args.payload_com),
         load_error=args.load_error,
