@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from lbrtrack.demo.arm import ArmDemoConfig, run_arm_demo
+from lbrtrack.demo.arm import ARM_DEMO_CONTROLLERS, ArmDemoConfig, run_arm_demo
 
 
 @pytest.fixture(scope="module")
@@ -84,11 +84,25 @@ def test_acceleration_feedforward_lowers_the_model_based_flange_error() -> None:
     from lbrtrack.demo.arm import _session
 
     figures = {}
-    for on in (False, True):
-        config = ArmDemoConfig(hand_s=3.0, acceleration_feedforward=on, report=False)
+    for mode in ("off", "auto"):  # auto: on for model-based
+        config = ArmDemoConfig(hand_s=3.0, acceleration_feedforward=mode, report=False)
         run = _session(config, "model-based", 0.0).figures()
         assert run["ended"] == "done"
-        figures[on] = run
-    assert figures[True]["rms_flange_m"] < 0.93 * figures[False]["rms_flange_m"]
-    assert figures[True]["max_flange_m"] < 0.93 * figures[False]["max_flange_m"]
-    assert figures[True]["rms_flange_m"] < 4e-3
+        figures[mode] = run
+    assert figures["auto"]["rms_flange_m"] < 0.93 * figures["off"]["rms_flange_m"]
+    assert figures["auto"]["max_flange_m"] < 0.93 * figures["off"]["max_flange_m"]
+    assert figures["auto"]["rms_flange_m"] < 4e-3
+
+
+def test_acceleration_feedforward_auto_is_on_for_fsf_and_model_based_only() -> None:
+    from lbrtrack.errors import ParameterError
+    from lbrtrack.live.arm_session import arm_conditioning
+
+    on = {c: arm_conditioning(c).acceleration_feedforward for c in ARM_DEMO_CONTROLLERS}
+    assert on == {c: c in ("fsf", "model-based") for c in ARM_DEMO_CONTROLLERS}
+    assert arm_conditioning("model-based").smoothing_hz == 5.0
+    assert arm_conditioning("pd", "off", offset=(0, 0, 0.2)).offset == (0, 0, 0.2)
+    assert arm_conditioning("pd", "on").acceleration_feedforward
+    assert not arm_conditioning("fsf", "off").acceleration_feedforward
+    with pytest.raises(ParameterError, match="acceleration feedforward: expected one of"):
+        arm_conditioning("fsf", "sometimes")

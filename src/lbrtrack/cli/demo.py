@@ -218,9 +218,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_schedule_argument(p)
     p.add_argument(
         "--acceleration-feedforward",
-        action="store_true",
+        choices=("auto", "on", "off"),
+        default="auto",
         help="--arm: the joint targets carry their acceleration (rad/s^2, at most 12) and the"
-        " hand prediction's per-sample corrections are smoothed (5 Hz)",
+        " hand prediction's per-sample corrections are smoothed (5 Hz); auto: on for fsf,"
+        " fsf-aggressive and model-based, off for the PD laws and the position mode",
     )
     p.add_argument("--seed", type=seed_arg, default=0, help="emulator and synthetic-hand seed")
     p.add_argument(

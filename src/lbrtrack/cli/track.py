@@ -118,9 +118,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_schedule_argument(arm)
     arm.add_argument(
         "--acceleration-feedforward",
-        action="store_true",
+        choices=("auto", "on", "off"),
+        default="auto",
         help="the joint targets carry their acceleration (rad/s^2, at most 12) and the hand"
-        " prediction's per-sample corrections are smoothed (5 Hz)",
+        " prediction's per-sample corrections are smoothed (5 Hz); auto: on for fsf,"
+        " fsf-aggressive and model-based, off for the PD laws and the position mode",
     )
     arm.add_argument(
         "--lockstep-targets",
@@ -216,9 +218,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_arm(args: argparse.Namespace) -> int:
     """``track --arm``: seven joints follow the hand through the arm's differential IK."""
-    from lbrtrack.live.arm_session import ArmTargetSettings, run_arm_session
+    from lbrtrack.live.arm_session import ArmTargetSettings, arm_conditioning, run_arm_session
     from lbrtrack.live.settings import RunSettings, TargetSettings
-    from lbrtrack.targets.arm import ArmConditioningConfig
 
     if args.poles_hz or args.params != "paper-a1":
         raise ParameterError("--arm places each joint's gains on M(q): no --poles-hz/--params")
@@ -230,10 +231,8 @@ def _run_arm(args: argparse.Namespace) -> int:
         source = "synthetic3d" + source[len("synthetic") :]
     arm = ArmTargetSettings(
         robot_model=args.robot_model,
-        conditioning=ArmConditioningConfig(
-            offset=tuple(args.offset),
-            acceleration_feedforward=args.acceleration_feedforward,
-            smoothing_hz=5.0 if args.acceleration_feedforward else 0.0,
+        conditioning=arm_conditioning(
+            args.controller, args.acceleration_feedforward, offset=tuple(args.offset)
         ),
         payload_mass=args.payload_mass,
         payload_com=tuple(args.payload_com),

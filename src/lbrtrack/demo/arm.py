@@ -50,9 +50,9 @@ class ArmDemoConfig:
         report: write the HTML report.
         schedule: the gains on M(q), ``"live"``, ``"start"`` or ``"off"``
             (:class:`~lbrtrack.live.arm_session.ArmTargetSettings`).
-        acceleration_feedforward: the joint targets carry their acceleration, the hand
-            prediction's corrections smoothed at 5 Hz
-            (:class:`~lbrtrack.targets.arm.ArmConditioningConfig`).
+        acceleration_feedforward: ``auto``, ``on`` or ``off``: the joint targets carry their
+            acceleration, the hand prediction's corrections smoothed at 5 Hz
+            (:func:`~lbrtrack.live.arm_session.arm_conditioning`; auto: fsf and model-based).
         identify: ``(joint, pose name)`` pairs identified at a pose (0-based joints,
             :data:`IDENTIFICATION_POSES`); empty: none.
     """
@@ -68,7 +68,7 @@ class ArmDemoConfig:
     schedule: str = "live"
     robot_model: str = "iiwa14"
     report: bool = True
-    acceleration_feedforward: bool = False
+    acceleration_feedforward: str = "auto"
     identify: tuple[tuple[int, str], ...] = (
         (0, "start"),
         (0, "stretched"),
@@ -314,12 +314,16 @@ def identify_at_pose(
 
 def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRun:
     from lbrtrack.demo.pipeline import LOCKSTEP_GAP_TIMEOUT_S
-    from lbrtrack.live.arm_session import ArmTargetSettings, arm_columns, run_arm_session
+    from lbrtrack.live.arm_session import (
+        ArmTargetSettings,
+        arm_columns,
+        arm_conditioning,
+        run_arm_session,
+    )
     from lbrtrack.live.link import LinkSettings
     from lbrtrack.live.settings import RunSettings, TargetSettings
     from lbrtrack.model.rigid import ArmDynamics
     from lbrtrack.model.robot import load_robot_model
-    from lbrtrack.targets.arm import ArmConditioningConfig
 
     arm = ArmTargetSettings(
         robot_model=config.robot_model,
@@ -328,11 +332,7 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
         load_error=load_error,
         schedule=config.schedule,
         lockstep=config.quick,
-        conditioning=(
-            ArmConditioningConfig(acceleration_feedforward=True, smoothing_hz=5.0)
-            if config.acceleration_feedforward
-            else None
-        ),
+        conditioning=arm_conditioning(controller, config.acceleration_feedforward),
     )
     settings = RunSettings(
         controller,

@@ -55,8 +55,11 @@ from lbrtrack.model.params import JointParams
 from lbrtrack.recording import make_log, write_log
 
 __all__ = [
+    "ACCELERATION_FEEDFORWARD_CONTROLLERS",
+    "ACCELERATION_FEEDFORWARD_MODES",
     "ARM_START_POSE",
     "ArmTargetSettings",
+    "arm_conditioning",
     "flange_errors",
     "run_arm_session",
     "scheduled_params",
@@ -140,6 +143,48 @@ def scheduled_params(
             scheduled = p
         out.append(scheduled)
     return tuple(out)
+
+
+#: ``--acceleration-feedforward`` values: ``auto`` turns it on for the controllers in
+#: :data:`ACCELERATION_FEEDFORWARD_CONTROLLERS`, ``on`` and ``off`` for every controller.
+ACCELERATION_FEEDFORWARD_MODES = ("auto", "on", "off")
+#: The controllers the arm targets' acceleration helps (lockstep, 10 s of the hand: model-based
+#: 9.87 / 3.19 -> 8.69 / 2.57 mm max / RMS flange, fsf 18.8 / 5.63 -> 16.5 / 5.23 mm). The two
+#: PD laws feed ``Jl q''`` forward into a motor PD with no torque feedback (pd-stiffness also
+#: into its motor set point), so the 4 ms steps of the acceleration reach the motor: 11.8 ->
+#: 13.2 mm (pd-stiffness) and 12.3 -> 14.7 mm (pd) max; they run without it (``docs/arm.md``).
+ACCELERATION_FEEDFORWARD_CONTROLLERS = frozenset({"fsf", "fsf-aggressive", "model-based"})
+#: The smoothing of the hand prediction's per-sample corrections that goes with it, Hz.
+ACCELERATION_SMOOTHING_HZ = 5.0
+
+
+def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **fields: Any) -> Any:
+    """The arm conditioner's settings for ``controller`` (``track --arm``, ``demo --arm``).
+
+    Args:
+        controller: the run's controller (or ``position-mode``).
+        acceleration_feedforward: ``auto``, ``on`` or ``off``
+            (:data:`ACCELERATION_FEEDFORWARD_MODES`); when on, the joint targets carry their
+            acceleration and the hand prediction is smoothed at
+            :data:`ACCELERATION_SMOOTHING_HZ`.
+        fields: other :class:`~lbrtrack.targets.arm.ArmConditioningConfig` fields (``offset``).
+    """
+    from lbrtrack.targets.arm import ArmConditioningConfig
+
+    if acceleration_feedforward not in ACCELERATION_FEEDFORWARD_MODES:
+        raise ParameterError(
+            f"acceleration feedforward: expected one of {list(ACCELERATION_FEEDFORWARD_MODES)},"
+            f" got {acceleration_feedforward!r}"
+        )
+    on = acceleration_feedforward == "on" or (
+        acceleration_feedforward == "auto" and controller in ACCELERATION_FEEDFORWARD_CONTROLLERS
+    )
+    if on:
+        fields = {
+            "acceleration_feedforward": True,
+            "smoothing_hz": ACCELERATION_SMOOTHING_HZ,
+        } | fields
+    return ArmConditioningConfig(**fields)
 
 
 def _schedule_mode(value: str | bool) -> str:
