@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from lbrtrack.demo.arm import ArmDemoConfig, run_arm_demo
+from lbrtrack.demo.arm import ARM_DEMO_CONTROLLERS, ArmDemoConfig, run_arm_demo
 
 
 @pytest.fixture(scope="module")
@@ -77,3 +77,32 @@ def test_a1_identified_at_two_poses_follows_the_mass_matrix(demo) -> None:
         assert 0.65 < row["ratio"] < 0.95
         assert 0.7 < row["ratio_to_expected"] < 0.9
         assert row["Jl_others_free"] < row["Jl_identified"]
+
+
+def test_acceleration_feedforward_lowers_the_model_based_flange_error() -> None:
+    # lockstep, 3 s of the hand: max / RMS 10.6 / 3.87 mm without, 9.08 / 3.39 mm with
+    from lbrtrack.demo.arm import _session
+
+    figures = {}
+    for mode in ("off", "auto"):  # auto: on for model-based
+        config = ArmDemoConfig(hand_s=3.0, acceleration_feedforward=mode, report=False)
+        run = _session(config, "model-based", 0.0).figures()
+        assert run["ended"] == "done"
+        figures[mode] = run
+    assert figures["auto"]["rms_flange_m"] < 0.93 * figures["off"]["rms_flange_m"]
+    assert figures["auto"]["max_flange_m"] < 0.93 * figures["off"]["max_flange_m"]
+    assert figures["auto"]["rms_flange_m"] < 4e-3
+
+
+def test_acceleration_feedforward_auto_is_on_for_fsf_and_model_based_only() -> None:
+    from lbrtrack.errors import ParameterError
+    from lbrtrack.live.arm_session import arm_conditioning
+
+    on = {c: arm_conditioning(c).acceleration_feedforward for c in ARM_DEMO_CONTROLLERS}
+    assert on == {c: c in ("fsf", "model-based") for c in ARM_DEMO_CONTROLLERS}
+    assert arm_conditioning("model-based").smoothing_hz == 5.0
+    assert arm_conditioning("pd", "off", offset=(0, 0, 0.2)).offset == (0, 0, 0.2)
+    assert arm_conditioning("pd", "on").acceleration_feedforward
+    assert not arm_conditioning("fsf", "off").acceleration_feedforward
+    with pytest.raises(ParameterError, match="acceleration feedforward: expected one of"):
+        arm_conditioning("fsf", "sometimes")

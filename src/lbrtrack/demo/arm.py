@@ -50,6 +50,9 @@ class ArmDemoConfig:
         report: write the HTML report.
         schedule: the gains on M(q), ``"live"``, ``"start"`` or ``"off"``
             (:class:`~lbrtrack.live.arm_session.ArmTargetSettings`).
+        acceleration_feedforward: ``auto``, ``on`` or ``off``: the joint targets carry their
+            acceleration, the hand prediction's corrections smoothed at 5 Hz
+            (:func:`~lbrtrack.live.arm_session.arm_conditioning`; auto: fsf and model-based).
         identify: ``(joint, pose name)`` pairs identified at a pose (0-based joints,
             :data:`IDENTIFICATION_POSES`); empty: none.
     """
@@ -65,6 +68,7 @@ class ArmDemoConfig:
     schedule: str = "live"
     robot_model: str = "iiwa14"
     report: bool = True
+    acceleration_feedforward: str = "auto"
     identify: tuple[tuple[int, str], ...] = (
         (0, "start"),
         (0, "stretched"),
@@ -311,7 +315,12 @@ def identify_at_pose(
 def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRun:
     from lbrtrack.demo.pipeline import CLIENT_FIFO_PRIORITY, LOCKSTEP_GAP_TIMEOUT_S
     from lbrtrack.fri.rt import RealtimeOptions
-    from lbrtrack.live.arm_session import ArmTargetSettings, arm_columns, run_arm_session
+    from lbrtrack.live.arm_session import (
+        ArmTargetSettings,
+        arm_columns,
+        arm_conditioning,
+        run_arm_session,
+    )
     from lbrtrack.live.link import LinkSettings
     from lbrtrack.live.settings import RunSettings, TargetSettings
     from lbrtrack.model.rigid import ArmDynamics
@@ -324,6 +333,7 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
         load_error=load_error,
         schedule=config.schedule,
         lockstep=config.quick,
+        conditioning=arm_conditioning(controller, config.acceleration_feedforward),
     )
     settings = RunSettings(
         controller,
@@ -393,6 +403,7 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
         "mode": "lockstep" if config.quick else "real time",
         "robot_model": config.robot_model,
         "payload": {"mass_kg": config.payload_mass, "com_m": list(config.payload_com)},
+        "acceleration_feedforward": config.acceleration_feedforward,
         "controllers": {r.name: r.figures() for r in runs},
         "best": best.name if best is not None else None,
         "pole_spread": [s.as_dict() for s in spread],
