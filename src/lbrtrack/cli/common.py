@@ -185,6 +185,19 @@ def add_schedule_argument(parser: Any) -> None:
     )
 
 
+def add_acceleration_feedforward_argument(parser: Any, scope: str = "") -> None:
+    """Add ``--acceleration-feedforward auto|on|off``: the arm targets' acceleration
+    (:func:`lbrtrack.live.arm_session.arm_conditioning`); ``scope`` prefixes the help."""
+    parser.add_argument(
+        "--acceleration-feedforward",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help=f"{scope}the joint targets carry their acceleration (rad/s^2, at most 12) and the"
+        " hand prediction's per-sample corrections are smoothed (5 Hz); auto: on for fsf,"
+        " fsf-aggressive and model-based, off for the PD laws and the position mode",
+    )
+
+
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
     """Add ``--json``: print one JSON object on stdout and nothing else."""
     parser.add_argument(

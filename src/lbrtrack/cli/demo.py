@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from lbrtrack.cli.common import (
+    add_acceleration_feedforward_argument,
     add_json_argument,
     add_progress_argument,
     add_schedule_argument,
@@ -216,14 +217,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-o", "--output", default="lbrtrack-report", help="report folder")
     add_schedule_argument(p)
-    p.add_argument(
-        "--acceleration-feedforward",
-        choices=("auto", "on", "off"),
-        default="auto",
-        help="--arm: the joint targets carry their acceleration (rad/s^2, at most 12) and the"
-        " hand prediction's per-sample corrections are smoothed (5 Hz); auto: on for fsf,"
-        " fsf-aggressive and model-based, off for the PD laws and the position mode",
-    )
+    add_acceleration_feedforward_argument(p, "--arm: ")
     p.add_argument("--seed", type=seed_arg, default=0, help="emulator and synthetic-hand seed")
     p.add_argument(
         "--log-format",

@@ -21,6 +21,7 @@ import contextlib
 from pathlib import Path
 
 from lbrtrack.cli.common import (
+    add_acceleration_feedforward_argument,
     add_json_argument,
     add_params_argument,
     add_payload_arguments,
@@ -116,14 +117,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_payload_arguments(arm, "--arm")
     add_schedule_argument(arm)
-    arm.add_argument(
-        "--acceleration-feedforward",
-        choices=("auto", "on", "off"),
-        default="auto",
-        help="the joint targets carry their acceleration (rad/s^2, at most 12) and the hand"
-        " prediction's per-sample corrections are smoothed (5 Hz); auto: on for fsf,"
-        " fsf-aggressive and model-based, off for the PD laws and the position mode",
-    )
+    add_acceleration_feedforward_argument(arm)
     arm.add_argument(
         "--lockstep-targets",
         action="store_true",
