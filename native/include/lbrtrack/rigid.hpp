@@ -61,6 +61,21 @@ inline void kinematics(const Link* links, const double* q, M3* R) {
   for (int i = 0; i < kN; ++i) R[i] = matmul(links[i].R0, axis_rotation(links[i].axis, q[i]));
 }
 
+// The backward pass of recursive Newton-Euler: each link's force F and moment Nn (about its
+// centre of mass, in its own frame) summed from the tip down, projected on each joint axis.
+inline void backward_pass(const Link* links, const M3* R, const V3* F, const V3* Nn, double* tau) {
+  V3 f{0, 0, 0}, n{0, 0, 0};
+  for (int i = kN - 1; i >= 0; --i) {
+    const Link& L = links[i];
+    V3 fi = add(F[i], f);
+    V3 ni = add(add(Nn[i], n), cross(L.c, F[i]));
+    if (i + 1 < kN) ni = add(ni, cross(links[i + 1].p, f));
+    tau[i] = dot(L.axis, ni);
+    f = mul(R[i], fi);  // into the parent frame
+    n = mul(R[i], ni);
+  }
+}
+
 // Joint torques tau = M(q) qdd + C(q, qd) qd + grav * g(q) by recursive Newton-Euler, with the
 // orientations R from kinematics(q). Base linear acceleration (0, 0, grav): gravity -grav z.
 inline void rnea(const Link* links, const M3* R, const double* qd, const double* qdd, double grav,
@@ -81,16 +96,7 @@ inline void rnea(const Link* links, const M3* R, const double* qd, const double*
     ap = ai;
     lp = li;
   }
-  V3 f{0, 0, 0}, n{0, 0, 0};
-  for (int i = kN - 1; i >= 0; --i) {
-    const Link& L = links[i];
-    V3 fi = add(F[i], f);
-    V3 ni = add(add(Nn[i], n), cross(L.c, F[i]));
-    if (i + 1 < kN) ni = add(ni, cross(links[i + 1].p, f));
-    tau[i] = dot(L.axis, ni);
-    f = mul(R[i], fi);  // into the parent frame
-    n = mul(R[i], ni);
-  }
+  backward_pass(links, R, F, Nn, tau);
 }
 
 // Column j of M(q): the torques of a unit acceleration of joint j at rest without gravity (the
@@ -109,16 +115,7 @@ inline void mass_column(const Link* links, const M3* R, int j, double* col) {
     ap = ai;
     lp = li;
   }
-  V3 f{0, 0, 0}, n{0, 0, 0};
-  for (int i = kN - 1; i >= 0; --i) {
-    const Link& L = links[i];
-    V3 fi = add(F[i], f);
-    V3 ni = add(add(Nn[i], n), cross(L.c, F[i]));
-    if (i + 1 < kN) ni = add(ni, cross(links[i + 1].p, f));
-    col[i] = dot(L.axis, ni);
-    f = mul(R[i], fi);
-    n = mul(R[i], ni);
-  }
+  backward_pass(links, R, F, Nn, col);
 }
 
 // One link from a row of 28 numbers: joint origin (3), joint rotation at q = 0 (9, row-major),
