@@ -46,9 +46,7 @@ from lbrtrack.live.desired import LiveTarget
 from lbrtrack.live.link import SessionError, emulator_harness, open_link
 from lbrtrack.live.session import (
     LIVE_SWITCH_INTERVAL_S,
-    _run_loop,
-    _run_native_loop,
-    _run_native_stepped,
+    _run_tracking_loop,
     _use_native,
 )
 from lbrtrack.live.settings import RunSettings, TargetSettings
@@ -472,33 +470,18 @@ def run_arm_session(settings: RunSettings, arm: ArmTargetSettings | None = None)
         main_report = main_rt.enter_context(
             realtime(thread_rt) if thread_rt is not None else nullcontext(None)
         )
-        if use_native and lockstep:
-            outcome = _run_native_stepped(
-                opened,
-                connect_timeout=link.connect_timeout,
-                wall_limit=wall_limit,
-                on_cycle=cycle,
-                handle_sigint=handle_sigint,
-            )
-        elif use_native:
-            outcome = _run_native_loop(
-                opened,
-                connect_timeout=link.connect_timeout,
-                wall_limit=wall_limit,
-                on_poll=cycle,
-                handle_sigint=handle_sigint,
-            )
-        else:
-            outcome = _run_loop(
-                opened,
-                is_active=lambda: client.t_active is not None,
-                done=lambda: client.t_active is not None and client.elapsed >= run_s,
-                connect_timeout=link.connect_timeout,
-                wall_limit=wall_limit,
-                pace=pace,
-                on_cycle=cycle,
-                handle_sigint=handle_sigint,
-            )
+        outcome = _run_tracking_loop(
+            opened,
+            client,
+            native=use_native,
+            stepped=lockstep,
+            run_s=run_s,
+            connect_timeout=link.connect_timeout,
+            wall_limit=wall_limit,
+            pace=pace,
+            on_cycle=cycle,
+            handle_sigint=handle_sigint,
+        )
     finally:
         main_rt.close()
         sys.setswitchinterval(switch)

@@ -368,6 +368,51 @@ def _run_native_stepped(
     return LoopOutcome(reason, time.monotonic() - t0, int(native.snapshot()["accepted"]))
 
 
+def _run_tracking_loop(
+    link: _Link,
+    client: Any,
+    *,
+    native: bool,
+    run_s: float,
+    connect_timeout: float,
+    wall_limit: float,
+    pace: bool,
+    on_cycle: Callable[[], None],
+    handle_sigint: bool,
+    stepped: bool = False,
+) -> LoopOutcome:
+    """The loop of a tracking session until ``run_s`` s of COMMANDING_ACTIVE: the native
+    core's thread (:func:`_run_native_loop`, ``on_cycle`` on each poll), or with ``stepped``
+    the native session stepped from this thread (:func:`_run_native_stepped`), or the Python
+    loop (:func:`_run_loop`, ``client`` the Python client)."""
+    if native and stepped:
+        return _run_native_stepped(
+            link,
+            connect_timeout=connect_timeout,
+            wall_limit=wall_limit,
+            on_cycle=on_cycle,
+            handle_sigint=handle_sigint,
+        )
+    if native:
+        return _run_native_loop(
+            link,
+            connect_timeout=connect_timeout,
+            wall_limit=wall_limit,
+            on_poll=on_cycle,
+            handle_sigint=handle_sigint,
+        )
+    return _run_loop(
+        link,
+        is_active=lambda: client.t_active is not None,
+        done=lambda: client.t_active is not None and client.elapsed >= run_s,
+        connect_timeout=connect_timeout,
+        wall_limit=wall_limit,
+        pace=pace,
+        on_cycle=on_cycle,
+        handle_sigint=handle_sigint,
+    )
+
+
 def _use_native(native: bool | None, on_cycle: object) -> bool:
     """Whether a session runs on the native core (``native`` None: when it is available)."""
     if native is False:
@@ -590,25 +635,17 @@ def run_session(
     if live:  # the target pump must not wait 5 ms for the GIL behind the emulator's thread
         sys.setswitchinterval(LIVE_SWITCH_INTERVAL_S)
     try:
-        if use_native:
-            outcome = _run_native_loop(
-                opened,
-                connect_timeout=link.connect_timeout,
-                wall_limit=wall_limit,
-                on_poll=cycle,
-                handle_sigint=settings.handle_sigint,
-            )
-        else:
-            outcome = _run_loop(
-                opened,
-                is_active=lambda: client.t_active is not None,
-                done=lambda: client.t_active is not None and client.elapsed >= run_s,
-                connect_timeout=link.connect_timeout,
-                wall_limit=wall_limit,
-                pace=pace,
-                on_cycle=cycle,
-                handle_sigint=settings.handle_sigint,
-            )
+        outcome = _run_tracking_loop(
+            opened,
+            client,
+            native=use_native,
+            run_s=run_s,
+            connect_timeout=link.connect_timeout,
+            wall_limit=wall_limit,
+            pace=pace,
+            on_cycle=cycle,
+            handle_sigint=settings.handle_sigint,
+        )
     finally:
         sys.setswitchinterval(switch)
         status_stop.set()
