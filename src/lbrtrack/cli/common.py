@@ -198,6 +198,16 @@ def add_acceleration_feedforward_argument(parser: Any, scope: str = "") -> None:
     )
 
 
+def add_log_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--log FILE``: a live session's log, CSV or MCAP by the extension."""
+    parser.add_argument(
+        "--log",
+        type=Path,
+        metavar="FILE",
+        help="write the session log: CSV, or MCAP when FILE ends in .mcap (docs/logs.md)",
+    )
+
+
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
     """Add ``--json``: print one JSON object on stdout and nothing else."""
     parser.add_argument(

@@ -20,6 +20,7 @@ from typing import Any, TextIO
 from lbrtrack.cli.common import (
     ProgressLine,
     add_json_argument,
+    add_log_argument,
     add_params_argument,
     add_progress_argument,
     add_robot_model_argument,
@@ -260,12 +261,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="s of COMMANDING_ACTIVE (default: the trajectory + 0.5 s)",
     )
-    p.add_argument(
-        "--log",
-        type=Path,
-        metavar="FILE",
-        help="write the session log: CSV, or MCAP when FILE ends in .mcap (docs/logs.md)",
-    )
+    add_log_argument(p)
     p.add_argument(
         "--quiet", action="store_true", help="no status line (shown only when stderr is a terminal)"
     )

@@ -23,6 +23,7 @@ from pathlib import Path
 from lbrtrack.cli.common import (
     add_acceleration_feedforward_argument,
     add_json_argument,
+    add_log_argument,
     add_params_argument,
     add_payload_arguments,
     add_progress_argument,
@@ -76,12 +77,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a tracking controller (torque mode) or the built-in position mode (fsf)",
     )
     p.add_argument("--duration", type=positive_float, default=20.0, help="s of tracking (20)")
-    p.add_argument(
-        "--log",
-        type=Path,
-        metavar="FILE",
-        help="write the session log: CSV, or MCAP when FILE ends in .mcap (docs/logs.md)",
-    )
+    add_log_argument(p)
     p.add_argument(
         "--targets",
         type=Path,
