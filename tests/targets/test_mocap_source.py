@@ -13,7 +13,6 @@ import time
 import pytest
 
 from lbrtrack.errors import ParameterError
-from lbrtrack.targets.sources import mocap_source
 from lbrtrack.targets.sources.factory import open_source
 from lbrtrack.targets.sources.mocap_source import MotionCaptureSource
 
@@ -101,6 +100,6 @@ def test_missing_package_says_how_to_install(monkeypatch):
             raise ImportError("No module named 'motioncapture'")
         return real(name, *args)
 
-    monkeypatch.setattr(mocap_source.importlib, "import_module", fake)
+    monkeypatch.setattr(importlib, "import_module", fake)
     with pytest.raises(ParameterError, match=r"pip install 'lbrtrack\[mocap\]'"):
         MotionCaptureSource("vicon", "hand", {"hostname": "10.0.0.5"})

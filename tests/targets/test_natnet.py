@@ -14,7 +14,6 @@ import pytest
 
 from lbrtrack.errors import ParameterError
 from lbrtrack.targets.conditioning import TargetConditioner
-from lbrtrack.targets.sources import natnet_source
 from lbrtrack.targets.sources.natnet_source import NatNetSource, version_supported
 from lbrtrack.testing.natnet_sender import (
     BodyPose,
@@ -176,6 +175,6 @@ def test_missing_package_says_how_to_install(monkeypatch):
             raise ImportError("No module named 'natnet'")
         return real(name, *args)
 
-    monkeypatch.setattr(natnet_source.importlib, "import_module", fake)
+    monkeypatch.setattr(importlib, "import_module", fake)
     with pytest.raises(ParameterError, match=r"pip install 'lbrtrack\[natnet\]'"):
         NatNetSource("127.0.0.1", "hand")

@@ -3,6 +3,10 @@
 ``lbrtrack identify FREE.csv [--fixed FIXED.csv] [--ke VALUE] [--steps STEPS.csv]
 [--added ADDED.csv [--added-inertia 3.09]] [-o params.toml] [--plot fig7.png] [--json]``
 
+Each log's kind is recognised from its content first (:mod:`lbrtrack.identification.logkind`):
+a torque-step or ramp log given as a chirp, or a chirp given to ``--steps``, is refused (exit
+status 2) with the command to run instead.
+
 ``lbrtrack identify --ripple RAMP.csv [TRACKING.csv ...] [--params FILE] [-o params.toml]``
 fits the gearing ripple as harmonics of the motor position (:mod:`lbrtrack.identification.ripple`)
 and writes the parameter file of ``--params`` (default ``-o``'s file if it exists) with a
@@ -25,10 +29,11 @@ from lbrtrack.cli.common import (
     progress,
 )
 from lbrtrack.errors import LbrtrackError, LogError
+from lbrtrack.identification.logkind import LogClassification, LogKind, require_kind
 from lbrtrack.identification.pipeline import identify_logs, save_identified
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import resolve_params
-from lbrtrack.recording import DEFAULT_SAMPLING_TOLERANCE, read_log
+from lbrtrack.recording import DEFAULT_SAMPLING_TOLERANCE, Log, read_log
 from lbrtrack.recording.log import check_sampling_tolerance
 
 __all__ = [
@@ -135,6 +140,7 @@ def run(args: argparse.Namespace) -> int:
     added = read_log(args.added, sampling_tolerance=tol) if args.added else None
     if args.ke is not None and fixed is None:
         raise LogError("--ke needs a clamped log (--fixed FIXED.csv)")
+    kinds = _check_kinds(free=free, fixed=fixed, steps=steps, added=added)
     with progress(args, "identify"), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LowCoherenceWarning)
         result = identify_logs(
@@ -161,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
             save_identified(result, args.output)
     if args.json:
         out = result.as_dict()
+        out["log_kind"] = {role: c.as_dict() for role, c in kinds.items()}
         out["warnings"] = notes
         if args.output:
             out["params_file"] = args.output
@@ -200,6 +207,40 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         print(f"wrote {args.plot}")
     return 0
+
+
+def _check_kinds(**logs: Log | None) -> dict[str, LogClassification]:
+    """Each given log's kind (:mod:`lbrtrack.identification.logkind`): the chirps (free,
+    ``--fixed``, ``--added``) and the torque steps (``--steps``) the fits need, else a
+    :class:`~lbrtrack.identification.logkind.LogKindError` saying what to run instead."""
+    out: dict[str, LogClassification] = {}
+    for role, log in logs.items():
+        if log is None:
+            continue
+        path = log.source
+        if role == "steps":
+            out[role] = require_kind(
+                log,
+                (LogKind.STEP,),
+                role="--steps",
+                instead={
+                    LogKind.CHIRP: f"lbrtrack identify {path} (a chirp is the FREE.csv log)",
+                    LogKind.RAMP: f"lbrtrack identify --ripple {path}",
+                },
+            )
+            continue
+        option = "FREE.csv" if role == "free" else f"--{role}"
+        out[role] = require_kind(
+            log,
+            (LogKind.CHIRP,),
+            role=option,
+            instead={
+                LogKind.STEP: f"lbrtrack identify CHIRP.csv --steps {path} (the friction"
+                " curve), or lbrtrack identify --ripple " + path,
+                LogKind.RAMP: f"lbrtrack identify --ripple {path}",
+            },
+        )
+    return out
 
 
 def _print_refinement(result) -> None:

@@ -114,15 +114,22 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
     return parser
 
 
-def _fail(command: str | None, message: str, as_json: bool, status: int = 2) -> int:
-    """Report a user error: one line on stderr, or the ``--json`` error object on stdout."""
+def _fail(
+    command: str | None, message: str, as_json: bool, status: int = 2, details: object = None
+) -> int:
+    """Report a user error: one line on stderr, or the ``--json`` error object on stdout
+    (with the error's own ``details()`` fields, such as a refused log's kinds, when it has)."""
     from lbrtrack.cli.common import error_object, one_line
 
     text = one_line(message)
     if command is not None and text.startswith(f"{command}: "):
         text = text[len(command) + 2 :]  # the library's own "demo: ..." prefix, said once
     if as_json:
-        sys.stdout.write(json.dumps(error_object(command, text, status)) + "\n")
+        obj = error_object(command, text, status)
+        extra = getattr(details, "details", None)
+        if callable(extra):
+            obj |= {k: v for k, v in extra().items() if k not in obj}
+        sys.stdout.write(json.dumps(obj) + "\n")
     name = "lbrtrack" if command is None else f"lbrtrack {command}"
     print(f"{name}: error: {text}", file=sys.stderr)
     return status
@@ -163,7 +170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except LbrtrackError as exc:
-        return _fail(args.command, str(exc), as_json)
+        return _fail(args.command, str(exc), as_json, details=exc)
     except OSError as exc:
         # a file or socket the user named (unwritable path, address in use): one line, not a
         # traceback; the readers and writers name their file themselves where they can

@@ -173,13 +173,15 @@ def torque_sign_check(
     out: dict[str, Any] = {"joints": {}}
     if theta_m is None or tau_mean is None:
         return {**out, "result": "skipped", "reason": "no monitoring message arrived"}
+    from lbrtrack.core.extras import MissingExtraError
+
     try:
         from lbrtrack.model.rigid import ArmDynamics
         from lbrtrack.model.robot import load_robot_model
 
         gravity = ArmDynamics(load_robot_model(robot_model)).gravity(theta_m)
-    except ImportError:
-        return {**out, "result": "skipped", "reason": "needs pinocchio (lbrtrack[arm])"}
+    except MissingExtraError as exc:
+        return {**out, "result": "skipped", "reason": str(exc)}
     loaded = [i for i in range(_N) if abs(gravity[i]) > loaded_nm]
     out["joints"] = {
         f"A{i + 1}": {"tau_J_Nm": tau_mean[i], "gravity_Nm": float(gravity[i])} for i in loaded

@@ -71,13 +71,9 @@ class Payload:
 def require_pinocchio(what: str = "the arm's rigid-body dynamics") -> Any:
     """The ``pinocchio`` module; without it (the ``arm`` extra) a
     :class:`~lbrtrack.errors.ParameterError` naming ``what`` and the install line."""
-    try:
-        import pinocchio
-    except ImportError:
-        raise ParameterError(
-            f"{what} needs the 'arm' extra (pinocchio): pip install 'lbrtrack[arm]'"
-        ) from None
-    return pinocchio
+    from lbrtrack.core.extras import Extra, require_extra
+
+    return require_extra("pinocchio", Extra.ARM, what)
 
 
 class ArmDynamics:

@@ -67,11 +67,10 @@ McapExtras = dict[str, Any]
 
 
 def _mcap() -> Any:
-    try:
-        import mcap.stream_reader
-        import mcap.writer
-    except ImportError as exc:
-        raise LogError("MCAP logs need the 'mcap' package: pip install 'lbrtrack[logs]'") from exc
+    from lbrtrack.core.extras import Extra, require_extra
+
+    require_extra("mcap.stream_reader", Extra.LOGS, "an MCAP log")
+    require_extra("mcap.writer", Extra.LOGS, "an MCAP log")
     import mcap
 
     return mcap
@@ -340,12 +339,9 @@ def _write_ros(
 ) -> None:
     """The ROS 2 channels of a log (:mod:`lbrtrack.recording.ros`) for the metadata's
     ``robot_model`` (default the iiwa 14); ``mcap-ros2-support`` serializes them."""
-    try:
-        import mcap_ros2._dynamic  # noqa: F401
-    except ImportError as exc:
-        raise LogError(
-            "MCAP logs need the 'mcap-ros2-support' package: pip install 'lbrtrack[logs]'"
-        ) from exc
+    from lbrtrack.core.extras import Extra, require_extra
+
+    require_extra("mcap_ros2._dynamic", Extra.LOGS, "an MCAP log's ROS 2 channels")
     from lbrtrack.model.robot import DEFAULT_ROBOT_MODEL, ROBOT_MODEL_NAMES, load_robot_model
     from lbrtrack.recording.ros import ros_messages
 

@@ -118,12 +118,9 @@ class LiveView:
     # --- server -----------------------------------------------------------------------
     def start(self) -> LiveView:
         """Start the server and advertise the channels; ParameterError when it cannot."""
-        try:
-            import foxglove
-        except ImportError as exc:
-            raise ParameterError(
-                "--view needs the 'foxglove-sdk' package: pip install 'lbrtrack[logs]'"
-            ) from exc
+        from lbrtrack.core.extras import Extra, require_extra
+
+        foxglove = require_extra("foxglove", Extra.LOGS, "--view")
         self._context = foxglove.Context()
         try:
             self._server = foxglove.start_server(

@@ -328,11 +328,13 @@ class CoupledArmSimulator:
         self.substeps = joints[0].substeps
         self.h = self.dt / self.substeps
         self.n = N
+        from lbrtrack.core.extras import Extra, require_extra
+
+        pin = require_extra("pinocchio", Extra.DYNAMICS, "the coupled arm (--arm-dynamics coupled)")
         robot = load_robot_model(config.robot)
         self.robot = robot
         self.dynamics = ArmDynamics(robot, config.payload)
         self.load_model = ArmDynamics(robot, config.payload.scaled(config.load_error))
-        import pinocchio as pin
 
         self._pin = pin
         self._free = ~np.asarray(config.locked)

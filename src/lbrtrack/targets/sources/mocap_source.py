@@ -20,7 +20,6 @@ counted (``frames_without_body``); a non-finite position is passed on as not val
 from __future__ import annotations
 
 import contextlib
-import importlib
 import math
 import threading
 import time
@@ -39,13 +38,9 @@ __all__ = [
 
 def import_motioncapture() -> Any:
     """Import ``motioncapture`` or raise a :class:`ParameterError` saying how to get it."""
-    try:
-        return importlib.import_module("motioncapture")
-    except ImportError as exc:
-        raise ParameterError(
-            "Vicon/Qualisys sources need the 'motioncapture' package (>= 1.1): "
-            "pip install 'lbrtrack[mocap]' (or pip install 'motioncapture>=1.1')"
-        ) from exc
+    from lbrtrack.core.extras import Extra, require_extra
+
+    return require_extra("motioncapture", Extra.MOCAP, "a Vicon/Qualisys source")
 
 
 class MotionCaptureSource:

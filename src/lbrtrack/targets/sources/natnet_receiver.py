@@ -26,7 +26,6 @@ stdout.
 from __future__ import annotations
 
 import contextlib
-import importlib
 import select
 import socket
 import struct
@@ -77,7 +76,9 @@ class MalformedPacketError(ValueError):
 
 
 def _natnet() -> Any:
-    return importlib.import_module("natnet")
+    from lbrtrack.core.extras import Extra, require_extra
+
+    return require_extra("natnet", Extra.NATNET, "the NatNet receiver")
 
 
 def request_packet(message_id: int, text: str = "") -> bytes:

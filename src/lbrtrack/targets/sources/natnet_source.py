@@ -29,7 +29,6 @@ What this source adds:
 
 from __future__ import annotations
 
-import importlib
 import threading
 import time
 from collections import deque
@@ -53,13 +52,9 @@ MIN_VERSION = (2, 0)
 
 def import_natnet() -> Any:
     """Import the ``natnet`` package or raise a :class:`ParameterError` saying how to get it."""
-    try:
-        return importlib.import_module("natnet")
-    except ImportError as exc:
-        raise ParameterError(
-            "the NatNet source needs the 'natnet' package (>= 0.3): "
-            "pip install 'lbrtrack[natnet]' (or pip install 'natnet>=0.3')"
-        ) from exc
+    from lbrtrack.core.extras import Extra, require_extra
+
+    return require_extra("natnet", Extra.NATNET, "the NatNet source")
 
 
 def version_supported(components: tuple[int, ...]) -> bool:
