@@ -86,7 +86,7 @@ class MissingExtraError(ParameterError, LogError):
 
 
 def install_line(extra: Extra) -> str:
-    """``pip install 'lbrtrack[EXTRA]'``."""
+    """``pip install 'lbrtrack[EXTRA]'`` for ``extra``."""
     return f"pip install 'lbrtrack[{extra.value}]'"
 
 
