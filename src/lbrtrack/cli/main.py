@@ -5,7 +5,8 @@ Each subcommand group lives in its own module of :mod:`lbrtrack.cli` with a
 Only the module of the command being run is imported; ``lbrtrack --help`` lists the commands from
 :data:`COMMANDS` without importing any of them.
 User errors (:class:`~lbrtrack.errors.LbrtrackError`, an ``OSError`` on a file or socket
-the user named, a command line argparse refuses) print one line to stderr and exit with status 2;
+the user named, a command line argparse refuses, a numeric option beyond its bound in
+:mod:`lbrtrack.cli.bounds`) print one line to stderr and exit with status 2;
 with ``--json`` the JSON object ``{"error": ..., "exit": 2, "command": ...}`` carries it on
 stdout as well (stdout is then that one object). Python warnings raised while a command runs
 are printed as one line each (``lbrtrack COMMAND: warning: TEXT``) instead of Python's
@@ -162,12 +163,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         exc.parser.print_usage(sys.stderr)
         print(f"{exc.parser.prog}: error: {exc.message}", file=sys.stderr)
         return 2
+    from lbrtrack.cli.bounds import check_option_bounds
     from lbrtrack.cli.common import warning_printer  # after parsing: --help stays light
 
     as_json = bool(getattr(args, "json", False))
     shown = warnings.showwarning
     warnings.showwarning = warning_printer(args.command)
     try:
+        check_option_bounds(parser, args)  # every size bounded before anything runs
         return int(args.func(args) or 0)
     except LbrtrackError as exc:
         return _fail(args.command, str(exc), as_json, details=exc)
