@@ -159,7 +159,7 @@ def test_the_tables_name_only_options_that_exist():
         (["excite", "chirp", "--duration", "1e9", "-o", "x.csv"], "--duration", "3600 s"),
         (["sim", "link", "--half-period", "1e9"], "--half-period", "60 s"),
         (["emulate", "--lockstep-timeout", "1e9"], "--lockstep-timeout", "60 s"),
-        (["excite", "steps", "--levels", "3", "1e9", "-o", "x.csv"], "--levels", "320 N m"),
+        (["excite", "steps", "--levels", "3", "1e9", "-o", "x.csv"], "--levels", "1000 N m"),
         (["identify", "free.csv", "--period", "7"], "--period", "6.28319 rad"),
     ],
 )

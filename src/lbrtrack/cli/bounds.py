@@ -59,8 +59,9 @@ class Bound:
         return f"at most {self.limit}{unit} ({self.why})"
 
 
-#: The iiwa 14's largest joint torque, N m (A1, A2): no torque option goes beyond it.
-MAX_TORQUE_NM = 320.0
+#: About three times the iiwa 14's largest joint torque (320 N m, A1 and A2), N m: room for a
+#: deliberately saturating experiment, none for a typo's 1e9.
+MAX_TORQUE_NM = 1000.0
 #: One turn, rad: no angle option goes beyond it.
 TURN_RAD = 2.0 * math.pi
 #: The loop's Nyquist frequency at 1 kHz, Hz.
@@ -71,7 +72,7 @@ RUN_CYCLES = round(MAX_RUN_S * 1000.0)
 _RUN = "the log is preallocated at 1 kHz"
 _WAIT = "a wait longer than the longest run"
 _SIM = "the simulated run is tabulated at 1 kHz"
-_TORQUE = "the iiwa 14's largest joint torque"
+_TORQUE = "about three times the iiwa 14's largest joint torque"
 _ANGLE = "one turn"
 
 #: Option (or ``"command option"``) -> its bound.
@@ -158,7 +159,7 @@ BOUNDS: dict[str, Bound] = {
     "--offset": Bound(100.0, "m", "a motion-capture volume"),
     "--tip-radius": Bound(10.0, "m", "ten times the arm's reach"),
     # system
-    "--port": Bound(65535, "count", "the largest UDP port"),
+    "--port": Bound(65535, "count", "UDP ports are 0..65535"),
     "--fifo": Bound(99, "count", "SCHED_FIFO priorities are 1-99"),
     "--cpu": Bound(4095, "count", "the kernel's CPU numbers"),
 }
