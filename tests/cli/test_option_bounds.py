@@ -126,6 +126,30 @@ def test_every_numeric_option_is_bounded_before_anything_runs(
     NUMERIC,
     ids=[f"{' '.join(p)} {a.option_strings[-1]}" for p, a in NUMERIC],
 )
+def test_a_nan_is_refused_before_anything_runs(path, action, capsys, monkeypatch, tmp_path):
+    option = action.option_strings[-1]
+    if option in UNBOUNDED:
+        return
+    monkeypatch.chdir(tmp_path)
+    parse = cli_main.CliParser.parse_args
+
+    def parse_without_running(self, *given, **kwargs):
+        args = parse(self, *given, **kwargs)
+        args.func = lambda _: (_ for _ in ()).throw(AssertionError(f"{option} nan ran"))
+        return args
+
+    monkeypatch.setattr(cli_main.CliParser, "parse_args", parse_without_running)
+    n = action.nargs if isinstance(action.nargs, int) else 1
+    values = ["nan,nan"] if action.type.__name__ == "_band" else ["nan"] * n
+    assert main([*_base(path), option, *values, "--json"]) == 2
+    assert option in json.loads(capsys.readouterr().out)["error"]
+
+
+@pytest.mark.parametrize(
+    ("path", "action"),
+    NUMERIC,
+    ids=[f"{' '.join(p)} {a.option_strings[-1]}" for p, a in NUMERIC],
+)
 def test_the_default_and_the_bound_itself_pass_the_check(path, action):
     option = action.option_strings[-1]
     bound = bound_of(" ".join(path), option)

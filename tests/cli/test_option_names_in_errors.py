@@ -18,7 +18,7 @@ CLASS_NAMES = ("RunSettings", "TargetSettings", "PathSource", "ArmConditioningCo
     ("argv", "expected"),
     [
         (["track", "--latency", "-1"], "--latency: must be a finite number >= 0 s, got -1.0"),
-        (["track", "--latency", "nan"], "--latency: must be a finite number >= 0 s, got nan"),
+        (["track", "--latency", "nan"], "--latency: must be finite, got nan"),
         (["track", "--arm", "--latency", "-1"], "--latency: must be a finite number >= 0 s"),
         (["track", "--source", "udp:0", "--local", "no.such.host.invalid"], "--local: cannot open"),
         (["track", "--arm", "--load-error", "-2"], "--load-error: expected a fraction > -1"),

@@ -6,7 +6,8 @@ where one spelling means different things, by the command and the option (``iden
 --period``: rad of motor travel; ``excite --period``: s). :func:`check_option_bounds` runs after
 the command line is parsed and before the command's ``run``: a value beyond its bound ends the
 command with exit status 2 and one line naming the option and the bound (the ``--json`` error
-object with ``--json``), before anything is allocated, simulated or sent. Options whose bound is
+object with ``--json``), before anything is allocated, simulated or sent; so does a NaN or an
+infinity. Options whose bound is
 already in their argparse type (``--duration``: at most 3600 s) say the same number in both.
 A few options have no magnitude that could be absurd (:data:`UNBOUNDED`: a seed, a tolerance
 whose ``inf`` turns a check off); ``tests/cli/test_option_bounds.py`` walks every command's
@@ -180,7 +181,8 @@ def chosen_actions(
     parser: argparse.ArgumentParser, args: argparse.Namespace, path: tuple[str, ...] = ()
 ) -> Iterator[tuple[str, argparse.Action]]:
     """``(command path, action)`` of every optional argument of the parsers the command line
-    chose (the top parser, the command's, a sub-command's)."""
+    chose (the top parser, the command's, a sub-command's); ``args``: what ``parser`` parsed,
+    ``path``: the commands above ``parser``."""
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
             chosen = getattr(args, action.dest, None)
@@ -204,12 +206,18 @@ def _numbers(value: object) -> list[float]:
 
 def check_option_bounds(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Refuse a parsed command line whose numeric option is beyond its bound: a
-    :class:`~lbrtrack.errors.ParameterError` naming the option, the value and the bound."""
+    :class:`~lbrtrack.errors.ParameterError` naming the option, the value and the bound.
+
+    ``parser``: the ``lbrtrack`` parser; ``args``: what it parsed. A NaN or an infinity is
+    refused too (``--amplitude: must be finite, got nan``); the options of :data:`UNBOUNDED`
+    keep theirs (``--sampling-tolerance inf`` turns the sampling check off)."""
     for command, action in chosen_actions(parser, args):
         bound = bound_of(command, action.option_strings[-1])
         if bound is None:
             continue
+        option = action.option_strings[-1]
         for number in _numbers(getattr(args, action.dest, None)):
-            if not abs(number) <= bound.high:
-                option = action.option_strings[-1]
+            if not math.isfinite(number):
+                raise ParameterError(f"{option}: must be finite, got {number:g}")
+            if abs(number) > bound.high:
                 raise ParameterError(f"{option} {number:g}: {bound.text()}")
