@@ -198,3 +198,15 @@ def test_the_issue_inputs_and_others_name_option_and_bound(argv, option, bound, 
     err = capsys.readouterr().err.strip().splitlines()
     assert "Traceback" not in "".join(err) and option in err[-1] and bound in err[-1]
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("push", "field", "bound"),
+    [(["1e12", "0", "1"], "TORQUE", "1000 N m"), (["10", "0", "1e12"], "DURATION", "3600 s"),
+     (["10", "1e9", "1", "2"], "START", "3600 s")],
+)  # fmt: skip
+@pytest.mark.parametrize("command", [["run", "--emulate"], ["track", "--emulate"], ["emulate"]])
+def test_a_push_beyond_its_bounds_is_refused(command, push, field, bound, capsys):
+    assert main([*command, "--push", *push, "--json"]) == 2
+    error = json.loads(capsys.readouterr().out)["error"]
+    assert error.startswith(f"--push #1 ({' '.join(push)}): {field} at most {bound}"), error

@@ -26,6 +26,7 @@ from lbrtrack.errors import ParameterError
 
 __all__ = [
     "BOUNDS",
+    "FIELD_BOUNDS",
     "UNBOUNDED",
     "Bound",
     "bound_of",
@@ -165,6 +166,16 @@ BOUNDS: dict[str, Bound] = {
     "--cpu": Bound(4095, "count", "the kernel's CPU numbers"),
 }
 
+#: Options of several numbers in words (``--push TORQUE START DURATION [JOINT]``): the bound of
+#: each field by its place; a word that is not a number is left to the option's own reader.
+FIELD_BOUNDS: dict[str, tuple[tuple[str, Bound], ...]] = {
+    "--push": (
+        ("TORQUE", Bound(MAX_TORQUE_NM, "N m", _TORQUE)),
+        ("START", Bound(MAX_RUN_S, "s", "the longest run")),
+        ("DURATION", Bound(MAX_RUN_S, "s", "the longest run")),
+    ),
+}
+
 #: Numeric options without a magnitude bound, and why none is needed.
 UNBOUNDED: dict[str, str] = {
     "--seed": "any integer >= 0 seeds the generators; nothing is sized by it",
@@ -212,6 +223,9 @@ def check_option_bounds(parser: argparse.ArgumentParser, args: argparse.Namespac
     refused too (``--amplitude: must be finite, got nan``); the options of :data:`UNBOUNDED`
     keep theirs (``--sampling-tolerance inf`` turns the sampling check off)."""
     for command, action in chosen_actions(parser, args):
+        if action.option_strings[-1] in FIELD_BOUNDS:
+            _check_fields(action.option_strings[-1], getattr(args, action.dest, None))
+            continue
         bound = bound_of(command, action.option_strings[-1])
         if bound is None:
             continue
@@ -221,3 +235,17 @@ def check_option_bounds(parser: argparse.ArgumentParser, args: argparse.Namespac
                 raise ParameterError(f"{option}: must be finite, got {number:g}")
             if abs(number) > bound.high:
                 raise ParameterError(f"{option} {number:g}: {bound.text()}")
+
+
+def _check_fields(option: str, given: object) -> None:
+    """The :data:`FIELD_BOUNDS` of each occurrence of ``option`` (a list of word lists)."""
+    if not isinstance(given, list):
+        return
+    for i, words in enumerate(given, start=1):
+        for (name, bound), word in zip(FIELD_BOUNDS[option], words, strict=False):
+            try:
+                number = float(word)
+            except (TypeError, ValueError):
+                continue
+            if math.isfinite(number) and abs(number) > bound.high:
+                raise ParameterError(f"{option} #{i} ({' '.join(words)}): {name} {bound.text()}")
