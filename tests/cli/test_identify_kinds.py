@@ -32,7 +32,8 @@ def _refused(argv, capsys, found, needed, instead):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Traceback" not in err[0]
-    assert f"a {found} log" in err[0] and f"not a {needed} log" in err[0]
+    text = "of no recognised kind" if found == "unknown" else f"a {found} log"
+    assert text in err[0] and f"not a {needed} log" in err[0]
     return out, err[0]
 
 
@@ -86,3 +87,14 @@ def test_the_ripple_fit_takes_a_step_log(logs, capsys):
     assert main(["identify", "--ripple", str(steps), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["amplitude"][0] > 0.0
+
+
+def test_a_log_of_no_known_kind_is_refused_unless_any_kind(tmp_path, capsys):
+    """A sinusoid tracking log given as the chirp fitted to bc 1.2e-7 N m s/rad with exit 0."""
+    log = tmp_path / "sine.csv"
+    argv = ["run", "--emulate", "--trajectory", "sinusoid", "--frequency", "0.5", "--cycles", "4"]
+    assert main([*argv, "--log", str(log), "--quiet"]) == 0
+    capsys.readouterr()
+    _refused(["identify", str(log)], capsys, "unknown", "chirp", "--any-kind")
+    assert main(["identify", str(log), "--any-kind", "--no-greybox", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["log_kind"]["free"]["kind"] == "unknown"

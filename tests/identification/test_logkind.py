@@ -167,11 +167,14 @@ def test_require_kind_refuses_another_kind_naming_file_kinds_and_command(step_lo
         "kind_needed": ["chirp"],
         "instead": "lbrtrack identify CHIRP.csv --steps steps.csv",
     }
-    # the kind needed passes, and so does an unknown one (the fit's own checks judge it)
+    # the kind needed passes; an unknown one only when the caller accepts it
     assert require_kind(chirp_log, (LogKind.CHIRP,), role="FREE.csv").kind is LogKind.CHIRP
     t = np.arange(5000) * DT
-    sine = make_log(_columns(np.sin(2 * np.pi * t)))
-    assert require_kind(sine, (LogKind.STEP,), role="--steps").kind is LogKind.UNKNOWN
+    sine = make_log(_columns(np.sin(2 * np.pi * t)), source="sine.csv")
+    with pytest.raises(LogKindError, match=r"^sine\.csv \(--steps\): of no recognised kind"):
+        require_kind(sine, (LogKind.STEP,), role="--steps")
+    passed = require_kind(sine, (LogKind.STEP,), role="--steps", accept_unknown=True)
+    assert passed.kind is LogKind.UNKNOWN
 
 
 def test_the_classification_is_json_ready(chirp_log):

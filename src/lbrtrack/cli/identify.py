@@ -5,7 +5,8 @@
 
 Each log's kind is recognised from its content first (:mod:`lbrtrack.identification.logkind`):
 a torque-step or ramp log given as a chirp, or a chirp given to ``--steps``, is refused (exit
-status 2) with the command to run instead.
+status 2) with the command to run instead; so is a log of no recognised kind (a tracking log)
+unless ``--any-kind``.
 
 ``lbrtrack identify --ripple RAMP.csv [TRACKING.csv ...] [--params FILE] [-o params.toml]``
 fits the gearing ripple as harmonics of the motor position (:mod:`lbrtrack.identification.ripple`)
@@ -140,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     added = read_log(args.added, sampling_tolerance=tol) if args.added else None
     if args.ke is not None and fixed is None:
         raise LogError("--ke needs a clamped log (--fixed FIXED.csv)")
-    kinds = _check_kinds(free=free, fixed=fixed, steps=steps, added=added)
+    kinds = _check_kinds(args.any_kind, free=free, fixed=fixed, steps=steps, added=added)
     with progress(args, "identify"), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LowCoherenceWarning)
         result = identify_logs(
@@ -209,10 +210,11 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_kinds(**logs: Log | None) -> dict[str, LogClassification]:
+def _check_kinds(any_kind: bool, **logs: Log | None) -> dict[str, LogClassification]:
     """Each given log's kind (:mod:`lbrtrack.identification.logkind`): the chirps (free,
     ``--fixed``, ``--added``) and the torque steps (``--steps``) the fits need, else a
-    :class:`~lbrtrack.identification.logkind.LogKindError` saying what to run instead."""
+    :class:`~lbrtrack.identification.logkind.LogKindError` saying what to run instead; an
+    unrecognised log passes with ``any_kind`` (``--any-kind``)."""
     out: dict[str, LogClassification] = {}
     for role, log in logs.items():
         if log is None:
@@ -226,7 +228,9 @@ def _check_kinds(**logs: Log | None) -> dict[str, LogClassification]:
                 instead={
                     LogKind.CHIRP: f"lbrtrack identify {path} (a chirp is the FREE.csv log)",
                     LogKind.RAMP: f"lbrtrack identify --ripple {path}",
+                    LogKind.UNKNOWN: f"lbrtrack excite steps, or --any-kind to fit {path} anyway",
                 },
+                accept_unknown=any_kind,
             )
             continue
         option = "FREE.csv" if role == "free" else f"--{role}"
@@ -238,7 +242,9 @@ def _check_kinds(**logs: Log | None) -> dict[str, LogClassification]:
                 LogKind.STEP: f"lbrtrack identify CHIRP.csv --steps {path} (the friction"
                 " curve), or lbrtrack identify --ripple " + path,
                 LogKind.RAMP: f"lbrtrack identify --ripple {path}",
+                LogKind.UNKNOWN: f"lbrtrack excite chirp, or --any-kind to fit {path} anyway",
             },
+            accept_unknown=any_kind,
         )
     return out
 
@@ -325,6 +331,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=DEFAULT_SAMPLING_TOLERANCE,
         help="allowed relative deviation of a time step, fraction (default 0.05)",
+    )
+    p.add_argument(
+        "--any-kind",
+        action="store_true",
+        help="fit a log whose kind is not recognised (neither a chirp nor torque steps nor a"
+        " ramp: another excitation); a log of another known kind is refused regardless",
     )
     p.add_argument(
         "--no-greybox",

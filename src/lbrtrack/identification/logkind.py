@@ -10,9 +10,10 @@ kind first (:func:`require_kind`) and refuse a log of a kind they cannot use, sa
 :func:`classify_log` looks at the excitation ``u`` (the ``tau_exc`` column when present: the
 excitation before the weak position loop; else the commanded torque ``tau_d``, N m):
 
-- **step** (:attr:`LogKind.STEP`): ``u`` piecewise constant (at least 95 % of the samples change
-  by less than 0.1 % of its range, :data:`FLAT_FRACTION`) with at least two jumps and two
-  distinct non-zero levels (``excite steps``, the Fig. 4 friction experiment);
+- **step** (:attr:`LogKind.STEP`): ``u`` held (at least 95 % of the samples, :data:`FLAT_FRACTION`,
+  change by at most 1e-6 of its range: a command constant to the last digit between jumps,
+  :data:`FLAT_TOLERANCE`) at two or more distinct non-zero levels (``excite steps``, the Fig. 4
+  friction experiment);
 - **ramp** (:attr:`LogKind.RAMP`): ``u`` piecewise linear and changing most of the time (a
   torque ramp, at least 95 % of the second differences below 0.1 % of the range per sample and
   at least half the samples moving), or ``u`` one constant non-zero level while the motor
@@ -23,8 +24,9 @@ excitation before the weak position loop; else the commanded torque ``tau_d``, N
   80 % of consecutive ratios within 0.7-1.43; a periodic chirp's restarts are the exceptions);
 - **unknown** (:attr:`LogKind.UNKNOWN`) otherwise (a tracking log, a multisine, one sinusoid).
 
-An unknown log is not refused (a real experiment may use an excitation this module does not
-know; the fit's own checks, coherence and residuals, judge it); a log of another known kind is.
+A log of another known kind is refused by :func:`require_kind`; so is an unknown one unless the
+caller accepts it (``identify --any-kind``: an excitation this module does not know, whose fit
+the coherence and residual checks then judge; a tracking log given as a chirp fits to bc 1e-7).
 Off the 1 kHz path; one pass over the log (a 40 s log: a few ms).
 """
 
@@ -202,7 +204,7 @@ def _kind(u: np.ndarray, theta_m: np.ndarray, span: float, jumps: int, levels: i
     du = np.abs(np.diff(u))
     held = du <= FLAT_TOLERANCE * span
     if np.mean(held) >= FLAT_FRACTION:
-        if jumps >= 2 and levels >= 2:
+        if levels >= 2:
             return LogKind.STEP
         if levels == 1 and _line_r2(theta_m) >= RAMP_R2:
             return LogKind.RAMP
@@ -292,10 +294,12 @@ def require_kind(
     *,
     role: str,
     instead: dict[LogKind, str] | None = None,
+    accept_unknown: bool = False,
 ) -> LogClassification:
-    """The classification of ``log`` when its kind is one of ``needed`` or unknown; else a
-    :class:`LogKindError` in one line naming the file, the kind found, the kind needed and
-    what to run instead (``instead[found]``, else how the needed kind is recorded).
+    """The classification of ``log`` when its kind is one of ``needed`` (or unknown with
+    ``accept_unknown``); else a :class:`LogKindError` in one line naming the file, the kind
+    found, the kind needed and what to run instead (``instead[found]``, else how the needed
+    kind is recorded).
 
     ``role`` names the log's place on the command line (``FREE.csv``, ``--steps``), so the
     message reads ``chirp.csv (--steps): a chirp log (recognised from tau_exc), not a step log
@@ -303,13 +307,19 @@ def require_kind(
     """
     wanted = tuple(needed)
     found = classify_log(log)
-    if found.kind is LogKind.UNKNOWN or found.kind in wanted:
+    if found.kind in wanted or (accept_unknown and found.kind is LogKind.UNKNOWN):
         return found
     names = " or ".join(k.value for k in wanted)
     recorded = "; ".join(RECORDED_BY[k] for k in wanted if k in RECORDED_BY)
     hint = (instead or {}).get(found.kind) or recorded
+    what = (
+        f"of no recognised kind ({found.signal} neither sweeps in frequency, holds levels"
+        " nor ramps)"
+        if found.kind is LogKind.UNKNOWN
+        else f"a {found.kind.value} log (recognised from {found.signal})"
+    )
     message = (
-        f"{log.source} ({role}): a {found.kind.value} log (recognised from {found.signal}),"
-        f" not a {names} log (record one with {recorded}); run instead: {hint}"
+        f"{log.source} ({role}): {what}, not a {names} log (record one with {recorded});"
+        f" run instead: {hint}"
     )
     raise LogKindError(message, source=log.source, found=found.kind, needed=wanted, instead=hint)
