@@ -147,3 +147,24 @@ def test_logs_the_live_view_without_foxglove(monkeypatch):
         LiveView(("t", "tau_d", "theta_m", "tau_J"), port=0).start()
     assert caught.value.module == "foxglove"
     assert _says_install(caught.value, Extra.LOGS).startswith("--view needs")
+
+
+@pytest.mark.parametrize(
+    ("argv", "module", "extra", "what"),
+    [
+        (["emulate", "--arm-dynamics", "coupled", "--duration", "1", "--lockstep"], "pinocchio",
+         Extra.DYNAMICS, "the coupled arm (--arm-dynamics coupled)"),
+        (["track", "--emulate", "--source", "natnet:127.0.0.1", "--body", "hand", "--duration",
+          "1"], "natnet", Extra.NATNET, "the NatNet source"),
+    ],
+)  # fmt: skip
+def test_the_command_line_names_the_extra_in_one_line(
+    argv, module, extra, what, monkeypatch, capsys
+):
+    _missing(monkeypatch, module)
+    assert main([*argv, "--json"]) == 2
+    out = json.loads(capsys.readouterr().out)
+    assert out["error"].startswith(f"{what} needs the '{extra.value}' extra ({module})")
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and install_line(extra) in err[0]
