@@ -4,7 +4,8 @@ Each identification command needs one kind of experiment: the frequency-response
 (``identify FREE.csv``, ``--fixed``, ``--added``) a chirp, the friction curve (``--steps``) the
 settled runs of torque steps, the ripple fit (``--ripple``) slow motion at near-constant torque
 (steps, ramps or tracking logs). A log of another kind fits to numbers that look like a result
-(a torque-step log read as a chirp gives ``bc`` 32.5 for a true 56.5), so the commands check the
+(the default ``excite steps`` log read as a chirp gave ``bc`` 2.9e8 N m s/rad and ``K`` 7.5e9
+N m/rad for the paper's 56.5 and 18500, with exit status 0), so the commands check the
 kind first (:func:`require_kind`) and refuse a log of a kind they cannot use, saying what to run.
 
 :func:`classify_log` looks at the excitation ``u`` (the ``tau_exc`` column when present: the
@@ -15,13 +16,16 @@ excitation before the weak position loop; else the commanded torque ``tau_d``, N
   :data:`FLAT_TOLERANCE`) at two or more distinct non-zero levels (``excite steps``, the Fig. 4
   friction experiment);
 - **ramp** (:attr:`LogKind.RAMP`): ``u`` piecewise linear and changing most of the time (a
-  torque ramp, at least 95 % of the second differences below 0.1 % of the range per sample and
-  at least half the samples moving), or ``u`` one constant non-zero level while the motor
-  position runs at constant velocity (``R^2`` of a line >= 0.99: a velocity ramp);
-- **chirp** (:attr:`LogKind.CHIRP`): ``u`` oscillating about its median with an instantaneous
-  frequency (from half-periods between hysteresis zero crossings, Hz) that sweeps at least a
-  factor 3 (:data:`MIN_SWEEP`) and changes smoothly from one half-period to the next (at least
-  80 % of consecutive ratios within 0.7-1.43; a periodic chirp's restarts are the exceptions);
+  torque ramp: at least half the samples moving and at least 95 % of the second differences
+  below 1e-3 of the median change per sample, :data:`LINEAR_TOLERANCE`), or ``u`` one constant
+  non-zero level while the motor position runs at constant velocity (``R^2`` of a line >= 0.99:
+  a velocity ramp);
+- **chirp** (:attr:`LogKind.CHIRP`): ``u`` less its 0.25 s moving mean (:data:`HIGH_PASS_S`: a
+  weak loop's or a bias carrier's slow torque) oscillating with an instantaneous frequency
+  (from half-periods between hysteresis zero crossings at 10 % of its 90th-percentile
+  magnitude, Hz) whose 5th-95th percentiles span at least a factor 3 (:data:`MIN_SWEEP`), over
+  at least 20 half-periods, changing smoothly from one half-period to the next (at least 80 %
+  of consecutive ratios within 0.7-1.43; a periodic chirp's restarts are the exceptions);
 - **unknown** (:attr:`LogKind.UNKNOWN`) otherwise (a tracking log, a multisine, one sinusoid).
 
 A log of another known kind is refused by :func:`require_kind`; so is an unknown one unless the
