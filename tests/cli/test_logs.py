@@ -134,7 +134,8 @@ def test_demo_log_format_mcap_writes_each_session_log_beside_its_csv(tmp_path: P
 
 def test_track_writes_an_mcap_log_and_its_target_stream_beside(tmp_path: Path, capsys) -> None:
     out = tmp_path / "track.mcap"
-    argv = ["track", "--emulate", "--source", "synthetic:0", "--duration", "1.0", "--quiet"]
+    argv = ["track", "--emulate", "--source", "synthetic:0", "--lockstep-targets"]
+    argv += ["--duration", "1.0", "--quiet"]
     assert main([*argv, "--log", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     log = read_log(out, sampling_tolerance=float("inf"))

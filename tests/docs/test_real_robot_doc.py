@@ -21,10 +21,11 @@ from tests.cli.robot_emulator import free_port
 DOC = Path(__file__).resolve().parents[2] / "docs" / "real-robot.md"
 TEXT = DOC.read_text()
 ROBOT = "--robot 192.170.10.2"
-#: What stands in for the robot and the tracker when the procedure runs here.
+#: What stands in for the robot and the tracker when the procedure runs here: the synthetic
+#: hand on the robot clock (``--lockstep-targets``), so the run is the same on a loaded machine.
 STAND_INS = {
     ROBOT: "--robot emulator",
-    "--source natnet:192.168.1.20 --body hand": "--source synthetic",
+    "--source natnet:192.168.1.20 --body hand": "--source synthetic --lockstep-targets",
 }
 
 

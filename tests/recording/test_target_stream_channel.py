@@ -86,9 +86,10 @@ def test_the_channel_is_written_read_back_and_kept_by_convert(tmp_path: Path):
 
 @pytest.fixture(scope="module")
 def track_mcap(tmp_path_factory) -> Path:
-    """A real ``track --emulate --log x.mcap`` session (synthetic hand, 1 s tracked)."""
+    """A real ``track --emulate --log x.mcap`` session (hand on the robot clock, 1 s)."""
     out = tmp_path_factory.mktemp("track") / "x.mcap"
-    assert main(["track", "--emulate", "--duration", "1", "--log", str(out), "--json"]) == 0
+    argv = ["track", "--emulate", "--lockstep-targets", "--duration", "1", "--log", str(out)]
+    assert main([*argv, "--json"]) == 0
     return out
 
 
