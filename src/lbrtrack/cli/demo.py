@@ -17,6 +17,7 @@ from lbrtrack.cli.common import (
 )
 from lbrtrack.cli.designargs import add_design_arguments, design_options, parse_pole_tokens
 from lbrtrack.cli.feedforwardargs import LIVE_TARGET_FEEDFORWARD, add_feedforward_arguments
+from lbrtrack.core.vocabulary import EndReason
 from lbrtrack.demo.pipeline import DEMO_CONTROLLERS, DemoConfig, DemoResult, run_demo
 from lbrtrack.errors import ParameterError
 from lbrtrack.live.verdict import session_failures, target_failures
@@ -144,7 +145,7 @@ def _run_arm(args: argparse.Namespace) -> int:
     failures = [
         f"{name}: {f['ended']}"
         for name, f in summary["controllers"].items()
-        if f["ended"] != "done"
+        if EndReason.of(f["ended"]) is not EndReason.DONE
     ]
     return finish("demo", summary, failures, as_json=args.json, printer=_print_arm_summary)
 

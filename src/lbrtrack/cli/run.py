@@ -13,7 +13,8 @@ import argparse
 import contextlib
 import math
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -49,6 +50,7 @@ from lbrtrack.fri.probe import parse_version_option
 from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.fri.schema import DEFAULT_FRI_VERSION
 from lbrtrack.live.link import LinkSettings, is_emulator, parse_robot
+from lbrtrack.live.result import A1Figures, ErrorStats, SessionSummary
 from lbrtrack.live.settings import RunSettings
 from lbrtrack.live.verdict import session_failures
 from lbrtrack.model.paramfile import ParamFile, resolve_param_file
@@ -68,6 +70,7 @@ __all__ = [
     "add_link_arguments",
     "add_view_arguments",
     "build_trajectory",
+    "finish_session",
     "link_from_args",
     "planned_duration",
     "print_summary",
@@ -480,55 +483,78 @@ def session_design(
     return source, design_from_args(args, source), controller_options
 
 
-def _resync_detail(summary: dict) -> str:
-    """`` (session start 1, entering commanding 1, after gaps 0)`` (empty without the split)."""
-    r = summary.get("resync_reasons")
-    if not r:
-        return ""
-    return (
-        f" (session start {r['start']}, entering commanding {r['commanding']},"
-        f" after gaps {r['gaps']})"
-    )
+def _resync_detail(summary: SessionSummary) -> str:
+    """`` (session start 1, entering commanding 1, after gaps 0)``."""
+    r = summary.resync_reasons
+    return f" (session start {r.start}, entering commanding {r.commanding}, after gaps {r.gaps})"
 
 
-def print_summary(summary: dict, out: TextIO | None = None) -> None:
+def _error_text(e: ErrorStats | None, scale: float = 1e3, unit: str = "mrad") -> str:
+    """``max ... , RMS ...`` of an error in ``unit`` (``scale`` from SI), ``-`` without one."""
+    if e is None or e.max is None or e.rms is None:
+        return "-"
+    return f"max {e.max * scale:.3f} {unit}, RMS {e.rms * scale:.3f} {unit}"
+
+
+def print_summary(summary: SessionSummary, out: TextIO | None = None) -> None:
     """The human-readable summary of a session (on ``out``, default stdout)."""
     out = sys.stdout if out is None else out
-
-    def err(key: str, scale: float = 1e3, unit: str = "mrad") -> str:
-        e = summary.get(key)
-        if not e or e["max"] is None:
-            return "-"
-        return f"max {e['max'] * scale:.3f} {unit}, RMS {e['rms'] * scale:.3f} {unit}"
-
-    print(f"ended: {summary['ended']} after {summary['wall_s']:.1f} s wall", file=out)
-    if str(summary.get("fri_version", "")).startswith("auto"):
-        print(f"FRI version {summary['fri_version']} (detected)", file=out)
+    print(f"ended: {summary.ended_text} after {summary.wall_s:.1f} s wall", file=out)
+    if str(summary.fri_version or "").startswith("auto"):
+        print(f"FRI version {summary.fri_version} (detected)", file=out)
     print(
-        f"cycles {summary['cycles']} (active {summary['active_cycles']},"
-        f" {summary['active_s']:.2f} s), late {summary['late']}"
-        f" ({summary['late_fraction'] * 100:.3f} %), missed {summary['missed']},"
-        f" resyncs {summary['resyncs']}{_resync_detail(summary)}, re-anchors {summary['anchors']}",
+        f"cycles {summary.cycles} (active {summary.active_cycles},"
+        f" {summary.active_s:.2f} s), late {summary.late}"
+        f" ({summary.late_fraction * 100:.3f} %), missed {summary.missed},"
+        f" resyncs {summary.resyncs}{_resync_detail(summary)}, re-anchors {summary.anchors}",
         file=out,
     )
-    quality = ", ".join(f"{k} {v}" for k, v in summary["quality_seen"].items())
+    quality = ", ".join(f"{k} {v}" for k, v in summary.quality_seen.items())
     print(f"quality seen: {quality}", file=out)
-    p50, p99 = summary["response_p50_s"], summary["response_p99_s"]
-    if p50 is not None:
+    p50, p99 = summary.response_p50_s, summary.response_p99_s
+    if p50 is not None and p99 is not None:
         print(f"response: p50 {p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms", file=out)
-    print(f"link error (des - estimate, eq. 3): {err('tracking_error_est')}", file=out)
-    if "tracking_error_true" in summary:
-        print(f"link error (des - TRUE, emulator): {err('tracking_error_true')}", file=out)
-    if "tip_error_true_m" in summary:
-        print(f"tip error (TRUE): {err('tip_error_true_m', 1e3, 'mm')}", file=out)
-    if summary.get("gains"):
-        gains = ", ".join(f"{k} {v:.6g}" for k, v in summary["gains"].items())
+    est = _error_text(summary.tracking_error_est)
+    print(f"link error (des - estimate, eq. 3): {est}", file=out)
+    truth = summary.truth
+    if truth is not None:
+        print(f"link error (des - TRUE, emulator): {_error_text(truth.tracking_error)}", file=out)
+        if truth.tip_error_m is not None:
+            print(f"tip error (TRUE): {_error_text(truth.tip_error_m, 1e3, 'mm')}", file=out)
+    if summary.a1 is not None:
+        _print_a1(summary.a1, out)
+    print(f"peak tau_d: {summary.peak_tau_d:.2f} N m", file=out)
+    faults = summary.faults + [f"A2-A7: {f}" for f in summary.faults_other_joints]
+    print(f"faults: {', '.join(faults) if faults else 'none'}", file=out)
+    e = summary.emulator
+    if e is not None:
+        print(
+            f"emulator: commands applied {e.commands_applied}, lost {e.lost_cycles},"
+            f" rejected {e.rejected}, safety stops {e.safety_stops}",
+            file=out,
+        )
+    t = summary.target
+    if t is not None:
+        share = ", ".join(f"{k} {v * 100:.1f} %" for k, v in summary.target_status_share.items())
+        print(f"target: last status: {t.status}; active time by status: {share}", file=out)
+        lat = t.latency or {}
+        if lat.get("median") is not None and math.isfinite(lat["median"]):
+            print(f"target latency: median {lat['median'] * 1e3:.1f} ms", file=out)
+    if summary.log is not None:
+        print(f"log: {summary.log}", file=out)
+    if summary.target_stream is not None:
+        print(f"target stream: {summary.target_stream}", file=out)
+
+
+def _print_a1(a1: A1Figures, out: TextIO) -> None:
+    """A1's gains, design, sampled loop and ripple compensation (those it ran with)."""
+    if a1.gains:
+        gains = ", ".join(f"{k} {v:.6g}" for k, v in a1.gains.items())
         print(f"A1 gains: {gains}", file=out)
-    if summary.get("design"):
-        d = summary["design"]
-        print(f"A1 design: {d['name']}, poles {d['poles_hz']} Hz", file=out)
-    if summary.get("sampled_loop"):
-        loop = summary["sampled_loop"]
+    if a1.design:
+        print(f"A1 design: {a1.design['name']}, poles {a1.design['poles_hz']} Hz", file=out)
+    if a1.sampled_loop:
+        loop = a1.sampled_loop
         poles = ", ".join(f"{p['hz']:.1f}/{p['zeta']:.2f}" for p in loop["sampled_poles_hz"])
         print(
             f"A1 sampled loop (1 kHz, delay 1): gain margin {loop['gain_margin_db']:.2f} dB,"
@@ -536,33 +562,42 @@ def print_summary(summary: dict, out: TextIO | None = None) -> None:
             f" {loop['delay_margin_samples']:.2f} samples; poles {poles} Hz/zeta",
             file=out,
         )
-    if summary.get("ripple_compensation", "none") != "none":
-        r = summary["ripple"]
+    if a1.ripple_compensation != "none" and a1.ripple is not None:
+        r = a1.ripple
         print(
-            f"A1 ripple compensation: {summary['ripple_compensation']} (period {r['period']:.6g}"
+            f"A1 ripple compensation: {a1.ripple_compensation} (period {r['period']:.6g}"
             f" rad, harmonics {r['harmonics']})",
             file=out,
         )
-    print(f"peak tau_d: {summary['peak_tau_d']:.2f} N m", file=out)
-    faults = summary["faults"] + [f"A2-A7: {f}" for f in summary["faults_other_joints"]]
-    print(f"faults: {', '.join(faults) if faults else 'none'}", file=out)
-    if "emulator" in summary:
-        e = summary["emulator"]
-        print(
-            f"emulator: commands applied {e['commands_applied']}, lost {e['lost_cycles']},"
-            f" rejected {e['rejected']}, safety stops {e['safety_stops']}",
-            file=out,
-        )
-    if "target" in summary:
-        t = summary["target"]
-        share = ", ".join(f"{k} {v * 100:.1f} %" for k, v in summary["target_status_share"].items())
-        print(f"target: last status: {t['status']}; active time by status: {share}", file=out)
-        lat = t["latency"]
-        if lat.get("median") is not None and math.isfinite(lat["median"]):
-            print(f"target latency: median {lat['median'] * 1e3:.1f} ms", file=out)
-    for key in ("log", "target_stream"):
-        if key in summary:
-            print(f"{key.replace('_', ' ')}: {summary[key]}", file=out)
+
+
+def finish_session(
+    command: str,
+    summary: SessionSummary,
+    failures: Sequence[str],
+    *,
+    as_json: bool,
+    printer: Callable[[SessionSummary], None],
+) -> int:
+    """:func:`~lbrtrack.cli.common.finish` of a session: its JSON written from the typed
+    ``summary`` (:meth:`SessionSummary.as_dict`), or ``printer(summary)``.
+
+    Parameters
+    ----------
+    command : str
+        The command's name (``run``, ``track``).
+    summary : SessionSummary
+        The session's figures.
+    failures : sequence of str
+        Why it did not complete (empty: it did).
+    as_json : bool
+        Print the JSON object instead.
+    printer : callable
+        The human-readable summary.
+    """
+    return finish(
+        command, summary.as_dict(), failures, as_json=as_json, printer=lambda _: printer(summary)
+    )
 
 
 #: The settings' and the trajectories' fields that ``run`` and ``track`` options set.
@@ -623,11 +658,9 @@ def run(args: argparse.Namespace) -> int:
             pace=True if view is not None and link.emulated else None,  # watchable
             native=False if law else None,
         )
-    summary = result.summary
-    summary["trajectory"] = trajectory.describe()
-    summary["controller"] = controller
+    summary = replace(result.summary, trajectory=trajectory.describe(), controller=controller)
     failures = session_failures(summary, planned_s=planned_s)
-    return finish("run", summary, failures, as_json=args.json, printer=print_summary)
+    return finish_session("run", summary, failures, as_json=args.json, printer=print_summary)
 
 
 def planned_duration(args: argparse.Namespace, trajectory: Trajectory) -> float:

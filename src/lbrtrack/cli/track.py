@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+from dataclasses import replace
 from pathlib import Path
 
 from lbrtrack.cli.common import (
@@ -28,7 +29,6 @@ from lbrtrack.cli.common import (
     add_payload_arguments,
     add_progress_argument,
     add_schedule_argument,
-    finish,
     finite_float,
     naming_options,
     positive_float,
@@ -47,6 +47,7 @@ from lbrtrack.cli.run import (
     add_link_arguments,
     add_view_arguments,
     add_watchdog_arguments,
+    finish_session,
     law_from_args,
     link_from_args,
     print_summary,
@@ -59,6 +60,7 @@ from lbrtrack.control.runtime import CONTROLLER_NAMES
 from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.errors import ParameterError
 from lbrtrack.harness.emulated import LIVE_COMMAND_DELAY_CYCLES
+from lbrtrack.live.result import SessionSummary
 from lbrtrack.live.verdict import session_failures, target_failures
 
 __all__ = [
@@ -218,14 +220,12 @@ def run(args: argparse.Namespace) -> int:
             watchdog=watchdog_from_args(args),
             native=False if law else None,
         )
-    summary = result.summary
-    summary["controller"] = law or args.controller
-    summary["source"] = args.source
+    summary = replace(result.summary, controller=law or args.controller, source=args.source)
     failures = [
         *session_failures(summary, planned_s=float(args.duration)),
         *target_failures(summary),
     ]
-    return finish("track", summary, failures, as_json=args.json, printer=print_summary)
+    return finish_session("track", summary, failures, as_json=args.json, printer=print_summary)
 
 
 def _run_arm(args: argparse.Namespace) -> int:
@@ -281,23 +281,25 @@ def _run_arm(args: argparse.Namespace) -> int:
             controller_options=feedforward_options(args) or None,
         )
         result = run_arm_session(settings, arm, status=status)
-    summary = result.summary
-    summary["controller"] = args.controller
-    summary["source"] = source
+    summary = replace(result.summary, controller=args.controller, source=source)
     failures = session_failures(summary, planned_s=float(args.duration))
-    return finish("track", summary, failures, as_json=args.json, printer=_print_arm)
+    return finish_session("track", summary, failures, as_json=args.json, printer=_print_arm)
 
 
-def _print_arm(summary: dict) -> None:
-    arm = summary["arm"]
-    print(f"{summary['controller']}: {summary['ended']}, {summary['active_s']:.2f} s tracked")
-    if "rms_flange_m" in arm:
+def _print_arm(summary: SessionSummary) -> None:
+    """The human-readable summary of ``track --arm``."""
+    print(f"{summary.controller}: {summary.ended_text}, {summary.active_s:.2f} s tracked")
+    arm = summary.arm
+    if arm is None:
+        print("the arm never reached COMMANDING_ACTIVE: no flange figures")
+        return
+    if arm.hand is not None:
         print(
-            f"flange vs hand offset point: max {1e3 * arm['max_flange_m']:.2f} mm,"
-            f" RMS {1e3 * arm['rms_flange_m']:.2f} mm"
+            f"flange vs hand offset point: max {1e3 * arm.hand.max_flange_m:.2f} mm,"
+            f" RMS {1e3 * arm.hand.rms_flange_m:.2f} mm"
         )
     print(
-        f"flange vs its target: max {1e3 * arm['max_flange_target_m']:.2f} mm,"
-        f" RMS {1e3 * arm['rms_flange_target_m']:.2f} mm;"
-        f" limited {100 * arm['limited_share']:.1f} %"
+        f"flange vs its target: max {1e3 * arm.max_flange_target_m:.2f} mm,"
+        f" RMS {1e3 * arm.rms_flange_target_m:.2f} mm;"
+        f" limited {100 * arm.limited_share:.1f} %"
     )

@@ -19,12 +19,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.errors import ParameterError
+from lbrtrack.fri.link import SessionError
+
+if TYPE_CHECKING:
+    from lbrtrack.live.result import SessionSummary
 
 __all__ = ["ARM_DEMO_CONTROLLERS", "ArmDemoConfig", "ArmRun", "pose_grid", "run_arm_demo"]
 
@@ -99,7 +103,7 @@ class ArmRun:
 
     name: str
     load_error: float
-    summary: dict[str, Any]
+    summary: SessionSummary
     t: np.ndarray
     hand: np.ndarray
     flange: np.ndarray
@@ -110,19 +114,23 @@ class ArmRun:
         return np.linalg.norm(self.flange - self.hand, axis=1)
 
     def figures(self) -> dict[str, Any]:
-        arm = self.summary["arm"]
+        s = self.summary
+        arm = s.arm
+        if arm is None:
+            raise SessionError(f"{self.name}: the arm never reached COMMANDING_ACTIVE")
+        hand = arm.hand
         return {
-            "max_flange_m": arm.get("max_flange_m", math.nan),
-            "rms_flange_m": arm.get("rms_flange_m", math.nan),
-            "max_flange_target_m": arm["max_flange_target_m"],
-            "rms_flange_target_m": arm["rms_flange_target_m"],
-            "limited_share": arm["limited_share"],
-            "peak_torque_Nm": self.summary["peak_tau_d"],
-            "tracking_error_est": self.summary["tracking_error_est"],
-            "commanding_s": self.summary["active_s"],
-            "late": self.summary["late"],
-            "ended": self.summary["ended"],
-            "loop": self.summary.get("loop", "python"),
+            "max_flange_m": hand.max_flange_m if hand is not None else math.nan,
+            "rms_flange_m": hand.rms_flange_m if hand is not None else math.nan,
+            "max_flange_target_m": arm.max_flange_target_m,
+            "rms_flange_target_m": arm.rms_flange_target_m,
+            "limited_share": arm.limited_share,
+            "peak_torque_Nm": s.peak_tau_d,
+            "tracking_error_est": s.tracking_error_est.as_dict(),
+            "commanding_s": s.active_s,
+            "late": s.late,
+            "ended": s.ended_text,
+            "loop": s.loop.value,
             "load_error": self.load_error,
         }
 
@@ -376,9 +384,12 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
     # the hand's path: the source's own (same seed; its start is the first active row's time
     # less the time since the source started, recorded in the summary's t_local column)
     t_local = log.column("t_local")[rows]
-    t0 = float(result.summary["arm"].get("source_t_start", t_local[0]))
+    figures = result.summary.arm
+    if figures is None:
+        raise SessionError(f"{controller}: the arm never reached COMMANDING_ACTIVE")
+    t0 = float(figures.hand.source_t_start if figures.hand is not None else t_local[0])
     hand_path = SyntheticHand3D(SyntheticHand3DConfig(seed=config.seed, duration=60.0))
-    offset = np.array(result.summary["arm"]["offset_m"])
+    offset = np.array(figures.offset_m)
     hand = hand_path.base_positions(t_local - t0, tremor=False) + offset
     return ArmRun(controller, load_error, result.summary, log.t[rows], hand, flange)
 

@@ -64,7 +64,7 @@ def hand_row(run: Any) -> dict[str, Any]:
     (N m; with the feedforward the band command carries the cancelling torque)."""
     return {
         "run": run.name,
-        "compensation": run.session.get("ripple_compensation", "none"),
+        "compensation": run.session.a1.ripple_compensation if run.session.a1 else "none",
         "max_endpoint_m": run.endpoint.max,
         "rms_endpoint_m": run.endpoint.rms,
         "band_velocity_rad_s": run.band_velocity,

@@ -19,7 +19,7 @@ import sys
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -38,6 +38,9 @@ from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.fri.schema import DEFAULT_FRI_VERSION
 from lbrtrack.model.params import PAPER_A1, JointParams
 from lbrtrack.recording import Log, read_log
+
+if TYPE_CHECKING:
+    from lbrtrack.live.result import SessionSummary
 
 __all__ = [
     "CHIRP_ATTEMPTS",
@@ -147,7 +150,7 @@ class HandRun:
     peak_torque: float
     latency: float
     dropouts: int
-    session: dict[str, Any]
+    session: SessionSummary
     #: runs it took (a run that dropped out is re-armed and run again, as an operator would)
     attempts: int = 1
     #: drop-outs of the earlier, repeated runs
@@ -176,8 +179,8 @@ class HandRun:
             "band_torque_Nm": self.band_torque,
             "peak_torque_Nm": self.peak_torque,
             "latency_s": self.latency,
-            "late_fraction": self.session.get("late_fraction"),
-            "commanding_s": self.session.get("active_s"),
+            "late_fraction": self.session.late_fraction,
+            "commanding_s": self.session.active_s,
             "dropouts": self.dropouts,
             "safety_stops": self.robot.safety_stops if self.robot is not None else None,
             "safety_stop_reasons": list(self.robot.stops) if self.robot is not None else [],
@@ -211,7 +214,7 @@ class DemoResult:
         n = len(self.runs)
         parts = []
         for who, reports in (
-            ("client loop", [r.session.get("realtime") for r in self.runs]),
+            ("client loop", [r.session.realtime for r in self.runs]),
             ("emulator", [(r.emulator or {}).get("realtime") for r in self.runs]),
         ):
             taken = sum(bool(rep and rep.get("fifo")) for rep in reports)
@@ -263,7 +266,7 @@ class DemoResult:
             "fsf_gains": self.fsf.gains.as_dict(),
             "fsf_poles_hz": list(self.fsf.poles_hz),
             "design": design_summary(self.fsf),
-            "gains": {r.name: r.session.get("gains") for r in self.runs},
+            "gains": {r.name: r.session.gains for r in self.runs},
             "controllers": {r.name: r.figures() for r in self.runs},
             "best": self.best.name,
             "timings_s": self.timings,

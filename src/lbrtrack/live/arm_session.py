@@ -28,6 +28,7 @@ import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,7 @@ import numpy as np
 from lbrtrack.control.runtime import IIWA14_LIMITS
 from lbrtrack.control.runtime.schedule import SCHEDULE_MODES
 from lbrtrack.core.modes import command_mode, is_position_mode
+from lbrtrack.core.vocabulary import TargetCode
 from lbrtrack.errors import DesignError, ParameterError
 from lbrtrack.fri.guard import GuardLimits
 from lbrtrack.fri.rt import RealtimeOptions
@@ -43,6 +45,7 @@ from lbrtrack.live.client import build_controllers
 from lbrtrack.live.desired import LiveTarget
 from lbrtrack.live.loop import choose_backend
 from lbrtrack.live.plan import SessionPlan, run_plan, session_log, session_summary, write_outputs
+from lbrtrack.live.result import ArmConditionerFigures, ArmFigures, ArmHandFigures, ArmSession
 from lbrtrack.live.session import _controller_description
 from lbrtrack.live.settings import RunSettings, TargetSettings
 from lbrtrack.live.summary import SessionResult, controller_gains
@@ -574,25 +577,30 @@ def _arm_result(
             columns[f"theta_l_true_{i + 1}"] = true_q[:, i]
         log = make_log(columns, log.metadata, sampling_tolerance=math.inf)
     summary = session_summary(run, log, truth, native=plan.backend.native)
-    summary["gains"] = None if position else controller_gains(controllers[0])
-    summary["schedule"] = _schedule_summary(schedule_mode, schedule, client, position)
-    summary["arm"] = _arm_summary(
+    figures = _arm_summary(
         log, dyn, feed.source, feed.conditioner, feed.conditioning, arm, truth, true_q
     )
+    reports = None
     if plan.thread_rt is not None:
-        summary["arm"]["python_threads_realtime"] = _thread_reports(
-            feed.pump, run.main_report, run.opened.emulator
-        )
-    summary["other_params"] = other_source
+        reports = _thread_reports(feed.pump, run.main_report, run.opened.emulator)
+    gains = None if position else controller_gains(controllers[0])
+    summary = replace(
+        summary,
+        arm_gains=gains,
+        arm_session=ArmSession(
+            _schedule_summary(schedule_mode, schedule, client, position), figures, reports
+        ),
+        other_params=other_source,
+    )
     target_stats = feed.stats()
-    log, out_log, out_stream = write_outputs(
+    log, summary = write_outputs(
         log,
         summary,
         run,
         log_path=settings.log_path,
         stream_path=settings.stream_path,
         recorder=feed.recorder,
-        controller={"controller": settings.controller, "gains": summary["gains"]},
+        controller={"controller": settings.controller, "gains": gains},
         target_stats=target_stats,
         stream_comment=f"lbrtrack track --arm target stream ({settings.desired.source})",
     )
@@ -605,8 +613,8 @@ def _arm_result(
         target=target_stats,
         target_stream=feed.recorder,
         outcome=run.outcome,
-        log_path=out_log,
-        stream_path=out_stream,
+        log_path=None if summary.log is None else Path(summary.log),
+        stream_path=None if summary.target_stream is None else Path(summary.target_stream),
     )
 
 
@@ -643,53 +651,77 @@ def _arm_summary(
     arm: ArmTargetSettings,
     truth: dict[str, np.ndarray] | None,
     true_q: np.ndarray | None = None,
-) -> dict[str, Any]:
+) -> ArmFigures | None:
+    """The arm's flange figures after the settling time (None: the arm never commanded)."""
     active = log.column("active") > 0.5
     t = log.t
     if not np.any(active):
-        return {"active": False}
+        return None
     t0 = t[active][0]
     keep = active & (t >= t0 + arm.settle_s)
     est, des = arm_columns(log)
     _, to_target = flange_errors(
         dyn, est[keep], np.array([dyn.flange_pose(q)[:3, 3] for q in des[keep]])
     )
-    out: dict[str, Any] = {
-        "robot_model": dyn.robot.name,
-        "max_flange_target_m": _error_stats(to_target)["max"],
-        "rms_flange_target_m": _error_stats(to_target)["rms"],
-        "offset_m": list(conditioning.offset),
-        "acceleration_feedforward": conditioning.acceleration_feedforward,
-        "smoothing_hz": conditioning.smoothing_hz,
-    }
-    path = getattr(source, "path", None)
-    t_start = getattr(source, "t_start", None)
-    if path is not None and t_start is not None and hasattr(path, "base_positions"):
-        t_path = log.column("t_local")[keep] - t_start
-        hand = path.base_positions(t_path, tremor=False) + np.array(conditioning.offset)
-        _, err = flange_errors(dyn, est[keep], hand)
-        stats = _error_stats(err)
-        out["max_flange_est_m"] = stats["max"]
-        out["rms_flange_est_m"] = stats["rms"]
-        out["flange_from"] = "eq. 3 link estimates"
-        if true_q is not None:
-            # the flange of the emulator's true link positions: what an external tracker sees
-            _, err = flange_errors(dyn, true_q[keep], hand)
-            stats = _error_stats(err)
-            out["flange_from"] = "emulator ground truth"
-        out["max_flange_m"] = stats["max"]
-        out["rms_flange_m"] = stats["rms"]
-        out["hand_peak_speed_m_s"] = float(getattr(path, "peak_speed", math.nan))
-        out["source_t_start"] = float(t_start)
+    target_stats = _error_stats(to_target)
+    hand = _hand_figures(log, dyn, source, conditioning, est, keep, true_q)
+    a1_rms = None
     if truth is not None:
         d = truth["theta_l_true"][keep] - est[keep, 0]
-        out["a1_estimate_rms_rad"] = float(np.sqrt(np.mean(d**2)))
+        a1_rms = float(np.sqrt(np.mean(d**2)))
+    cond = None
     if conditioner is not None:
         st = conditioner.stats()
-        out["clamped_ticks"] = st["clamped_ticks"]
-        out["acceleration_limited_ticks"] = st["acceleration_limited_ticks"]
-        out["max_clamped_by_m"] = st["max_clamped_by_m"]
-        out["target_status"] = st["status"]
+        cond = ArmConditionerFigures(
+            st["clamped_ticks"], st["acceleration_limited_ticks"], st["max_clamped_by_m"],
+            st["status"],
+        )  # fmt: skip
     codes = log.column("target")[keep].astype(int)
-    out["limited_share"] = float(np.mean(codes == 5)) if codes.size else 0.0
-    return out
+    return ArmFigures(
+        robot_model=dyn.robot.name,
+        max_flange_target_m=target_stats["max"],
+        rms_flange_target_m=target_stats["rms"],
+        offset_m=tuple(conditioning.offset),
+        acceleration_feedforward=conditioning.acceleration_feedforward,
+        smoothing_hz=conditioning.smoothing_hz,
+        hand=hand,
+        a1_estimate_rms_rad=a1_rms,
+        conditioner=cond,
+        limited_share=float(np.mean(codes == TargetCode.LIMITED)) if codes.size else 0.0,
+    )
+
+
+def _hand_figures(
+    log: Any,
+    dyn: Any,
+    source: Any,
+    conditioning: Any,
+    est: np.ndarray,
+    keep: np.ndarray,
+    true_q: np.ndarray | None,
+) -> ArmHandFigures | None:
+    """The flange against the hand's offset point when the source knows its path (the
+    synthetic hand), from the eq. 3 estimates and, with the emulator, its truth; else None."""
+    path = getattr(source, "path", None)
+    t_start = getattr(source, "t_start", None)
+    if path is None or t_start is None or not hasattr(path, "base_positions"):
+        return None
+    t_path = log.column("t_local")[keep] - t_start
+    hand = path.base_positions(t_path, tremor=False) + np.array(conditioning.offset)
+    _, err = flange_errors(dyn, est[keep], hand)
+    est_stats = stats = _error_stats(err)
+    flange_from = "eq. 3 link estimates"
+    if true_q is not None:
+        # the flange of the emulator's true link positions: what an external tracker sees
+        _, err = flange_errors(dyn, true_q[keep], hand)
+        stats = _error_stats(err)
+        flange_from = "emulator ground truth"
+    return ArmHandFigures(
+        max_flange_est_m=est_stats["max"],
+        rms_flange_est_m=est_stats["rms"],
+        flange_from=flange_from,
+        max_flange_m=stats["max"],
+        rms_flange_m=stats["rms"],
+        hand_peak_speed_m_s=float(getattr(path, "peak_speed", math.nan)),
+        source_t_start=float(t_start),
+    )

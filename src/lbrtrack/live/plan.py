@@ -22,7 +22,7 @@ import sys
 import threading
 from collections.abc import Callable
 from contextlib import ExitStack, nullcontext
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -31,6 +31,7 @@ from lbrtrack.fri.rt import RealtimeOptions, realtime
 from lbrtrack.live.link import LinkSettings, OpenLink, SessionError, open_link
 from lbrtrack.live.loop import LIVE_SWITCH_INTERVAL_S, LoopBackend
 from lbrtrack.live.outcome import LoopOutcome
+from lbrtrack.live.result import LoopKind, SessionSummary
 from lbrtrack.live.summary import summarise
 from lbrtrack.recording import Log, make_log, write_log
 from lbrtrack.recording.blocks import RunBlocks
@@ -319,10 +320,10 @@ def session_summary(
     *,
     native: bool,
     tip_radius: float | None = None,
-) -> dict[str, Any]:
+) -> SessionSummary:
     """The figures every session's summary has (:func:`lbrtrack.live.summary.summarise`), the
-    loop that ran, the real-time report, the truth alignment and the warning of a run that did
-    not end ``done``.
+    loop that ran, the real-time report and the truth alignment (a run that did not end
+    ``done`` carries the reason as its JSON ``"warning"``).
 
     Parameters
     ----------
@@ -346,19 +347,18 @@ def session_summary(
         emulator_stats=run.emulator_stats,
         tip_radius=tip_radius,
     )
-    summary["loop"] = "native" if native else "python"
     report = run.session.realtime_report
-    summary["realtime"] = report if isinstance(report, dict) or report is None else report.as_dict()
-    if "truth_alignment" in log.metadata:
-        summary["truth_alignment"] = float(log.metadata["truth_alignment"])
-    if not run.outcome.done:
-        summary["warning"] = run.outcome.reason
-    return summary
+    realtime = report if isinstance(report, dict) or report is None else report.as_dict()
+    truth_figures = summary.truth
+    if truth_figures is not None and "truth_alignment" in log.metadata:
+        alignment = float(log.metadata["truth_alignment"])
+        truth_figures = replace(truth_figures, alignment=alignment)
+    return replace(summary, loop=LoopKind.of(native), realtime=realtime, truth=truth_figures)
 
 
 def write_outputs(
     log: Log,
-    summary: dict[str, Any],
+    summary: SessionSummary,
     run: LoopRun,
     *,
     log_path: str | Path | None,
@@ -368,10 +368,10 @@ def write_outputs(
     target_stats: dict[str, Any] | None,
     stream_comment: str,
     mapping: Any = None,
-) -> tuple[Log, Path | None, Path | None]:
+) -> tuple[Log, SessionSummary]:
     """Write the log (with its controller and statistics extras) and the target stream
     (``FILE.targets.csv`` beside the log unless ``stream_path``); the log as written and the
-    two paths (None when not written). ``summary`` gains ``log`` and ``target_stream``.
+    summary with the files written (``log``, ``target_stream``; None when not written).
 
     Parameters
     ----------
@@ -394,20 +394,21 @@ def write_outputs(
     """
     out_log = Path(log_path) if log_path is not None else None
     if out_log is not None:
+        figures = summary.as_dict()
         log = write_log(
             out_log,
             log,
-            session_provenance(summary, mapping),
+            session_provenance(figures, mapping),
             target_stream=_target_stream(recorder, log, out_log),
             controller=controller,
             statistics={
                 "client": run.client_stats,
                 "emulator": run.emulator_stats,
                 "target": target_stats,
-                "summary": summary,
+                "summary": figures,
             },
         )
-        summary["log"] = str(out_log)
+        summary = replace(summary, log=str(out_log))
     out_stream = None
     if recorder is not None and (stream_path is not None or out_log is not None):
         out_stream = (
@@ -416,8 +417,8 @@ def write_outputs(
             else out_log.with_name(out_log.stem + ".targets.csv")  # type: ignore[union-attr]
         )
         recorder.write(out_stream, comment=stream_comment)
-        summary["target_stream"] = str(out_stream)
-    return log, out_log, out_stream
+        summary = replace(summary, target_stream=str(out_stream))
+    return log, summary
 
 
 def _target_stream(recorder: Any, log: Log, path: Path) -> list[dict] | None:

@@ -26,6 +26,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -57,6 +58,7 @@ from lbrtrack.live.loop import LIVE_SWITCH_INTERVAL_S as _LIVE_SWITCH_INTERVAL_S
 from lbrtrack.live.loop import NativeBackend, PythonBackend, _use_native, choose_backend
 from lbrtrack.live.outcome import LoopOutcome
 from lbrtrack.live.plan import SessionPlan, run_plan, session_log, session_summary, write_outputs
+from lbrtrack.live.result import A1Figures, SessionSummary, TargetFigures
 from lbrtrack.live.settings import RunSettings, TargetSettings
 from lbrtrack.live.summary import (
     SessionResult,
@@ -364,20 +366,23 @@ def run_session(
     summary = session_summary(
         run, log, truth, native=use_native, tip_radius=getattr(mapping, "tip_radius", None)
     )
-    _a1_summary(summary, client, settings, position, params7[0])
-    summary["fri_version"] = metadata["fri_version"]
     target_stats = feed.stats() if feed is not None else None
+    target = None
     if target_stats is not None:
-        summary["target"] = {
-            "status": target_stats["status"],
-            "latency": target_stats["latency"],
-            "counters": target_stats["counters"],
-            "pump_error": run.pump_error,
-        }
+        target = TargetFigures(
+            target_stats["status"], target_stats["latency"], target_stats["counters"],
+            run.pump_error,
+        )  # fmt: skip
     elif plan.live and run.pump_error is not None:
-        summary["target"] = {"status": "no target", "counters": {}, "pump_error": run.pump_error}
-    summary["other_params"] = other_source
-    log, out_log, out_stream = write_outputs(
+        target = TargetFigures("no target", None, {}, run.pump_error)
+    summary = replace(
+        summary,
+        a1=_a1_figures(client, settings, position, params7[0]),
+        fri_version=metadata["fri_version"],
+        target=target,
+        other_params=other_source,
+    )
+    log, summary = write_outputs(
         log,
         summary,
         run,
@@ -398,35 +403,35 @@ def run_session(
         target=target_stats,
         target_stream=feed.recorder if feed is not None else None,
         outcome=run.outcome,
-        log_path=out_log,
-        stream_path=out_stream,
+        log_path=None if summary.log is None else Path(summary.log),
+        stream_path=None if summary.target_stream is None else Path(summary.target_stream),
     )
 
 
-def _a1_summary(
-    summary: dict[str, Any],
+def _a1_figures(
     client: Any,
     settings: RunSettings,
     position: bool,
     params7_a1: JointParams,
-) -> None:
-    """A1's controller in ``summary``: the gains read back, the design (on A1's joint
-    ``params7_a1``) and its sampled loop, the friction and the ripple compensation that ran
-    (none in position mode)."""
-    design = settings.design
+) -> A1Figures:
+    """A1's controller: the gains read back, the design (on A1's joint ``params7_a1``) and its
+    sampled loop, the friction and the ripple compensation that ran (none in position mode)."""
     if position:
-        summary["gains"] = None
-    else:
-        summary["gains"] = controller_gains(client.controllers[0])
-        summary["gains_other_joints"] = [controller_gains(c) for c in client.controllers[1:]]
-    summary["design"] = _design_summary(design, params7_a1) if design and not position else None
-    summary["sampled_loop"] = None if position else _sampled_loop(client.controllers[0])
-    a1_friction = getattr(client.controllers[0], "friction", None) if not position else None
-    summary["friction"] = a1_friction.as_dict() if a1_friction is not None else None
-    a1_description = client.controllers[0].describe() if not position else {}
-    summary["ripple_compensation"] = a1_description.get("ripple_compensation", "none")
-    compensated = summary["ripple_compensation"] != "none"
-    summary["ripple"] = a1_description.get("ripple") if compensated else None
+        return A1Figures(None, None, None, None, None, "none", None)
+    design = settings.design
+    a1 = client.controllers[0]
+    friction = getattr(a1, "friction", None)
+    description = a1.describe()
+    compensation = description.get("ripple_compensation", "none")
+    return A1Figures(
+        gains=controller_gains(a1),
+        gains_other_joints=tuple(controller_gains(c) for c in client.controllers[1:]),
+        design=_design_summary(design, params7_a1) if design else None,
+        sampled_loop=_sampled_loop(a1),
+        friction=friction.as_dict() if friction is not None else None,
+        ripple_compensation=compensation,
+        ripple=description.get("ripple") if compensation != "none" else None,
+    )
 
 
 def _controller_description(
@@ -440,10 +445,18 @@ def _controller_description(
     return {"controller": controller, "params": joint, "gains": gains}
 
 
-def _controller_summary(controller: str, summary: dict[str, Any]) -> dict[str, Any]:
+def _controller_summary(controller: str, summary: SessionSummary) -> dict[str, Any]:
     """The MCAP log's ``/controller`` message: the controller that ran, its gains and design."""
-    keys = ("gains", "gains_other_joints", "design", "friction", "other_params")
-    return {"controller": controller} | {k: summary.get(k) for k in keys}
+    a1 = summary.a1
+    others = None if a1 is None or a1.gains_other_joints is None else list(a1.gains_other_joints)
+    return {
+        "controller": controller,
+        "gains": summary.gains,
+        "gains_other_joints": others,
+        "design": None if a1 is None else a1.design,
+        "friction": None if a1 is None else a1.friction,
+        "other_params": summary.other_params,
+    }
 
 
 def run_tracking_session(

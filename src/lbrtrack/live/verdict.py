@@ -2,9 +2,10 @@
 
 A command exits 0 only when the job was done; otherwise it exits 1, names every reason on
 stderr and lists them in its ``--json`` object as ``"failures"`` (``"completed": false``).
-The reasons are read from the session summary (:func:`lbrtrack.live.summary.summarise`):
+The reasons are read from the typed session summary
+(:class:`~lbrtrack.live.result.SessionSummary`, :func:`lbrtrack.live.summary.summarise`):
 
-- the loop did not end with ``"done"`` (``ended``);
+- the loop did not end with :attr:`~lbrtrack.core.vocabulary.EndReason.DONE` (``ended``);
 - the robot left COMMANDING_ACTIVE before the end (``left_commanding_s``), or commanded for
   less than the planned time (``active_s``);
 - controller faults on A1 or A2-A7 (``faults``, ``faults_other_joints``);
@@ -27,8 +28,12 @@ designed).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from lbrtrack.live.result import SessionSummary
 
 #: The watchdog's default ``saturation_time`` (s; :data:`lbrtrack.control.runtime.watchdog.
 #: DEFAULT_WATCHDOG`, not imported here so that the verdict stays light).
@@ -36,6 +41,7 @@ SATURATION_TIME_S = 0.05
 
 __all__ = [
     "ACTIVE_TOLERANCE_S",
+    "Verdict",
     "command_saturation",
     "saturation_failures",
     "session_failures",
@@ -47,15 +53,14 @@ __all__ = [
 ACTIVE_TOLERANCE_S = 0.02
 
 
-def _ended(summary: Mapping[str, Any]) -> list[str]:
-    ended = summary.get("ended")
-    return [] if ended == "done" else [f"session ended: {ended}"]
+def _ended(summary: SessionSummary) -> list[str]:
+    return [] if summary.done else [f"session ended: {summary.ended_text}"]
 
 
-def _commanding(summary: Mapping[str, Any], planned_s: float | None) -> list[str]:
+def _commanding(summary: SessionSummary, planned_s: float | None) -> list[str]:
     out = []
-    active_s = float(summary.get("active_s") or 0.0)
-    left = summary.get("left_commanding_s")
+    active_s = float(summary.active_s or 0.0)
+    left = summary.left_commanding_s
     if left is not None:
         out.append(f"robot left COMMANDING_ACTIVE {left:.2f} s after commanding started")
     if planned_s is not None and active_s < planned_s - ACTIVE_TOLERANCE_S:
@@ -63,63 +68,76 @@ def _commanding(summary: Mapping[str, Any], planned_s: float | None) -> list[str
     return out
 
 
-def _faults(summary: Mapping[str, Any]) -> list[str]:
+def _faults(summary: SessionSummary) -> list[str]:
     out = []
-    if summary.get("faults"):
-        out.append(f"controller faults: {', '.join(summary['faults'])}")
-    if summary.get("faults_other_joints"):
-        out.append(f"A2-A7 controller faults: {', '.join(summary['faults_other_joints'])}")
-    if summary.get("client_errors"):
-        out.append(f"{summary['client_errors']} errors in the client")
+    if summary.faults:
+        out.append(f"controller faults: {', '.join(summary.faults)}")
+    if summary.faults_other_joints:
+        out.append(f"A2-A7 controller faults: {', '.join(summary.faults_other_joints)}")
+    if summary.client_errors:
+        out.append(f"{summary.client_errors} errors in the client")
     return out
 
 
-def _emulator(summary: Mapping[str, Any]) -> list[str]:
-    emulator = summary.get("emulator") or {}
+def _emulator(summary: SessionSummary) -> list[str]:
+    emulator = summary.emulator
+    if emulator is None:
+        return []
     out = []
-    if emulator.get("safety_stops"):
-        out.append(f"emulator safety stops: {emulator['safety_stops']}")
-    if emulator.get("rejected"):
-        reasons = emulator.get("rejected_reasons") or {}
+    if emulator.safety_stops:
+        out.append(f"emulator safety stops: {emulator.safety_stops}")
+    if emulator.rejected:
+        reasons = emulator.rejected_reasons or {}
         why = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1]))
         out.append(
-            f"commands rejected by the robot: {emulator['rejected']}" + (f" ({why})" if why else "")
+            f"commands rejected by the robot: {emulator.rejected}" + (f" ({why})" if why else "")
         )
     return out
 
 
-def saturation_failures(summary: Mapping[str, Any], error_bound: float | None = None) -> list[str]:
-    """The watchdog's trip and a tracking error beyond ``error_bound`` (rad; None: the
-    watchdog's own bound in the summary, if any) as failures."""
+def saturation_failures(summary: SessionSummary, error_bound: float | None = None) -> list[str]:
+    """The watchdog's trip and a tracking error beyond ``error_bound`` as failures.
+
+    Parameters
+    ----------
+    summary : SessionSummary
+        The session's figures.
+    error_bound : float, optional
+        A1's tracking error bound, rad (None: the watchdog's own bound, if any).
+    """
     out = []
-    wd = summary.get("watchdog") or {}
-    if error_bound is None:
-        error_bound = wd.get("error_bound")
-    if wd.get("reason"):
+    wd = summary.watchdog
+    if error_bound is None and wd is not None:
+        error_bound = wd.error_bound
+    if wd is not None and wd.tripped:
         out.append(
-            f"watchdog tripped ({wd['reason']}, {wd.get('value')!r} at t = "
-            f"{wd.get('t_trip') or 0.0:.3f} s): commanding ended;"
-            f" {wd.get('saturated_cycles', 0)} saturated cycles"
+            f"watchdog tripped ({wd.reason.label}, {wd.value!r} at t = "
+            f"{wd.t_trip or 0.0:.3f} s): commanding ended;"
+            f" {wd.saturated_cycles} saturated cycles"
         )
     if error_bound is not None:
-        err = (summary.get("tracking_error_est") or {}).get("max")
+        err = summary.tracking_error_est.max
         if err is not None and not err <= error_bound:
             out.append(f"tracking error {err:.4f} rad beyond its bound {error_bound:.4f} rad")
     return out
 
 
 def session_failures(
-    summary: Mapping[str, Any],
+    summary: SessionSummary,
     planned_s: float | None = None,
     error_bound: float | None = None,
 ) -> list[str]:
     """Every reason the session in ``summary`` did not complete (empty: it did).
 
-    Args:
-        summary: a session summary (:func:`lbrtrack.live.summary.summarise`).
-        planned_s: seconds of COMMANDING_ACTIVE the job needed, or None (not checked).
-        error_bound: rad of A1 tracking error beyond which the run failed, or None (not
-            checked; the watchdog's own bound still ends a run).
+    Parameters
+    ----------
+    summary : SessionSummary
+        The session's figures (:func:`lbrtrack.live.summary.summarise`).
+    planned_s : float, optional
+        Seconds of COMMANDING_ACTIVE the job needed, s (None: not checked).
+    error_bound : float, optional
+        A1 tracking error beyond which the run failed, rad (None: not checked; the
+        watchdog's own bound still ends a run).
     """
     return [
         *_ended(summary),
@@ -130,17 +148,59 @@ def session_failures(
     ]
 
 
-def target_failures(summary: Mapping[str, Any]) -> list[str]:
-    """``track``: a failure when no target sample was ever accepted (the arm never followed)."""
-    target = summary.get("target")
+def target_failures(summary: SessionSummary) -> list[str]:
+    """``track``: a failure when no target sample was ever accepted (the arm never followed).
+
+    Parameters
+    ----------
+    summary : SessionSummary
+        The session's figures (its ``target``; None: no live target, no failure).
+    """
+    target = summary.target
     if target is None:
         return []
-    if target.get("pump_error"):
-        return [f"target pump died: {target['pump_error']}"]
-    accepted = int(target.get("counters", {}).get("accepted", 0))
-    if accepted > 0:
+    if target.pump_error:
+        return [f"target pump died: {target.pump_error}"]
+    if target.accepted > 0:
         return []
-    return [f"no valid target: no sample was ever accepted (last status: {target.get('status')})"]
+    return [f"no valid target: no sample was ever accepted (last status: {target.status})"]
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Whether a session did its job: the reasons it did not (empty: it did)."""
+
+    failures: tuple[str, ...]
+
+    @property
+    def completed(self) -> bool:
+        """True when nothing failed."""
+        return not self.failures
+
+    @classmethod
+    def of(
+        cls,
+        summary: SessionSummary,
+        planned_s: float | None = None,
+        *,
+        target: bool = False,
+    ) -> Verdict:
+        """The verdict on ``summary``: :func:`session_failures` and, with ``target``,
+        :func:`target_failures`.
+
+        Parameters
+        ----------
+        summary : SessionSummary
+            The session's figures.
+        planned_s : float, optional
+            Seconds of COMMANDING_ACTIVE the job needed, s.
+        target : bool
+            Judge the live target too (``track``).
+        """
+        failures = session_failures(summary, planned_s=planned_s)
+        if target:
+            failures += target_failures(summary)
+        return cls(tuple(failures))
 
 
 def command_saturation(
