@@ -69,12 +69,12 @@ def test_a_restated_eq11_gives_the_built_in_pd_log_bit_for_bit(registered, tmp_p
             link=LinkSettings(harness=EMULATED),
         )
     pd, own = runs["pd"], runs["eq11"]
-    assert own.summary["client_errors"] == 0 and own.summary["faults"] == pd.summary["faults"]
+    assert own.as_dict()["client_errors"] == 0 and own.as_dict()["faults"] == pd.as_dict()["faults"]
     for column in pd.log.columns:
         if column != "t_local":  # the local clock differs between runs
             np.testing.assert_array_equal(own.log.columns[column], pd.log.columns[column])
-    assert own.summary["tracking_error_true"] == pd.summary["tracking_error_true"]
-    assert own.summary["gains"] == {"cp": PAPER_PD.Cp, "cd": PAPER_PD.Cd}
+    assert own.as_dict()["tracking_error_true"] == pd.as_dict()["tracking_error_true"]
+    assert own.as_dict()["gains"] == {"cp": PAPER_PD.Cp, "cd": PAPER_PD.Cd}
     log = read_log(tmp_path / "eq11.mcap")  # the MCAP log, its truth and provenance
     assert log.metadata["controller"] == "eq11" and "theta_l_true" in log.columns
     assert read_mcap_extras(tmp_path / "eq11.mcap")["controller"]["controller"] == "eq11"

@@ -44,7 +44,7 @@ def test_the_arm_session_streams_the_view_and_writes_the_target_stream(native, t
         n = len(result.log)
         # every 25th row by index is published (the final flush included)
         assert view.published_rows == len(range(0, n, 25))
-    s = result.summary
+    s = result.as_dict()
     assert s["ended"] == "done" and s["loop"] == ("python" if native is False else "native")
     assert calls, "the status line never ran"
     # the target stream: the hand samples the conditioner received, beside the log

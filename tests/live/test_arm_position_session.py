@@ -11,7 +11,7 @@ from tests.live.lockstep_arm import run_lockstep_arm
 
 
 def _run(native: bool | None):
-    return run_lockstep_arm("position-mode", native=native).summary
+    return run_lockstep_arm("position-mode", native=native).as_dict()
 
 
 def test_position_mode_runs_on_the_native_loop_and_agrees_with_python() -> None:

@@ -86,7 +86,7 @@ def test_the_flange_follows_the_3d_hand_on_the_coupled_arm(native: bool) -> None
     if native and native_core._core is None:
         pytest.skip("the native core is not built (no C++ compiler at install)")
     result = run_lockstep_arm("fsf", native=native)
-    s = result.summary
+    s = result.as_dict()
     assert s["loop"] == ("native" if native else "python")
     arm = s["arm"]
     assert s["ended"] == "done" and s["active_s"] == pytest.approx(2.0, abs=0.01)
@@ -129,7 +129,7 @@ def test_pd_stiffness_holds_the_wrist_on_the_coupled_arm() -> None:
     withheld its replies to the implausible messages (A7 beyond 3.5 rad) and the lockstep run
     lasted until its wall-clock limit."""
     result = run_lockstep_arm("pd-stiffness", source="synthetic3d:0")
-    s = result.summary
+    s = result.as_dict()
     assert s["ended"] == "done" and s["active_s"] == pytest.approx(2.0, abs=0.01)
     assert s["emulator"]["lost_cycles"] == 0 and s["emulator"]["safety_stops"] == 0
     assert result.client_stats["implausible"] == 0

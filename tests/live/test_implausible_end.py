@@ -26,10 +26,10 @@ def test_implausible_measurements_end_the_run_with_the_reason(native):
     result = run_tracking_session(
         "fsf", Sinusoid(0.2, 0.25, duration=2.0), link=link, handle_sigint=False, native=native
     )
-    s = result.summary
+    s = result.as_dict()
     reason = f"{IMPLAUSIBLE_END} (6 samples in a row, the last refused on A1)"
     assert s["ended"] == reason
     assert s["measurement_held"] == 6
     assert s["active_s"] < 1.0  # commanding ended early: the robot's own hold took over
-    assert f"session ended: {reason}" in session_failures(s, 2.0)
+    assert f"session ended: {reason}" in session_failures(result.summary, 2.0)
     assert s["emulator"]["safety_stops"] == 0

@@ -76,8 +76,8 @@ RIDES_OUT = {("pd", 150.0), ("pd-stiffness", 150.0)}
 @pytest.mark.parametrize(("torque", "length"), [(150.0, 0.1), (300.0, 0.2)])
 def test_a_push_is_recovered_or_ends_commanding_safely(law, native, torque, length):
     r = _run(pushed_link(torque, length), law, native)
-    s = r.summary
-    failures = session_failures(s, planned_s=RUN_S)
+    s = r.as_dict()
+    failures = session_failures(r.summary, planned_s=RUN_S)
     if (law, torque) in RIDES_OUT:
         assert s["ended"] == "done" and failures == [] and s["watchdog"]["trips"] == 0
         assert s["saturated_cycles"] > 0 and s["watchdog"]["longest_saturation_cycles"] < 50
@@ -102,8 +102,8 @@ def test_with_the_watchdog_relaxed_the_law_recovers_from_the_push(law, native):
     r = _run(
         pushed_link(150.0, 0.1), law, native, WatchdogConfig(saturation_time=2.0, error_bound=2.0)
     )
-    s = r.summary
-    assert s["ended"] == "done" and session_failures(s, planned_s=RUN_S) == []
+    s = r.as_dict()
+    assert s["ended"] == "done" and session_failures(r.summary, planned_s=RUN_S) == []
     assert s["watchdog"]["saturated_cycles"] > 50  # it did saturate
     recovered = _recovered_s(r, START + 0.1)
     assert recovered is not None and 0.15 < recovered < 0.3

@@ -112,8 +112,8 @@ def test_feedforward_cuts_the_feedback_ripple_and_the_band_velocity(runs, ripple
     off = runs[(native, "none")]
     on = runs[(native, "feedforward")]
     for r in (off, on):
-        assert r.summary["ended"] == "done" and r.summary["anchors"] == 1
-        assert r.summary["faults"] == [] and r.summary["emulator"]["safety_stops"] == 0
+        assert r.as_dict()["ended"] == "done" and r.as_dict()["anchors"] == 1
+        assert r.as_dict()["faults"] == [] and r.as_dict()["emulator"]["safety_stops"] == 0
     a = _band_figures(off, ripple, compensated=False)
     b = _band_figures(on, ripple, compensated=True)
     # measured: feedback ripple 0.199 vs 0.573 N m, band velocity 1.90 vs 4.26 mrad/s
@@ -123,11 +123,11 @@ def test_feedforward_cuts_the_feedback_ripple_and_the_band_velocity(runs, ripple
     assert b["cancelling"] > 0.6
     assert a["command"] < b["command"] < a["command"] + b["cancelling"]
     # what ran is reported
-    assert off.summary["ripple_compensation"] == "none" and off.summary["ripple"] is None
-    assert on.summary["ripple_compensation"] == "feedforward"
-    assert on.summary["ripple"] == ripple.as_dict()
+    assert off.as_dict()["ripple_compensation"] == "none" and off.as_dict()["ripple"] is None
+    assert on.as_dict()["ripple_compensation"] == "feedforward"
+    assert on.as_dict()["ripple"] == ripple.as_dict()
     assert on.log.metadata["ripple_compensation"] == "feedforward"
-    assert on.summary["loop"] == ("native" if native else "python")
+    assert on.as_dict()["loop"] == ("native" if native else "python")
 
 
 @requires_core

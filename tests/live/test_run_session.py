@@ -41,7 +41,7 @@ EMULATED_LINK = LinkSettings(harness=EMULATED)
 
 def test_fsf_tracks_minimum_jerk_on_the_emulated_a1() -> None:
     result = run_tracking_session("fsf", MOVE, link=LOCKSTEP, handle_sigint=False)
-    s = result.summary
+    s = result.as_dict()
     assert s["ended"] == "done" and s["faults"] == [] and s["faults_other_joints"] == []
     assert s["emulator"]["rejected"] == 0 and s["emulator"]["safety_stops"] == 0
     # a clean lockstep session: nothing lost (the emulator's wait for a reply the client never
@@ -79,7 +79,7 @@ def test_a_design_handed_to_the_session_is_the_one_that_runs() -> None:
     ideal = fsf_design(PAPER_A1, derivative_cutoff_hz=None)
     s = run_tracking_session(
         "fsf", MOVE, handle_sigint=False, design=ideal, link=EMULATED_LINK
-    ).summary
+    ).as_dict()
     assert s["ended"] == "done" and s["faults"] == []
     assert s["gains"] == ideal.gains.as_dict()  # read back from the A1 controller, bit for bit
     assert s["design"]["derivative_cutoff_hz"] is None
@@ -93,7 +93,9 @@ def test_a_design_handed_to_the_session_is_the_one_that_runs() -> None:
 def test_position_mode_through_fri_is_the_baseline_fsf_beats() -> None:
     """The built-in position mode on the paper's square wave (Sec. V: 0.003 rad)."""
     square = AccelSquareWave(1.2, 0.5, start=0.2)
-    pos = run_tracking_session("position-mode", square, link=LOCKSTEP, handle_sigint=False).summary
+    pos = run_tracking_session(
+        "position-mode", square, link=LOCKSTEP, handle_sigint=False
+    ).as_dict()
     assert pos["ended"] == "done" and pos["emulator"]["rejected"] == 0
     offline = run_controller("position-mode", square, default_joint_configs()[0], seed=0)
     e_off = np.max(np.abs(offline.theta_l_des - offline.theta_l_true))
@@ -103,7 +105,7 @@ def test_position_mode_through_fri_is_the_baseline_fsf_beats() -> None:
     ideal = fsf_design(PAPER_A1, derivative_cutoff_hz=None)
     fsf = run_tracking_session(
         "fsf", square, link=LOCKSTEP, handle_sigint=False, design=ideal
-    ).summary
+    ).as_dict()
     # the ideal-derivative FSF's link error is below the position mode's (docs/controllers.md)
     assert fsf["tracking_error_true"]["max"] < 0.6 * pos["tracking_error_true"]["max"]
 
@@ -126,7 +128,7 @@ def test_reanchoring_after_a_gap_does_not_jump() -> None:
     template = replace(default_emulator(), lockstep_timeout_s=0.4)
     link = LinkSettings(emulator=template, harness=EMULATED)
     result = run_tracking_session("fsf", MOVE, link=link, on_cycle=stall, handle_sigint=False)
-    s = result.summary
+    s = result.as_dict()
     assert stalled and s["ended"] == "done" and s["faults"] == []
     assert s["emulator"]["lost_cycles"] >= 3 and s["emulator"]["safety_stops"] == 0
     assert s["resyncs"] >= 3 and s["anchors"] >= 2  # start, COMMANDING, the gap
@@ -193,7 +195,7 @@ def test_nan_reference_latches_a_fault_and_holds() -> None:
         handle_sigint=False,
         watchdog=WatchdogConfig(trip_on_fault=False),
     )
-    s = result.summary
+    s = result.as_dict()
     assert s["faults"] == ["reference-nonfinite"] and s["client_errors"] == 0
     log = result.log
     active = result.active
@@ -216,13 +218,13 @@ def test_nan_reference_ends_commanding_by_default(native: bool) -> None:
     result = run_tracking_session(
         "fsf", _BreaksAt(0.8), link=LOCKSTEP, handle_sigint=False, native=native
     )
-    s = result.summary
+    s = result.as_dict()
     assert s["ended"] == "watchdog"
     assert s["watchdog"]["reason"] == "controller-fault" and s["watchdog"]["trips"] == 1
     active = result.active
     t = result.log.t[active]
     assert t[-1] - t[0] == pytest.approx(0.8, abs=2e-3)  # no command after the fault's cycle
-    assert session_failures(s)
+    assert session_failures(result.summary)
 
 
 def test_run_cli_writes_a_readable_log(tmp_path, capsys) -> None:
@@ -370,7 +372,7 @@ def test_the_default_design_recovers_after_an_emulator_restart() -> None:
     err = r.column("theta_l_des") - r.truth["theta_l_true"]
     assert np.max(np.abs(err[reentry + 1200 : reentry + 1500])) < 5e-3
     assert np.max(np.abs(r.log.tau_d[reentry : reentry + 1500])) < 176.0
-    assert r.summary["faults"] == []
+    assert r.as_dict()["faults"] == []
 
 
 def test_a_stalled_process_is_no_gap_on_a_lockstep_link() -> None:
@@ -389,7 +391,7 @@ def test_a_stalled_process_is_no_gap_on_a_lockstep_link() -> None:
         for hook in (None, stall)
     ]
     assert stalled
-    plain, stalled_run = (r.summary for r in runs)
+    plain, stalled_run = (r.as_dict() for r in runs)
     assert stalled_run["resync_reasons"]["gaps"] == 0 and stalled_run["resyncs"] == plain["resyncs"]
     assert stalled_run["emulator"]["lost_cycles"] == 0
     assert np.array_equal(runs[0].log.tau_d, runs[1].log.tau_d)

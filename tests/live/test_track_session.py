@@ -137,7 +137,7 @@ def test_synthetic_hand_conditioned_in_simulated_time_is_tracked_within_a_centim
     result = run_tracking_session(
         "fsf", run.as_trajectory(), duration=duration, link=LOCKSTEP, handle_sigint=False
     )
-    s = result.summary
+    s = result.as_dict()
     assert s["ended"] == "done" and s["faults"] == []
     assert s["emulator"]["rejected"] == 0 and s["emulator"]["safety_stops"] == 0
     # the goal for the best controller: the tip within 1 cm of the conditioned target
@@ -161,7 +161,7 @@ def test_nan_target_holds_and_the_status_says_why() -> None:
     result = run_tracking_session(
         "fsf", settings, duration=2.6, status=printer, handle_sigint=False, link=EMULATED_LINK
     )
-    s = result.summary
+    s = result.as_dict()
     assert s["ended"] == "done" and s["faults"] == []  # the NaN never reached the controller
     assert "stale: nan rejected" in out.getvalue()
     assert s["target"]["counters"]["nan"] > 100  # every NaN sample was seen and rejected
@@ -213,7 +213,7 @@ def test_nan_target_holds_in_simulated_time() -> None:
     result = run_tracking_session(
         "fsf", run.as_trajectory(), duration=2.6, link=LOCKSTEP, handle_sigint=False
     )
-    assert result.summary["ended"] == "done" and result.summary["faults"] == []
+    assert result.as_dict()["ended"] == "done" and result.as_dict()["faults"] == []
     link = result.column("theta_l_true")[result.active]
     assert abs(result.column("omega_l_true")[result.active][-1]) < 5e-3
     assert abs((link[-1] - link[0]) - held[0]) < 2e-3
@@ -241,7 +241,9 @@ def test_a_dead_target_pump_fails_the_run() -> None:
     result = run_tracking_session(
         "fsf", settings, duration=1.2, handle_sigint=False, link=EMULATED_LINK
     )
-    s = result.summary
+    s = result.as_dict()
     assert s["target"]["pump_error"] == "OSError: tracker connection lost"
-    assert target_failures(s) == ["target pump died: OSError: tracker connection lost"]
-    assert session_failures(s, planned_s=1.2) == []  # the arm itself held: only the target
+    assert target_failures(result.summary) == ["target pump died: OSError: tracker connection lost"]
+    assert (
+        session_failures(result.summary, planned_s=1.2) == []
+    )  # the arm itself held: only the target

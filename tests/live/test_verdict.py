@@ -9,17 +9,34 @@ import pytest
 
 import lbrtrack.harness.emulated as emulated
 from lbrtrack.cli.main import main
-from lbrtrack.live.verdict import session_failures, target_failures
+from lbrtrack.control.runtime.watchdog import WatchdogReason
+from lbrtrack.core.vocabulary import EndReason, Fault
+from lbrtrack.live.result import (
+    EmulatorFigures,
+    ErrorStats,
+    ResyncReasons,
+    SessionSummary,
+    TargetFigures,
+    WatchdogFigures,
+)
+from lbrtrack.live.verdict import Verdict, session_failures, target_failures
 
-DONE = {
-    "ended": "done",
-    "active_s": 10.2,
-    "left_commanding_s": None,
-    "faults": [],
-    "faults_other_joints": [],
-    "client_errors": 0,
-    "emulator": {"rejected": 0, "safety_stops": 0},
-}
+EMULATOR = EmulatorFigures(1000, 1000, 1000, 0, 0, 0, {}, 0)
+DONE = SessionSummary(
+    ended=EndReason.DONE, ended_text="done", wall_s=11.0, cycles=10400, active_cycles=10200,
+    active_s=10.2, left_commanding_s=None, late=0, late_fraction=0.0, missed=0, resyncs=2,
+    measurement_held=0, resync_reasons=ResyncReasons(1, 1, 0), anchors=1,
+    quality_seen={"EXCELLENT": 10400}, state_seen={"COMMANDING_ACTIVE": 10200},
+    response_p50_s=1e-5, response_p99_s=1e-4, period_p99_s=1.1e-3,
+    tracking_error_est=ErrorStats(0.01, 0.005), peak_tau_d=30.0, peak_tau_sent=30.0,
+    fault=Fault.NONE, fault_other_joints=Fault.NONE, client_errors=0, hook_errors=0,
+    log_rows_dropped=0, target_status_share={"ok": 1.0}, emulator=EMULATOR,
+)  # fmt: skip
+
+
+def _watchdog(**changes) -> WatchdogFigures:
+    base = WatchdogFigures(0, 0, 0, WatchdogReason.NONE, None, None, 0.05, 0.2)
+    return replace(base, **changes)
 
 
 def test_a_complete_session_has_no_failures():
@@ -29,56 +46,61 @@ def test_a_complete_session_has_no_failures():
 @pytest.mark.parametrize(
     ("changes", "expected"),
     [
-        ({"emulator": {"rejected": 0, "safety_stops": 1}}, "emulator safety stops: 1"),
-        ({"emulator": {"rejected": 3, "safety_stops": 0}}, "commands rejected by the robot: 3"),
+        ({"emulator": replace(EMULATOR, safety_stops=1)}, "emulator safety stops: 1"),
+        ({"emulator": replace(EMULATOR, rejected=3)}, "commands rejected by the robot: 3"),
         (
-            {"emulator": {"rejected": 3, "rejected_reasons": {"jump": 1, "late": 2}}},
+            {"emulator": replace(EMULATOR, rejected=3, rejected_reasons={"jump": 1, "late": 2})},
             "commands rejected by the robot: 3 (late 2, jump 1)",
         ),
         ({"left_commanding_s": 3.47}, "robot left COMMANDING_ACTIVE 3.47 s after"),
         ({"active_s": 3.47}, "commanded 3.47 s of the planned 10.20 s"),
-        ({"faults": ["reference-nonfinite"]}, "controller faults: reference-nonfinite"),
-        ({"faults_other_joints": ["measurement-nonfinite"]}, "A2-A7 controller faults"),
+        ({"fault": Fault.REF_NONFINITE}, "controller faults: reference-nonfinite"),
+        ({"fault_other_joints": Fault.MEASUREMENT}, "A2-A7 controller faults"),
         ({"client_errors": 2}, "2 errors in the client"),
-        ({"ended": "robot silent for 1.0 s"}, "session ended: robot silent for 1.0 s"),
+        (
+            {"ended": EndReason.SILENT, "ended_text": "robot silent for 1.0 s"},
+            "session ended: robot silent for 1.0 s",
+        ),
     ],
 )
 def test_each_reason_a_session_did_not_complete_is_named(changes, expected):
-    failures = session_failures({**DONE, **changes}, planned_s=10.2)
+    failures = session_failures(replace(DONE, **changes), planned_s=10.2)
     assert len(failures) == 1 and failures[0].startswith(expected)
 
 
 def test_a_tripped_watchdog_and_an_error_beyond_its_bound_fail_the_run():
-    tripped = {
-        **DONE,
-        "ended": "watchdog",
-        "watchdog": {"reason": "saturation", "value": 0.051, "t_trip": 1.061,
-                     "saturated_cycles": 57, "error_bound": 0.2},
-    }  # fmt: skip
+    wd = _watchdog(reason=WatchdogReason.SATURATION, value=0.051, t_trip=1.061,
+                   saturated_cycles=57, trips=1)  # fmt: skip
+    tripped = replace(DONE, ended=EndReason.WATCHDOG, ended_text="watchdog", watchdog=wd)
     failures = session_failures(tripped, planned_s=10.2)
     assert failures[0] == "session ended: watchdog"
     assert failures[1].startswith("watchdog tripped (saturation, 0.051 at t = 1.061 s)")
     assert "57 saturated cycles" in failures[1]
     # the summary's error beyond the watchdog's bound (rad), or beyond one given
-    far = {**DONE, "tracking_error_est": {"max": 0.25}, "watchdog": {"error_bound": 0.2}}
+    far = replace(DONE, tracking_error_est=ErrorStats(0.25, 0.1), watchdog=_watchdog())
     assert session_failures(far, planned_s=10.2) == [
         "tracking error 0.2500 rad beyond its bound 0.2000 rad"
     ]
-    near = {**DONE, "tracking_error_est": {"max": 0.15}, "watchdog": {"error_bound": 0.2}}
+    near = replace(DONE, tracking_error_est=ErrorStats(0.15, 0.1), watchdog=_watchdog())
     assert session_failures(near, planned_s=10.2) == []
     assert len(session_failures(near, planned_s=10.2, error_bound=0.1)) == 1
+    verdict = Verdict.of(near, planned_s=10.2)
+    assert verdict.completed and verdict.failures == ()
 
 
 def test_a_dead_target_pump_fails_the_run():
-    dead = {**DONE, "target": {"status": "ok", "counters": {"accepted": 40},
-                               "pump_error": "OSError: source closed"}}  # fmt: skip
+    dead = replace(DONE, target=TargetFigures("ok", {}, {"accepted": 40}, "OSError: source closed"))
     assert target_failures(dead) == ["target pump died: OSError: source closed"]
+    verdict = Verdict.of(dead, planned_s=10.2, target=True)
+    assert not verdict.completed and verdict.failures == (
+        "target pump died: OSError: source closed",
+    )
 
 
 def test_a_track_run_that_never_accepted_a_target_failed():
-    never = {**DONE, "target": {"status": "stale: no sample yet", "counters": {"accepted": 0}}}
+    never = replace(DONE, target=TargetFigures("stale: no sample yet", None, {"accepted": 0}, None))
     assert "no valid target: no sample was ever accepted" in target_failures(never)[0]
-    seen = {**DONE, "target": {"status": "ok", "counters": {"accepted": 40}}}
+    seen = replace(DONE, target=TargetFigures("ok", None, {"accepted": 40}, None))
     assert target_failures(seen) == []
 
 

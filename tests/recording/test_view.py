@@ -103,7 +103,7 @@ def test_a_websocket_client_receives_the_runs_rows(native: bool | None) -> None:
     # the controller description names the gains that ran; the statistics count the cycles
     controller = got["/controller"][0][1]
     assert controller["controller"] == "fsf"
-    assert controller["gains"] == result.summary["gains"]
+    assert controller["gains"] == result.as_dict()["gains"]
     stats = got["/statistics"][-1][1]
     assert stats["client"]["accepted"] == result.client_stats["accepted"]
     arm = [m for _, m in got["/arm/state"]]
