@@ -19,9 +19,9 @@ from lbrtrack.cli.analyze import paper_controllers
 from lbrtrack.cli.common import add_json_argument, add_params_argument, emit_json
 from lbrtrack.control.analysis import closed_loop_poles
 from lbrtrack.control.gains import PAPER_DERIVATIVE_CUTOFF_HZ
-from lbrtrack.errors import ParameterError
 from lbrtrack.model import Environment, Output, plant_polynomials, resolve_params
 from lbrtrack.model.params import JointParams
+from lbrtrack.recording.figure import FIGURE_FORMATS, figure_format, pyplot, save_figure
 
 __all__ = [
     "FORMATS",
@@ -34,8 +34,8 @@ __all__ = [
 ]
 
 
-#: Output formats by file suffix.
-FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+#: Output formats by file suffix (:data:`lbrtrack.recording.figure.FIGURE_FORMATS`).
+FORMATS = FIGURE_FORMATS
 
 #: Frequency range of the Bode plots, Hz (the paper's chirps cover about 0.5-100 Hz).
 FREQ_RANGE_HZ = (0.3, 200.0)
@@ -51,14 +51,9 @@ def bode_data(
 
 
 def output_format(path: Path) -> str:
-    """The figure format of ``path`` from its suffix, or :class:`ParameterError`."""
-    fmt = FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise ParameterError(
-            f"--output {path}: unknown figure format {path.suffix!r}; use one of"
-            f" {', '.join(sorted(FORMATS))}"
-        )
-    return fmt
+    """The figure format of ``path`` from its suffix, or :class:`ParameterError`
+    (:func:`lbrtrack.recording.figure.figure_format`)."""
+    return figure_format(path)
 
 
 def plot_fig7(
@@ -67,11 +62,7 @@ def plot_fig7(
     """Write the Fig. 7-style figure to ``path``; return a description of what was drawn."""
     path = Path(path)
     fmt = output_format(path)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     envs = [Environment.FREE] + ([Environment.FIXED] if params.has_fixed else [])
     freq = np.geomspace(*FREQ_RANGE_HZ, 800)
     rows = 5 + (1 if closed_loop else 0)
@@ -128,12 +119,7 @@ def plot_fig7(
             extra.set_visible(False)
         panels.append("closed-loop poles")
     fig.tight_layout()
-    try:
-        fig.savefig(path, format=fmt, dpi=110)
-    except OSError as exc:
-        raise ParameterError(f"--output {path}: cannot write figure ({exc.strerror})") from exc
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, fmt)
     return {"output": str(path), "format": fmt, "panels": panels}
 
 

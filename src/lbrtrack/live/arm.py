@@ -34,6 +34,7 @@ from lbrtrack.live.client import (
     N_JOINTS,
     PositionClient,
     TrackingClient,
+    held_row,
 )
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
 from lbrtrack.model.params import JointParams
@@ -280,11 +281,8 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
         status = self.desired_all[0].status
         fault = self.states[0].fault
         self._snapshot(st, tau[0], est, est, fault, status)
-        self._record_row(
-            raw, tau, st.t, tau[0], raw.theta_m[0], raw.tau_J[0], est, est, 0.0, float(fault),
-            0.0, float(st.session_state), float(st.quality), 1.0, float(target_code(status)),
-            0.0, self.clock(),
-        )  # fmt: skip
+        row = held_row(st, est, fault, status, 1.0, self.clock())
+        self._record_row(raw, tau, st.t, tau[0], raw.theta_m[0], raw.tau_J[0], *row)
 
     def _record_idle(self, st: RobotState) -> None:
         self._remember(st)
@@ -307,26 +305,10 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
             self._est[i] = self._des[i] = st.theta_m[i] - st.tau_J[i] * self._inv_K[i]
         est = self._est[0]
         status = self.desired_all[0].status
-        self._snapshot(st, 0.0, est, est, self.states[0].fault, status)
-        self._record_row(
-            st,
-            _ZEROS,
-            st.t,
-            0.0,
-            st.theta_m[0],
-            st.tau_J[0],
-            est,
-            est,
-            0.0,
-            float(self.states[0].fault),
-            0.0,
-            float(st.session_state),
-            float(st.quality),
-            0.0,
-            float(target_code(status)),
-            0.0,
-            self.clock(),
-        )
+        fault = self.states[0].fault
+        self._snapshot(st, 0.0, est, est, fault, status)
+        row = held_row(st, est, fault, status, 0.0, self.clock())
+        self._record_row(st, _ZEROS, st.t, 0.0, st.theta_m[0], st.tau_J[0], *row)
 
     @property
     def link_estimates(self) -> list[float]:

@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import namedtuple
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 
@@ -96,10 +97,12 @@ __all__ = [
     "LOG_EXTRA",
     "MAX_BRIDGE_S",
     "N_JOINTS",
+    "A1Row",
     "PositionClient",
     "TrackingClient",
     "build_controllers",
     "guarded_limits",
+    "held_row",
     "isfinite",
 ]
 
@@ -123,6 +126,48 @@ LOG_ARM = vocabulary.LOG_ARM
 _ARM = len(vocabulary.LOG_REQUIRED) + len(vocabulary.LOG_A1)
 #: Column index (in the log row) of ``tau_sent``, A1's torque as sent after the guard.
 SENT_COLUMN = _ARM + len(vocabulary.LOG_ARM)
+#: A1's columns of one log row, named by the shared column table
+#: (:data:`~lbrtrack.core.vocabulary.LOG_A1`, in its order).
+A1Row = namedtuple("A1Row", vocabulary.LOG_A1)  # type: ignore[misc]
+
+
+def held_row(
+    st: RobotState, est: float, fault: int, status: str, active: float, t_local: float
+) -> A1Row:
+    """A1's columns of a cycle that commands nothing new: before commanding (idle) or while an
+    unconfirmed measurement holds the last command. The desired position is the eq. 3 link
+    estimate (no tracking error), no desired velocity, no blend offset, no A2-A7 fault.
+
+    Parameters
+    ----------
+    st : RobotState
+        The cycle's measurement (session state and connection quality).
+    est : float
+        A1's eq. 3 link estimate, rad.
+    fault : int
+        A1's latched fault bits (flag).
+    status : str
+        The desired motion's status (the ``target`` column's code).
+    active : float
+        1.0 in COMMANDING_ACTIVE, 0.0 before (flag).
+    t_local : float
+        The local clock, s.
+    """
+    return A1Row(
+        theta_l_est=est,
+        theta_l_des=est,
+        omega_l_des=0.0,
+        fault=float(fault),
+        faults_other=0.0,
+        state=float(st.session_state),
+        quality=float(st.quality),
+        active=active,
+        target=float(target_code(status)),
+        blend=0.0,
+        t_local=t_local,
+    )
+
+
 _ZEROS = (0.0,) * N_JOINTS
 
 
@@ -425,25 +470,11 @@ class TrackingClient(LBRClient):
         self._remember(st)
         est = st.theta_m[0] - st.tau_J[0] * self._inv_K[0]
         status = self.desired.status
-        self._snapshot(st, tau[0], est, est, self.states[0].fault, status)
+        fault = self.states[0].fault
+        self._snapshot(st, tau[0], est, est, fault, status)
         self._record_arm(st.theta_m, st.tau_J, tau)
-        self.log.record(
-            st.t,
-            tau[0],
-            st.theta_m[0],
-            st.tau_J[0],
-            est,
-            est,
-            0.0,
-            float(self.states[0].fault),
-            0.0,
-            float(st.session_state),
-            float(st.quality),
-            1.0,
-            float(target_code(status)),
-            0.0,
-            self.clock(),
-        )
+        row = held_row(st, est, fault, status, 1.0, self.clock())
+        self.log.record(st.t, tau[0], st.theta_m[0], st.tau_J[0], *row)
         self._opened_row()
 
     def _join_target(self, t: float, ref: Reference) -> None:
@@ -520,25 +551,10 @@ class TrackingClient(LBRClient):
         tj0 = st.tau_J[0]
         est = q0 - tj0 * self._inv_K[0]
         status = self.desired.status
-        self._snapshot(st, 0.0, est, est, self.states[0].fault, status)
+        fault = self.states[0].fault
+        self._snapshot(st, 0.0, est, est, fault, status)
         self._record_arm(st.theta_m, st.tau_J, _ZEROS)
-        self.log.record(
-            st.t,
-            0.0,
-            q0,
-            tj0,
-            est,
-            est,
-            0.0,
-            float(self.states[0].fault),
-            0.0,
-            float(st.session_state),
-            float(st.quality),
-            0.0,
-            float(target_code(status)),
-            0.0,
-            self.clock(),
-        )
+        self.log.record(st.t, 0.0, q0, tj0, *held_row(st, est, fault, status, 0.0, self.clock()))
         self._opened_row()
 
     def _record_arm(self, q: Sequence[float], tj: Sequence[float], tau: Sequence[float]) -> None:

@@ -13,6 +13,9 @@ Panels (each drawn when the log has its columns; robot time ``t`` in s on every 
 Drop-outs (shaded red on every panel): after the first commanding row, rows not commanding
 (``active`` 0) and time steps over 1.5 sampling periods (missed cycles). The title gives the
 log's source, controller and date. matplotlib is imported inside :func:`plot_log`.
+
+:func:`figure_format`, :func:`pyplot` and :func:`save_figure` are the figure-file steps every
+figure command shares (``plot --log`` here, the Fig. 7 figure of ``lbrtrack plot``).
 """
 
 from __future__ import annotations
@@ -25,10 +28,60 @@ import numpy as np
 from lbrtrack.errors import ParameterError
 from lbrtrack.recording.log import Log
 
-__all__ = ["FIGURE_FORMATS", "dropouts", "plot_log"]
+__all__ = ["FIGURE_FORMATS", "dropouts", "figure_format", "plot_log", "pyplot", "save_figure"]
 
 #: Figure formats by file suffix.
 FIGURE_FORMATS = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
+
+
+def figure_format(path: Path) -> str:
+    """The figure format of ``path`` from its suffix (:data:`FIGURE_FORMATS`), or
+    :class:`~lbrtrack.errors.ParameterError` naming the file and the formats known.
+
+    Parameters
+    ----------
+    path : Path
+        The figure file (``--output``).
+    """
+    fmt = FIGURE_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise ParameterError(
+            f"--output {path}: unknown figure format {path.suffix!r}; use one of"
+            f" {', '.join(sorted(FIGURE_FORMATS))}"
+        )
+    return fmt
+
+
+def pyplot() -> Any:
+    """``matplotlib.pyplot`` on the non-interactive Agg backend (imported here, on demand)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig: Any, path: Path, fmt: str) -> None:
+    """Write ``fig`` to ``path`` in ``fmt`` (110 dpi) and close it; a file that cannot be
+    written is a :class:`~lbrtrack.errors.ParameterError` naming it and why.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (closed afterwards, written or not).
+    path : Path
+        The figure file.
+    fmt : str
+        Its format (:func:`figure_format`).
+    """
+    plt = pyplot()
+    try:
+        fig.savefig(path, format=fmt, dpi=110)
+    except OSError as exc:
+        raise ParameterError(f"--output {path}: cannot write figure ({exc.strerror})") from exc
+    finally:
+        plt.close(fig)
 
 
 def dropouts(log: Log) -> list[tuple[float, float]]:
@@ -58,17 +111,8 @@ def plot_log(log: Log, path: str | Path) -> dict[str, Any]:
     """Write the figure of ``log`` to ``path`` (``.png``, ``.svg`` or ``.pdf``); return what was
     drawn: ``output``, ``format``, ``panels``, ``rows``, ``duration_s``, ``dropouts``."""
     path = Path(path)
-    fmt = FIGURE_FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise ParameterError(
-            f"--output {path}: unknown figure format {path.suffix!r}; use one of"
-            f" {', '.join(sorted(FIGURE_FORMATS))}"
-        )
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    fmt = figure_format(path)
+    plt = pyplot()
     c, t = log.columns, log.t
     panels: list[str] = ["A1 link position"]
     if "theta_l_des" in c and ("theta_l_est" in c or "theta_l_true" in c):
@@ -126,12 +170,7 @@ def plot_log(log: Log, path: str | Path) -> dict[str, Any]:
         fontsize=10,
     )
     fig.tight_layout()
-    try:
-        fig.savefig(path, format=fmt, dpi=110)
-    except OSError as exc:
-        raise ParameterError(f"--output {path}: cannot write figure ({exc.strerror})") from exc
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, fmt)
     return {
         "output": str(path),
         "format": fmt,
