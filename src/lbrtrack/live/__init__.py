@@ -14,6 +14,8 @@ identification experiments and the emulator.
 - :mod:`~lbrtrack.live.native_loop`: the native core's sessions (the compiled backend).
 - :mod:`~lbrtrack.live.session`: :func:`run_session` / :func:`run_tracking_session` ->
   :class:`SessionResult`, :func:`run_excitation_session` -> ``Log``, the run loop.
+- :mod:`~lbrtrack.live.result`: :class:`SessionSummary`, the typed figures of a session (its
+  JSON: :meth:`~lbrtrack.live.result.SessionSummary.as_dict`).
 - :mod:`~lbrtrack.live.summary`: :class:`SessionResult`, :func:`summarise`.
 - :mod:`~lbrtrack.live.status`: the live status line.
 
@@ -29,6 +31,7 @@ from lbrtrack.live.client import (
 )
 from lbrtrack.live.desired import AnchoredTrajectory, LiveTarget, ReanchorBlend
 from lbrtrack.live.link import LinkSettings, SessionError, is_emulator, open_link, parse_robot
+from lbrtrack.live.result import SessionSummary
 from lbrtrack.live.session import (
     LoopOutcome,
     run_excitation_session,
@@ -52,6 +55,7 @@ __all__ = [
     "RunSettings",
     "SessionError",
     "SessionResult",
+    "SessionSummary",
     "TargetSettings",
     "TargetStatus",
     "TrackingClient",
