@@ -67,16 +67,29 @@ def test_best_controller_meets_the_issue_goals_and_position_mode_does_not(demo):
     assert best["band_velocity_rad_s"] < 3.0 * best["band_velocity_target_rad_s"] + 1e-3
 
 
+def test_fsf_meets_its_tip_error_goal_and_the_best_rms_is_below_3_mm(demo):
+    """fsf <= 7 mm max and <= 2.5 mm RMS against the hand (measured 6.3 / 2.3 mm; main's demo
+    before the tracker's transit was compensated: 7.5 / 3.1 mm), scored while the tracker sees
+    the hand; the position mode stays far behind (about 0.1 m)."""
+    _, summary = demo
+    runs = summary["controllers"]
+    assert runs["fsf"]["max_endpoint_m"] <= 0.007
+    assert runs["fsf"]["rms_endpoint_m"] <= 0.0025
+    assert runs[summary["best"]]["rms_endpoint_m"] < 0.003
+    assert 0.08 < runs["position-mode"]["max_endpoint_m"] < 0.15
+
+
 @pytest.mark.xfail(
     strict=True,
-    reason="best RMS tip error 3.12 mm (fsf = model-based, sampled design, model feedforward;"
-    " 3.05 mm with model-following, 3.07 mm with the previous filter-aware design and each law's"
-    " own feedforward) against 3 mm: the hand's latency and prediction, not the joint loop,"
-    " dominate (every law and design lands at 3.0-3.2 mm)",
+    reason="best tip error 6.3 mm max / 2.3 mm RMS against 5 / 2 mm: the loop's error against"
+    " the conditioned target (2.5 mm RMS; 0.5 mm on the exact hand motion) is set by the"
+    " target's frame-to-frame corrections (tremor and noise seen at 120 Hz), not by the latency"
+    " (-0.2 ms left) or the prediction (0.9 mm RMS); benchmarks/bench_demo_error.py",
 )
-def test_best_controller_rms_tip_error_below_3_mm(demo):
+def test_best_controller_meets_the_5_mm_max_and_2_mm_rms_goal(demo):
     _, summary = demo
-    assert summary["controllers"][summary["best"]]["rms_endpoint_m"] < 0.003
+    best = summary["controllers"][summary["best"]]
+    assert best["max_endpoint_m"] <= 0.005 and best["rms_endpoint_m"] <= 0.002
 
 
 def test_report_is_complete(demo):

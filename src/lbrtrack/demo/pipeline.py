@@ -53,6 +53,7 @@ from lbrtrack.demo.runs import (
     CHIRP_ATTEMPTS,
     DEMO_CONTROLLERS,
     RUN_ATTEMPTS,
+    SETTLE_S,
     DemoConfig,
     DemoResult,
     HandRun,
@@ -70,6 +71,7 @@ __all__ = [
     "DemoConfig",
     "DemoResult",
     "HandRun",
+    "conditioning_config",
     "follow_hand",
     "hand_target",
     "read_emulator_stats",
@@ -77,6 +79,7 @@ __all__ = [
     "record_steps",
     "robot",
     "run_demo",
+    "scored",
     "truth_from_trace",
 ]
 
@@ -136,9 +139,28 @@ def record_steps(config: DemoConfig) -> tuple[Log | None, str]:
     return write_log(config.out_dir / "steps.csv", log.columns, log.metadata), ""
 
 
+def conditioning_config(config: DemoConfig) -> Any:
+    """The hand's :class:`~lbrtrack.targets.ConditioningConfig` in the demo.
+
+    The stream's timestamps show the tracker's own processing (``t_send - t_capture``) but not
+    the network transit after it (a one-way delay is not observable without synchronised
+    clocks): with ``compensate_transit`` the tracker's known transit ``tracker_latency -
+    tracker_processing`` is the conditioner's ``transit_floor``, so the prediction covers the
+    whole latency; otherwise the transit (4 ms by default, 4.8 mm at the tip at 1.5 rad/s)
+    remains as lag.
+    """
+    from lbrtrack.targets import ConditioningConfig
+
+    transit = config.tracker_latency - config.tracker_processing
+    return ConditioningConfig(
+        transit_floor=transit if config.compensate_transit else 0.0,
+        filter_bandwidth_hz=config.filter_bandwidth_hz,
+    )
+
+
 def hand_target(config: DemoConfig) -> tuple[Any, Callable[[np.ndarray], np.ndarray]]:
     """The conditioned hand target (a trajectory) and the hand's true A1 angle ``f(t)`` (rad)."""
-    from lbrtrack.targets import A1PointingMapping, ConditioningConfig, TargetConditioner
+    from lbrtrack.targets import A1PointingMapping, TargetConditioner
     from lbrtrack.targets.lockstep import condition_lockstep
     from lbrtrack.targets.sources.paced import PathSource
     from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
@@ -154,7 +176,7 @@ def hand_target(config: DemoConfig) -> tuple[Any, Callable[[np.ndarray], np.ndar
         seed=config.seed + 1,
     ).start(0.0)
     theta0 = float(hand.cylindrical(np.array([0.0]))[0, 0])
-    conditioner = TargetConditioner(mapping, ConditioningConfig(), theta0=theta0)
+    conditioner = TargetConditioner(mapping, conditioning_config(config), theta0=theta0)
     run = condition_lockstep(source.pending, conditioner, duration + 0.6)
 
     def true_angle(times: np.ndarray) -> np.ndarray:
@@ -167,6 +189,15 @@ def hand_target(config: DemoConfig) -> tuple[Any, Callable[[np.ndarray], np.ndar
         return out
 
     return run.as_trajectory(), true_angle
+
+
+def scored(u: np.ndarray, config: DemoConfig) -> np.ndarray:
+    """The samples of a hand run (times ``u`` s since commanding started) its tip error is
+    measured on: from :data:`~lbrtrack.demo.runs.SETTLE_S` (the arm settles onto the target)
+    to the end of the hand's motion, while the tracker sees the hand; with ``score_tail`` also
+    the hold after the tracker's last frame."""
+    keep = u >= SETTLE_S
+    return keep if config.score_tail else keep & (u <= config.hand_seconds)
 
 
 def follow_hand(
@@ -238,7 +269,7 @@ def follow_hand(
     target_start = target.evaluate(np.array([0.0]))[0, 0]
     offset = des[0] - target_start
     hand = true_angle(u) + offset
-    keep = u >= 0.5  # the first half second: the arm settles onto the target
+    keep = scored(u, config)
     dt = 1e-3
     omega_m = np.gradient(theta_m_true, dt)
     _, vs_hand = endpoint_error(hand[keep], link_true[keep], config.tip_radius)

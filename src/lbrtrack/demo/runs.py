@@ -46,6 +46,7 @@ __all__ = [
     "LOCKSTEP_GAP_TIMEOUT_S",
     "ROBOT_FIFO_PRIORITY",
     "RUN_ATTEMPTS",
+    "SETTLE_S",
     "DemoConfig",
     "DemoResult",
     "HandRun",
@@ -66,6 +67,9 @@ CHIRP_ATTEMPTS = 3
 #: Runs per controller at most: one that drops out is re-armed and run again.
 RUN_ATTEMPTS = 3
 
+#: The first seconds of a hand run left out of its tip error: the arm settles onto the target.
+SETTLE_S = 0.5
+
 #: Controllers of the demo, in the order of Fig. 8, and the built-in position mode.
 DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "fsf-aggressive", "model-based", POSITION_MODE)
 
@@ -83,6 +87,15 @@ class DemoConfig:
     ``feedforward``: every torque controller's reference feedforward (``"law"``: each law's
     own; else a :class:`lbrtrack.control.runtime.Feedforward` name), ``following_poles_hz``
     the model-following internal poles (Hz; None: the default).
+
+    The hand's conditioning (:func:`lbrtrack.demo.pipeline.conditioning_config`):
+    ``compensate_transit``: the tracker's network transit ``tracker_latency -
+    tracker_processing`` (s), which the stream's timestamps cannot show, is given to the
+    conditioner as its ``transit_floor`` (the tracker's latency calibrated once, as on a real
+    set-up; False: only the latency the stream shows is predicted away). ``filter_bandwidth_hz``
+    the conditioner's Kalman bandwidth (Hz; ``docs/targets.md``). ``score_tail``: also score
+    the hold after the tracker's last frame (False: the tip error is measured from
+    :data:`SETTLE_S` to the end of the hand's motion, while the tracker sees the hand).
     """
 
     out_dir: Path = Path("lbrtrack-report")
@@ -103,6 +116,9 @@ class DemoConfig:
     feedforward: str = "law"
     following_poles_hz: tuple[float, ...] | None = None
     design_method: str | None = None
+    compensate_transit: bool = True
+    filter_bandwidth_hz: float = 3.0
+    score_tail: bool = False
 
     @property
     def chirp_seconds(self) -> float:
@@ -120,6 +136,10 @@ class DemoConfig:
             )
         if self.chirp_seconds < 16.0:
             raise ParameterError("demo: the chirp needs at least 16 s (two 8 s periods)")
+        if not (math.isfinite(self.filter_bandwidth_hz) and self.filter_bandwidth_hz > 0.0):
+            raise ParameterError(
+                f"demo: filter_bandwidth_hz must be > 0 Hz, got {self.filter_bandwidth_hz!r}"
+            )
         if self.hand_seconds < 3.0:
             raise ParameterError("demo: the hand motion needs at least 3 s")
         if self.feedforward != "law":

@@ -556,8 +556,14 @@ class TargetConditioner:
             return (min(max(th, cfg.theta_min), cfg.theta_max), 0.0, 0.0, 0.0), AT_LIMIT
         if abs(v_peak) > cfg.max_velocity:
             return desired, VELOCITY_LIMITED
-        if abs(al) > cfg.max_acceleration or abs(je) > cfg.max_jerk:
+        if abs(al) > cfg.max_acceleration:
             return desired, ACCELERATION_LIMITED
+        if abs(je) > cfg.max_jerk:
+            # the jerk estimate is the filter's noisiest state (tremor alone makes ~100 rad/s^3):
+            # clamped, it moves a tick's segment by (|jerk| - max_jerk) tick^3 / 6 (1 urad per
+            # 100 rad/s^3 at 4 ms), where handing the target to the follower chased that noise
+            # (the target swung 0.1 rad with the hand at rest, synthetic hand seed 2)
+            return (th, om, al, math.copysign(cfg.max_jerk, je)), OK
         return desired, OK
 
     def _converged(self, desired: tuple[float, float, float, float]) -> bool:
