@@ -49,7 +49,13 @@ GOALS = {"tip max": 5.0, "tip rms": 2.0}
 
 def baseline_config(config: DemoConfig) -> DemoConfig:
     """main's demo conditioning and scoring (module doc)."""
-    return replace(config, compensate_transit=False, filter_bandwidth_hz=2.0, score_tail=True)
+    return replace(
+        config,
+        compensate_transit=False,
+        filter_bandwidth_hz=2.0,
+        tremor_hz=None,
+        score_tail=True,
+    )
 
 
 def voluntary_angle(seed: int, duration: float, u: np.ndarray, offset: float) -> np.ndarray:

@@ -430,3 +430,77 @@ def test_voluntary_frequencies_pass_without_lag_after_prediction(f):
     assert abs(phase) < 3.0
     _, lag = _sine_response(f, predict=False)
     assert lag < -360 * f * 0.02 * 0.8  # without prediction: at least most of the 20 ms delay
+
+
+# -- tremor and the jerk estimate -------------------------------------------------------------
+def _synthetic_run(seed, duration=6.0, **cfg):
+    """The conditioned synthetic hand (12 ms latency, 8 ms of it the tracker's processing, the
+    4 ms transit given as the floor, 0.1 mm noise) and the hand's true A1 angle, at 1 kHz."""
+    hand = SyntheticHand(SyntheticHandConfig(seed=seed, duration=duration))
+    mapping = A1PointingMapping(tip_radius=R)
+    src = PathSource(hand, latency=0.012, processing=0.008, noise=1e-4, seed=seed + 1)
+    theta0 = float(hand.cylindrical(np.array([0.0]))[0, 0])
+    cond = TargetConditioner(mapping, ConditioningConfig(transit_floor=0.004, **cfg), theta0=theta0)
+    out = run_lockstep(src.start(0.0).pending, cond, duration)
+    truth = np.empty(out["t"].size)
+    previous = theta0
+    for i, p in enumerate(hand.positions(out["t"])):
+        previous = mapping.angle(p, previous)
+        truth[i] = previous
+    return out, truth
+
+
+def _band_rms(x, lo=7.5, hi=12.5, dt=1e-3):
+    """RMS of ``x``'s content in ``lo..hi`` Hz (FFT mask)."""
+    spectrum = np.fft.rfft(x - np.mean(x))
+    f = np.fft.rfftfreq(x.size, dt)
+    spectrum[(f < lo) | (f > hi)] = 0.0
+    return float(np.sqrt(np.mean(np.fft.irfft(spectrum, x.size) ** 2)))
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_a_tremor_resonator_halves_the_prediction_error(seed):
+    """The tremor (0.3 mm RMS at 8-12 Hz) estimated beside the voluntary motion and left out of
+    the target: tip error against the hand (tremor included) RMS 0.81 -> 0.46 mm (seed 3),
+    0.73 -> 0.40 mm (seed 4); the target's 7.5-12.5 Hz content against the voluntary motion
+    halves, 0.93 -> 0.47 mrad (seed 3; the tremor's own: 0.39 mrad, which the constant-jerk
+    filter alone amplifies 2.4x at its 3-8 Hz gain peak)."""
+    calm = SyntheticHand(SyntheticHandConfig(seed=seed, duration=6.0, tremor_rms=0.0))
+    figures = {}
+    for tremor in (None, 10.0):
+        out, truth = _synthetic_run(seed, filter_bandwidth_hz=3.0, tremor_hz=tremor)
+        keep = out["t"] >= 0.5
+        voluntary = np.unwrap(np.arctan2(*calm.positions(out["t"])[:, 1::-1].T))
+        voluntary += truth[0] - voluntary[0]
+        e = R * (out["theta"] - truth)[keep]
+        figures[tremor] = (
+            float(np.sqrt(np.mean(e * e))),
+            _band_rms((out["theta"] - voluntary)[keep]),
+            _band_rms((truth - voluntary)[keep]),
+        )
+        assert all(s == "ok" for s in out["status"][100:])
+    (rms_off, band_off, tremor_band), (rms_on, band_on, _) = figures[None], figures[10.0]
+    assert rms_on < 0.65 * rms_off
+    assert rms_on < 0.6e-3
+    assert band_on < 0.6 * band_off and band_on < 1.3 * tremor_band < band_off
+
+
+def test_a_noisy_jerk_estimate_does_not_hand_the_target_to_the_follower():
+    """Synthetic hand seed 2 sits still for its first 0.5 s; the filter's first jerk estimates
+    (beyond max_jerk from noise) once handed the target to the follower, which swung it by
+    0.107 rad. Clamped, the target stays on the hand and never leaves "ok"."""
+    out, truth = _synthetic_run(2, duration=1.0, filter_bandwidth_hz=3.0)
+    t = out["t"]
+    assert all(s == "ok" for s, ti in zip(out["status"], t, strict=True) if 0.02 <= ti < 0.99)
+    still = (t >= 0.02) & (t < 0.5)
+    assert np.max(np.abs(out["theta"] - truth)[still]) < 6e-3  # measured 4.2 mrad at 0.17 s
+    assert np.max(np.abs(out["jerk"])) <= ConditioningConfig().max_jerk
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("tremor_hz", 0.0), ("tremor_hz", math.nan), ("tremor_rms", -1e-4), ("tremor_damping", 1.0)],
+)
+def test_bad_tremor_settings_are_refused(field, value):
+    with pytest.raises(ParameterError, match=f"ConditioningConfig.{field}"):
+        ConditioningConfig(**{"tremor_hz": 10.0, field: value})

@@ -147,7 +147,9 @@ def conditioning_config(config: DemoConfig) -> Any:
     clocks): with ``compensate_transit`` the tracker's known transit ``tracker_latency -
     tracker_processing`` is the conditioner's ``transit_floor``, so the prediction covers the
     whole latency; otherwise the transit (4 ms by default, 4.8 mm at the tip at 1.5 rad/s)
-    remains as lag.
+    remains as lag. With ``tremor_hz`` the filter estimates the hand's tremor beside its
+    voluntary motion and the target leaves it out (the loop does not chase a 10 Hz tremor it
+    cannot follow, seen at 120 Hz frames).
     """
     from lbrtrack.targets import ConditioningConfig
 
@@ -155,6 +157,7 @@ def conditioning_config(config: DemoConfig) -> Any:
     return ConditioningConfig(
         transit_floor=transit if config.compensate_transit else 0.0,
         filter_bandwidth_hz=config.filter_bandwidth_hz,
+        tremor_hz=config.tremor_hz,
     )
 
 

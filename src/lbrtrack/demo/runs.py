@@ -93,7 +93,9 @@ class DemoConfig:
     tracker_processing`` (s), which the stream's timestamps cannot show, is given to the
     conditioner as its ``transit_floor`` (the tracker's latency calibrated once, as on a real
     set-up; False: only the latency the stream shows is predicted away). ``filter_bandwidth_hz``
-    the conditioner's Kalman bandwidth (Hz; ``docs/targets.md``). ``score_tail``: also score
+    the conditioner's Kalman bandwidth (Hz; ``docs/targets.md``), ``tremor_hz`` the centre of
+    its tremor resonator (Hz; None: none, the tremor partly passes into the target).
+    ``score_tail``: also score
     the hold after the tracker's last frame (False: the tip error is measured from
     :data:`SETTLE_S` to the end of the hand's motion, while the tracker sees the hand).
     """
@@ -118,6 +120,7 @@ class DemoConfig:
     design_method: str | None = None
     compensate_transit: bool = True
     filter_bandwidth_hz: float = 3.0
+    tremor_hz: float | None = 10.0
     score_tail: bool = False
 
     @property

@@ -151,6 +151,9 @@ class ConditioningConfig:
         max_clock_lead: how far (s) a sample's capture or send time, mapped to the local clock
             with the current offset, may lie ahead of its receive time before it is rejected
             as ``"capture time in the future"`` (clock drift and jitter allowance).
+        tremor_hz, tremor_damping, tremor_rms: a tremor resonator beside the constant-jerk
+            model (:class:`JerkKalman`; Hz, damping ratio, rad RMS): tremor is estimated and
+            left out of the target (None: no tremor states, the tremor partly passes).
     """
 
     tick_period: float = 0.004
@@ -172,6 +175,9 @@ class ConditioningConfig:
     transit_floor: float = 0.0
     reacquired_tolerance: float = 0.001
     max_clock_lead: float = 0.05
+    tremor_hz: float | None = None
+    tremor_damping: float = 0.2
+    tremor_rms: float = 5e-4
 
     def __post_init__(self) -> None:
         for name in _POSITIVE_FIELDS:
@@ -186,6 +192,22 @@ class ConditioningConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ParameterError(f"ConditioningConfig.{name} must be >= 0, got {value}")
+        if self.tremor_hz is not None:
+            for name in ("tremor_hz", "tremor_rms"):
+                value = getattr(self, name)
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise ParameterError(
+                        f"ConditioningConfig.{name} must be a number, got {value!r}"
+                    )
+                if not (math.isfinite(value) and value > 0.0):
+                    raise ParameterError(
+                        f"ConditioningConfig.{name} must be finite and > 0, got {value}"
+                    )
+            if not 0.0 < self.tremor_damping < 1.0:
+                raise ParameterError(
+                    f"ConditioningConfig.tremor_damping must be in (0, 1), got"
+                    f" {self.tremor_damping!r}"
+                )
         if not isinstance(self.reacquire_samples, int) or self.reacquire_samples < 1:
             raise ParameterError("ConditioningConfig.reacquire_samples must be an integer >= 1")
         if not self.theta_min < self.theta_max:
@@ -195,40 +217,82 @@ class ConditioningConfig:
 
 
 class JerkKalman:
-    """Kalman filter on ``x = (theta, omega, alpha, jerk)`` with white snap noise.
+    """Kalman filter on ``x = (theta, omega, alpha, jerk)`` with white snap noise, optionally
+    beside a tremor resonator.
 
     Args:
         sigma: measurement standard deviation, rad.
         bandwidth_hz: filter corner, Hz; the snap noise density is ``sigma^2 (2 pi f)^8``.
+        tremor_hz: centre of the tremor band, Hz (None: no tremor states). The measurement is
+            then the voluntary angle plus a tremor ``p`` (rad), a second-order resonator
+            ``p'' + 2 zeta w0 p' + w0^2 p = w`` driven by white noise so that its stationary
+            RMS is ``tremor_rms``; the state is ``(theta, omega, alpha, jerk, p, p')`` and
+            :meth:`predict` extrapolates the voluntary part alone, so tremor is estimated
+            and left out of the target instead of being chased by the constant-jerk model.
+        tremor_damping: ``zeta`` of the resonator (0.2: half-power band ``2 zeta f0`` = 4 Hz,
+            8-12 Hz around 10 Hz, the physiological tremor band).
+        tremor_rms: stationary RMS of the tremor, rad.
     """
 
-    def __init__(self, sigma: float, bandwidth_hz: float):
+    def __init__(
+        self,
+        sigma: float,
+        bandwidth_hz: float,
+        tremor_hz: float | None = None,
+        tremor_damping: float = 0.2,
+        tremor_rms: float = 5e-4,
+    ):
         self.r = sigma * sigma
         self.q = self.r * (2.0 * math.pi * bandwidth_hz) ** 8
-        self.x = np.zeros(4)
-        self.P = np.eye(4)
+        self.n = 4 if tremor_hz is None else 6
+        self.x = np.zeros(self.n)
+        self.P = np.eye(self.n)
         self.t = math.nan
         self.initialised = False
         self._fact = (1.0, 1.0, 2.0, 6.0)
+        self.tremor_hz = tremor_hz
+        if tremor_hz is not None:
+            w0 = 2.0 * math.pi * tremor_hz
+            self._w0, self._zeta = w0, tremor_damping
+            self._wd = w0 * math.sqrt(1.0 - tremor_damping * tremor_damping)
+            # stationary covariance of (p, p'): uncorrelated, p' with w0 times p's spread
+            self._sigma_tremor = np.diag([tremor_rms**2, (w0 * tremor_rms) ** 2])
 
     def reset(self, t: float, theta: float) -> None:
-        """Start at ``theta`` with zero derivatives of wide uncertainty."""
-        self.x = np.array([theta, 0.0, 0.0, 0.0])
-        self.P = np.diag([self.r, 1.0, 100.0, 1.0e4])
+        """Start at ``theta`` with zero derivatives of wide uncertainty (tremor: stationary)."""
+        self.x = np.zeros(self.n)
+        self.x[0] = theta
+        self.P = np.zeros((self.n, self.n))
+        self.P[:4, :4] = np.diag([self.r, 1.0, 100.0, 1.0e4])
+        if self.n == 6:
+            self.P[4:, 4:] = self._sigma_tremor
         self.t = t
         self.initialised = True
 
     def _transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        F = np.eye(4)
+        n = self.n
+        F = np.eye(n)
         for i in range(4):
             for j in range(i + 1, 4):
                 F[i, j] = dt ** (j - i) / self._fact[j - i]
-        Q = np.empty((4, 4))
+        Q = np.zeros((n, n))
         f = self._fact
         for i in range(4):
             for j in range(4):
                 p = 7 - i - j
                 Q[i, j] = self.q * dt**p / (p * f[3 - i] * f[3 - j])
+        if n == 6:
+            # the damped resonator's exact transition, and its noise from the stationary
+            # covariance S: Q = S - Phi S Phi^T (exact for a stable linear system)
+            w0, z, wd = self._w0, self._zeta, self._wd
+            decay = math.exp(-z * w0 * dt)
+            c, sn = math.cos(wd * dt), math.sin(wd * dt)
+            phi = decay * np.array(
+                [[c + z * w0 / wd * sn, sn / wd], [-w0 * w0 / wd * sn, c - z * w0 / wd * sn]]
+            )
+            F[4:, 4:] = phi
+            S = self._sigma_tremor
+            Q[4:, 4:] = S - phi @ S @ phi.T
         return F, Q
 
     def update(self, t: float, theta: float) -> None:
@@ -237,18 +301,24 @@ class JerkKalman:
         F, Q = self._transition(dt)
         x = F @ self.x
         P = F @ self.P @ F.T + Q
-        s = P[0, 0] + self.r
-        k = P[:, 0] / s
-        x = x + k * (theta - x[0])
-        P = P - np.outer(k, P[0, :])
+        if self.n == 4:
+            s = P[0, 0] + self.r
+            k = P[:, 0] / s
+            x = x + k * (theta - x[0])
+            P = P - np.outer(k, P[0, :])
+        else:  # the measurement is the voluntary angle plus the tremor
+            ph = P[:, 0] + P[:, 4]
+            k = ph / (ph[0] + ph[4] + self.r)
+            x = x + k * (theta - x[0] - x[4])
+            P = P - np.outer(k, ph)
         self.x = x
         self.P = 0.5 * (P + P.T)
         self.t = t
 
     def predict(self, t: float) -> tuple[float, float, float, float]:
-        """The estimate extrapolated to local time ``t`` (no state change)."""
+        """The (voluntary) estimate extrapolated to local time ``t`` (no state change)."""
         tau = t - self.t
-        th, om, al, je = (float(v) for v in self.x)
+        th, om, al, je = (float(v) for v in self.x[:4])
         return (
             th + tau * (om + tau * (0.5 * al + tau * je / 6.0)),
             om + tau * (al + 0.5 * tau * je),
@@ -323,7 +393,13 @@ class TargetConditioner:
         self.output = output if output is not None else LatestTarget(theta0)
         cfg = self.config
         self.latency = LatencyEstimator(cfg.latency_window, cfg.transit_floor)
-        self.kalman = JerkKalman(cfg.measurement_noise, cfg.filter_bandwidth_hz)
+        self.kalman = JerkKalman(
+            cfg.measurement_noise,
+            cfg.filter_bandwidth_hz,
+            cfg.tremor_hz,
+            cfg.tremor_damping,
+            cfg.tremor_rms,
+        )
         self.counters = ConditionerCounters()
         p = 2.0 * math.pi * cfg.follower_bandwidth_hz
         self._kj = 3.0 * p
