@@ -68,9 +68,9 @@ def test_best_controller_meets_the_issue_goals_and_position_mode_does_not(demo):
 
 
 def test_fsf_meets_its_tip_error_goal_and_the_best_rms_is_below_3_mm(demo):
-    """fsf <= 7 mm max and <= 2.5 mm RMS against the hand (measured 6.3 / 2.3 mm; main's demo
-    before the tracker's transit was compensated: 7.5 / 3.1 mm), scored while the tracker sees
-    the hand; the position mode stays far behind (about 0.1 m)."""
+    """fsf <= 7 mm max and <= 2.5 mm RMS against the hand (measured 6.6 / 2.4 mm; before the
+    tracker's transit was compensated and the tremor estimated: 7.5 / 3.1 mm), scored while the
+    tracker sees the hand; the position mode stays far behind (measured 116 mm)."""
     _, summary = demo
     runs = summary["controllers"]
     assert runs["fsf"]["max_endpoint_m"] <= 0.007
@@ -81,10 +81,11 @@ def test_fsf_meets_its_tip_error_goal_and_the_best_rms_is_below_3_mm(demo):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="best tip error 6.3 mm max / 2.3 mm RMS against 5 / 2 mm: the loop's error against"
-    " the conditioned target (2.5 mm RMS; 0.5 mm on the exact hand motion) is set by the"
-    " target's frame-to-frame corrections (tremor and noise seen at 120 Hz), not by the latency"
-    " (-0.2 ms left) or the prediction (0.9 mm RMS); benchmarks/bench_demo_error.py",
+    reason="best tip error 6.6 mm max / 2.4 mm RMS against 5 / 2 mm: the loop's error against"
+    " the conditioned target (2.4 mm RMS) dominates, not the latency (0.0 ms left) or the"
+    " prediction (0.5 mm RMS): the link starts late at each reach onset, where the target's"
+    " velocity and acceleration estimates lag (the same target angle with the hand's exact"
+    " derivatives: 0.6 mm RMS); benchmarks/bench_demo_error.py",
 )
 def test_best_controller_meets_the_5_mm_max_and_2_mm_rms_goal(demo):
     _, summary = demo
