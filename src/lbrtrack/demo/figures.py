@@ -9,6 +9,7 @@ import numpy as np
 
 from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.demo.report import Figure, Section, Table, write_report
+from lbrtrack.demo.runs import SETTLE_S
 from lbrtrack.model.friction import LinkFriction
 
 if TYPE_CHECKING:
@@ -314,7 +315,11 @@ def write_demo_report(result: DemoResult) -> Path:
             f" {1e3 * result.config.tracker_latency:g} ms latency, conditioned and predicted,"
             f" then followed by each controller through FRI ({mode}). Tip radius"
             f" {result.config.tip_radius:g} m. Endpoint error is the chord between the hand's"
-            f" A1 angle and the true link angle at the tip; latency is the delay of the link"
+            f" A1 angle and the true link angle at the tip, from {SETTLE_S:g} s to the end of"
+            f" the hand's motion (while the tracker sees it); the conditioner predicts the"
+            f" tracker's whole latency away (its network transit, which the timestamps cannot"
+            f" show, given as a calibration) and estimates the tremor beside the voluntary"
+            f" motion; latency is the delay of the link"
             f" behind the hand (least-squares time shift; negative: the link runs slightly ahead,"
             f" where prediction and feedforward overshoot the tracker latency)."
             f" Band: {lo:g}-{hi:g} Hz RMS of the true"

@@ -148,8 +148,8 @@ def conditioning_config(config: DemoConfig) -> Any:
     tracker_processing`` is the conditioner's ``transit_floor``, so the prediction covers the
     whole latency; otherwise the transit (4 ms by default, 4.8 mm at the tip at 1.5 rad/s)
     remains as lag. With ``tremor_hz`` the filter estimates the hand's tremor beside its
-    voluntary motion and the target leaves it out (the loop does not chase a 10 Hz tremor it
-    cannot follow, seen at 120 Hz frames).
+    voluntary motion and the target leaves it out (the target's error against the hand halves,
+    ``docs/targets.md``).
     """
     from lbrtrack.targets import ConditioningConfig
 

@@ -95,9 +95,9 @@ class DemoConfig:
     set-up; False: only the latency the stream shows is predicted away). ``filter_bandwidth_hz``
     the conditioner's Kalman bandwidth (Hz; ``docs/targets.md``), ``tremor_hz`` the centre of
     its tremor resonator (Hz; None: none, the tremor partly passes into the target).
-    ``score_tail``: also score
-    the hold after the tracker's last frame (False: the tip error is measured from
-    :data:`SETTLE_S` to the end of the hand's motion, while the tracker sees the hand).
+    ``score_tail``: also score the hold after the tracker's last frame (False: the tip error
+    is measured from :data:`SETTLE_S` to the end of the hand's motion, while the tracker sees
+    the hand).
     """
 
     out_dir: Path = Path("lbrtrack-report")
