@@ -313,6 +313,7 @@ NB_MODULE(_core, m) {
                throw std::invalid_argument("feedforward mode must be 0..3");
              new (self) Controller{c, ControllerState()};
              self->s.reset();
+             self->s.gains = design_gains(c);
            })
       .def("step",
            [](Controller& k, double t, double theta_m, double tau_J, double pos, double vel,
@@ -405,6 +406,7 @@ NB_MODULE(_core, m) {
              if (c.ripple_mode < 0 || c.ripple_mode > 2 || (c.ripple_mode && c.ripple_n < 1))
                throw std::invalid_argument("ripple compensation needs 1..8 harmonics");
              s.cyc.ctrl[i] = c;
+             s.cyc.st[i].gains = design_gains(c);  // the run starts on the design's gains
              s.cyc.inv_K[i] = c.inv_K;
            })
       .def("set_inv_K",
@@ -533,13 +535,13 @@ NB_MODULE(_core, m) {
            [](Session& s) {
              nb::dict d;
              if (!s.cyc.schedule) return d;
-             const ArmSchedule& a = *s.cyc.schedule;
+             const ScheduleState& a = s.cyc.schedule_run;
              d["jl"] = list7(a.jl);
              d["updates"] = a.updates;
              d["held"] = a.held;
              nb::list gains;
              for (int i = 0; i < kJoints; ++i) {
-               const ControllerConfig& c = s.cyc.ctrl[i];
+               const Gains& c = s.cyc.st[i].gains;
                nb::list g;
                g.append(c.Cp);
                g.append(c.Cd);
@@ -549,7 +551,7 @@ NB_MODULE(_core, m) {
              }
              d["gains"] = gains;
              return d;
-           }, "The Jl in use per joint (kg m^2; 0: not scheduled), the gains in use, the "
+           }, "The Jl in use per joint (kg m^2; 0: not scheduled), the gains in force, the "
               "counts of set and held cycles (read after the run, or between stepped cycles).")
       .def("publish_arm_target",
            [](Session& s, int i, double t0, double th, double om, double al, double je,

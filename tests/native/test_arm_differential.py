@@ -8,6 +8,7 @@ the bit; that ``g`` against pinocchio is checked separately.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -54,6 +55,7 @@ def test_native_gravity_is_pinocchios():
 def _run_arm(controller: str, mass: float, schedule: bool = False, **options):
     pair = arm_pair(controller, mass, core_gravity=True, schedule=schedule, **options)
     client, native = pair.client, pair.native
+    built = [(hash(c), copy.deepcopy(c)) for c in client.controllers]
     # a 250 Hz target per joint until cycle 640, then it stops
     cycles, py_cols = stream_pair(pair, script())
     replies = [a for _, _, a in cycles if a is not None]
@@ -67,8 +69,12 @@ def _run_arm(controller: str, mass: float, schedule: bool = False, **options):
         assert state["jl"] == live.jl  # the same inertias, to the bit
         assert state["updates"] == live.updates > 800 and state["held"] == live.held
         for i in range(7):
-            c = client.controllers[i]
-            assert state["gains"][i] == [c.Cp, c.Cd, c.Ct, c.Cu], i
+            s = client.states[i]  # the gains in force are run state
+            assert state["gains"][i] == [s.Cp, s.Cd, s.Ct, s.Cu], i
+        assert any(s.Cp != c.Cp for s, c in zip(client.states, client.controllers, strict=True))
+    # the frozen descriptions the run was built from are as built, to the bit
+    for c, (h, copied) in zip(client.controllers, built, strict=True):
+        assert hash(c) == h and c == copied
     return client, native, py_cols, np.array(torques)
 
 

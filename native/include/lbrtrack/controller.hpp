@@ -12,7 +12,11 @@
 // the desired motor position, gov_pos += (tau_sent - u) / Cp, which returns to zero as a
 // critically damped second-order motion once the command is free again.
 // ControllerConfig is the immutable description (filled from the frozen Python dataclass),
-// ControllerState the run state; step() allocates nothing.
+// ControllerState the run state; step() allocates nothing. The gains in force (Gains: Cp, Cd,
+// Ct, Cu, the feedforward's Jl, FSF's ff_gain, the back-calculation's 1/Cp) are run state too,
+// as pinocchio keeps Data apart from Model: set from the description by design_gains(), moved
+// by a gain schedule (schedule.hpp) every cycle, kept by reset(); the config is never written
+// while a session runs (lbrtrack.control.runtime.ControllerState, the same fields).
 //
 // Ripple compensation (ripple_mode, lbrtrack.control.runtime.controller): 1 = position-indexed
 // feedforward evaluated at theta_m + omega_m * horizon through the eq. 6 lag, 2 = spatial LMS
@@ -66,7 +70,30 @@ struct ControllerConfig {
          gov_w2dt_hi = 0.0, gov_2wdt_hi = 0.0;
 };
 
+// The gains in force of one joint (ControllerState::gains): the design's (design_gains) or a
+// gain schedule's.
+struct Gains {
+  double Cp = 0.0, Cd = 0.0, Ct = 0.0, Cu = 0.0;  // N m/rad, N m s/rad, 1, s
+  double Jl = 1.0;                                 // the feedforward's link inertia, kg m^2
+  double ff_gain = 0.0;                            // FSF's inertial feedforward gain, kg m^2
+  double gov_inv_cp = 0.0;                         // 1/Cp of the back-calculation (0: off)
+};
+
+// The description's design gains (what a run starts from).
+inline Gains design_gains(const ControllerConfig& c) {
+  Gains g;
+  g.Cp = c.Cp;
+  g.Cd = c.Cd;
+  g.Ct = c.Ct;
+  g.Cu = c.Cu;
+  g.Jl = c.Jl;
+  g.ff_gain = c.ff_gain;
+  g.gov_inv_cp = c.gov_inv_cp;
+  return g;
+}
+
 struct ControllerState {
+  Gains gains;  // in force; not touched by reset()
   double t = 0.0;
   bool primed = false;
   double theta_m_prev = 0.0, tau_J_prev = 0.0;
@@ -195,19 +222,20 @@ inline void desired(const ControllerConfig& c, ControllerState& s, const Referen
       s.omega_m_des = ref.vel;
       s.tau_J_des = 0.0;
       s.tau_J_dot_des = 0.0;
-      s.tau_ff = c.ff_mode ? c.Jl * ref.acc : 0.0;
+      s.tau_ff = c.ff_mode ? s.gains.Jl * ref.acc : 0.0;
       return;
     default: {  // pd-stiffness, fsf (and model-based with none/inertial)
-      double tau = c.Jl * ref.acc + c.bl * ref.vel;
-      double tau_dot = c.Jl * ref.jerk + c.bl * ref.acc;
+      double jl = s.gains.Jl;
+      double tau = jl * ref.acc + c.bl * ref.vel;
+      double tau_dot = jl * ref.jerk + c.bl * ref.acc;
       s.tau_J_des = tau;
       s.tau_J_dot_des = tau_dot;
       s.theta_m_des = ref.pos + tau * c.inv_K;
       s.omega_m_des = ref.vel + tau_dot * c.inv_K;
       if (c.law == kPDStiffness)
-        s.tau_ff = c.ff_mode ? c.Jl * ref.acc : 0.0;
+        s.tau_ff = c.ff_mode ? jl * ref.acc : 0.0;
       else
-        s.tau_ff = c.ff_gain * ref.acc;
+        s.tau_ff = s.gains.ff_gain * ref.acc;
       return;
     }
   }
@@ -260,9 +288,10 @@ inline double step(const ControllerConfig& c, ControllerState& s, double t, doub
   }
   desired(c, s, s.fault ? s.hold : ref);
 
-  double tau = c.Cp * (s.theta_m_des + s.gov_pos - theta_m) +
-               c.Cd * (s.omega_m_des + s.gov_vel - s.omega_m) +
-               c.Ct * (s.tau_J_des - tau_J) - c.Cu * (s.tau_J_dot_des - s.tau_J_dot) + s.tau_ff;
+  const Gains& k = s.gains;
+  double tau = k.Cp * (s.theta_m_des + s.gov_pos - theta_m) +
+               k.Cd * (s.omega_m_des + s.gov_vel - s.omega_m) +
+               k.Ct * (s.tau_J_des - tau_J) - k.Cu * (s.tau_J_dot_des - s.tau_J_dot) + s.tau_ff;
   if (c.ripple_mode == 1) {
     double ff = ripple_feedforward(c, s, theta_m);
     s.ripple_ff = ff;
@@ -285,7 +314,7 @@ inline double step(const ControllerConfig& c, ControllerState& s, double t, doub
   if (tau != u) {
     s.saturated = true;
     s.sat_run += 1;
-    if (s.sat_run > kRecoveryOnsetCycles) s.gov_pos += (tau - u) * c.gov_inv_cp;
+    if (s.sat_run > kRecoveryOnsetCycles) s.gov_pos += (tau - u) * k.gov_inv_cp;
   } else {
     s.saturated = false;
     s.sat_run = 0;
@@ -304,10 +333,10 @@ inline double step(const ControllerConfig& c, ControllerState& s, double t, doub
 
 // The torque actually sent this cycle (after the FRI guard): a difference from the law's
 // command is absorbed into the governed offset and the slew limiter continues from it.
-inline void sent(const ControllerConfig& c, ControllerState& s, double tau_sent) {
+inline void sent(const ControllerConfig&, ControllerState& s, double tau_sent) {
   double d = tau_sent - s.tau_d;
   if (d != 0.0 && std::isfinite(tau_sent)) {
-    s.gov_pos += d * c.gov_inv_cp;
+    s.gov_pos += d * s.gains.gov_inv_cp;
     s.tau_d = tau_sent;
     s.saturated = true;
   }

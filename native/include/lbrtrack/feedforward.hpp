@@ -34,9 +34,10 @@ inline Inverse model_inverse(const ControllerConfig& c, ControllerState& s, cons
   double h2 = -2.0 * h * h1 * ie;
   double f1 = g1 * h + g * h1 + c.bv;
   double f2 = g2 * h + 2.0 * g1 * h1 + g * h2;
-  double tau = c.Jl * a + g * h + c.bv * v;
-  double tau_dot = c.Jl * j + f1 * a;
-  double tau_ddot = c.Jl * ref.snap + f2 * a * a + f1 * j;
+  double jl = s.gains.Jl;  // in force (a gain schedule moves it)
+  double tau = jl * a + g * h + c.bv * v;
+  double tau_dot = jl * j + f1 * a;
+  double tau_ddot = jl * ref.snap + f2 * a * a + f1 * j;
   double ik = c.inv_K;
   double theta_des = ref.pos + tau * ik;
   double hl = c.lead;

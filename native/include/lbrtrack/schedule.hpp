@@ -8,11 +8,14 @@
 // next one), the diagonal M_ii of the load data's mass matrix is computed for the
 // scheduled joints (one Newton-Euler column each, rigid::mass_column), clamped to the joint's
 // grid, and the joint's FSF gains Cp, Cd, Ct, Cu are evaluated from the cubic spline in
-// log Jl (coefficients per interval, GainSchedule.place) and written into the loop's own copy
-// of the controller config, with Jl (the feedforward's inertia; FSF's inertial feedforward gain
-// too). The controller state (filters, feedforward lag, delay ring) is not touched: a change of
-// gains changes the command by exactly what the new gains give on the same state. A non-finite
-// link estimate or inertia keeps the last gains. Nothing is allocated.
+// log Jl (coefficients per interval, GainSchedule.place) and put in force in the joint's run
+// state (ControllerState::gains of controller.hpp), with Jl (the feedforward's inertia; FSF's
+// inertial feedforward gain too). pinocchio's Model/Data split: the schedule (ArmSchedule,
+// JointSchedule) and the controller configs are frozen once the session is configured; what
+// changes is run state (Gains, ScheduleState). The state's memories (filters, feedforward
+// lag, delay ring) are not touched: a change of gains changes the command by exactly what the
+// new gains give on the same state. A non-finite link estimate or inertia keeps the last
+// gains. Nothing is allocated.
 #pragma once
 
 #include <cmath>
@@ -70,46 +73,51 @@ struct JointSchedule {
     }
   }
 
-  // Set cfg's gains (and Jl) for M_ii = jl; false (cfg unchanged) for a non-finite or
-  // non-positive inertia.
-  bool apply(double jl, ControllerConfig& cfg, double& used) const {
+  // Put the gains (and Jl) for M_ii = jl in force in `g`; false (g unchanged) for a
+  // non-finite or non-positive inertia.
+  bool apply(double jl, Gains& g, double& used) const {
     if (!(std::isfinite(jl) && jl > 0.0)) return false;
     double x = clamp(jl);
     if (gains) {
-      double g[kScheduleGains];
-      evaluate(x, g);
-      cfg.Cp = g[0];
-      cfg.Cd = g[1];
-      cfg.Ct = g[2];
-      cfg.Cu = g[3];
-      if (cfg.gov_inv_cp != 0.0 && g[0] > 0.0) cfg.gov_inv_cp = 1.0 / g[0];
+      double v[kScheduleGains];
+      evaluate(x, v);
+      g.Cp = v[0];
+      g.Cd = v[1];
+      g.Ct = v[2];
+      g.Cu = v[3];
+      if (g.gov_inv_cp != 0.0 && v[0] > 0.0) g.gov_inv_cp = 1.0 / v[0];
     }
-    cfg.Jl = x;
-    if (ff_inertial) cfg.ff_gain = x;
+    g.Jl = x;
+    if (ff_inertial) g.ff_gain = x;
     used = x;
     return true;
   }
 };
 
-// The whole arm's schedule and the links M(q) is computed from (the load data's).
-struct ArmSchedule {
-  JointSchedule joint[kJoints];
-  rigid::Link links[kJoints];
-  double lead = 0.0;        // s: M(q) at theta_l + lead * omega_m (the coming sample's pose)
+// The schedule's run state (LiveSchedule's jl, updates, held).
+struct ScheduleState {
   double jl[kJoints] = {};  // the Jl in use, kg m^2 (0 until the first evaluation)
   long updates = 0;         // cycles whose gains were set
   long held = 0;            // cycles that kept the last gains (non-finite estimate)
+};
+
+// The whole arm's frozen schedule and the links M(q) is computed from (the load data's).
+struct ArmSchedule {
+  JointSchedule joint[kJoints];
+  rigid::Link links[kJoints];
+  double lead = 0.0;  // s: M(q) at theta_l + lead * omega_m (the coming sample's pose)
 
   // Cycle: the link estimates of the raw measurement, moved on by `lead` at the controllers'
-  // filtered motor velocities of the last cycle (st) -> gains of the scheduled joints.
+  // filtered motor velocities of the last cycle (st) -> the scheduled joints' gains in force
+  // in st[i].gains; the counts and Jl in use into `run`.
   void apply(const double* theta_m, const double* tau_J, const double* inv_K,
-             const ControllerState* st, ControllerConfig* ctrl) {
+             ControllerState* st, ScheduleState& run) const {
     double q[kJoints];
     for (int i = 0; i < kJoints; ++i) {
       q[i] = theta_m[i] - tau_J[i] * inv_K[i];
       q[i] = q[i] + lead * st[i].omega_m;
       if (!std::isfinite(q[i])) {
-        held += 1;
+        run.held += 1;
         return;
       }
     }
@@ -120,12 +128,12 @@ struct ArmSchedule {
     for (int i = 0; i < kJoints; ++i) {
       if (!joint[i].on) continue;
       rigid::mass_column(links, R, i, col);
-      ok = joint[i].apply(col[i], ctrl[i], jl[i]) && ok;
+      ok = joint[i].apply(col[i], st[i].gains, run.jl[i]) && ok;
     }
     if (ok)
-      updates += 1;
+      run.updates += 1;
     else
-      held += 1;
+      run.held += 1;
   }
 };
 

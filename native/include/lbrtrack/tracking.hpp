@@ -414,8 +414,10 @@ struct TrackingCycle {
   rigid::Link grav_links[kJoints];
   double gravity = 9.81;
   double view_q[kJoints] = {}, view_tj[kJoints] = {}, grav_g[kJoints] = {};
-  // gain scheduling on M(q) (schedule.hpp): the scheduled joints' gains in ctrl follow the pose
+  // gain scheduling on M(q) (schedule.hpp): the frozen schedule; the scheduled joints' gains
+  // in force (st[i].gains) follow the pose, its counts in schedule_run
   std::unique_ptr<ArmSchedule> schedule;
+  ScheduleState schedule_run;
 
   Desired& joint_desired(int i) { return i ? arm_desired[i] : desired; }
 
@@ -760,7 +762,7 @@ struct TrackingCycle {
     remember(in);
     double t = in.t;
     for (int i = 0; i < kJoints; ++i) sample_joint(i, t, local);
-    if (schedule) schedule->apply(raw.theta_m, raw.tau_J, inv_K, st, ctrl);
+    if (schedule) schedule->apply(raw.theta_m, raw.tau_J, inv_K, st, schedule_run);
     double u = t - t_active;
     int other = 0;
     for (int i = 0; i < kJoints; ++i) {

@@ -135,8 +135,8 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
             (:class:`~lbrtrack.control.runtime.schedule.ArmGainSchedule`), or None (the
             controllers' gains stay as built). Every commanding cycle, before the controllers
             step, the scheduled joints' gains and ``Jl`` are set from ``mass_diagonal`` at the
-            eq. 3 link estimates of the measurement (``live_schedule``; the client steps its
-            working copies of those joints' descriptions).
+            eq. 3 link estimates of the measurement (``live_schedule``) in those joints' run
+            states; the descriptions stay as built.
         mass_diagonal: ``theta_l (7, rad) -> M_ii`` (kg m^2), e.g. the diagonal of
             :meth:`lbrtrack.model.rigid.ArmDynamics.mass_matrix` with the load data; needed
             with ``schedule``.
@@ -161,7 +161,6 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
             if mass_diagonal is None:
                 raise ParameterError("arm client: a gain schedule needs mass_diagonal")
             self.live_schedule = LiveSchedule(schedule, controllers, mass_diagonal)
-            controllers = self.live_schedule.controllers
         super().__init__(
             controllers, self.desired_all[0], log_capacity=log_capacity, blend=blend, clock=clock
         )

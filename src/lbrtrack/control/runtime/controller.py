@@ -141,24 +141,40 @@ class ControllerState:
     ``model-following`` feedforward (theta_m rad, p N m s, theta_l rad, omega_l rad/s), ``ff_u``
     its last (limited) command, ``ff_limited`` how many cycles the torque or torque-rate limit
     cut it, ``mf_*`` its measurement-filter memories (:mod:`.feedforward`).
+
+    The gains in force (the run's, as pinocchio's ``Data`` holds what a ``Model`` computes):
+    ``Cp`` (N m/rad), ``Cd`` (N m s/rad), ``Ct``, ``Cu`` (s) of the law, ``jl`` the link
+    inertia its feedforward uses (kg m^2), ``ff_gain`` FSF's inertial feedforward gain
+    (kg m^2), ``gov_inv_cp`` the governed offset's back-calculation ``1/Cp`` (rad/(N m); 0:
+    no recovery). :meth:`TrackingController.new_state` sets them to the description's design
+    gains; a live gain schedule (:mod:`.schedule`) sets them every cycle. :meth:`reset`
+    keeps them (they are the run's gains, not a filter memory); the description itself is
+    never changed.
     """
 
     __slots__ = (
+        "Cd",
+        "Cp",
+        "Ct",
+        "Cu",
         "bad_samples",
         "des_omega_f",
         "des_primed",
         "des_tau_dot_f",
         "fault",
+        "ff_gain",
         "ff_limited",
         "ff_primed",
         "ff_state",
         "ff_u",
         "ff_x",
+        "gov_inv_cp",
         "gov_pos",
         "gov_vel",
         "history",
         "history_index",
         "hold",
+        "jl",
         "mf_omega",
         "mf_primed",
         "mf_steps",
@@ -193,10 +209,18 @@ class ControllerState:
         self.history: list[list[float]] | None = None
         self.notch = [0.0] * (2 * MAX_RIPPLE_HARMONICS)
         self.ff_x = [0.0] * 4
+        self.Cp = 0.0
+        self.Cd = 0.0
+        self.Ct = 0.0
+        self.Cu = 0.0
+        self.jl = 0.0
+        self.ff_gain = 0.0
+        self.gov_inv_cp = 0.0
         self.reset()
 
     def reset(self) -> None:
-        """Forget the run: filters unprimed, no fault, zero command."""
+        """Forget the run: filters unprimed, no fault, zero command (the gains in force
+        stay)."""
         self.t = 0.0
         self.primed = False
         self.theta_m_prev = 0.0
@@ -290,7 +314,6 @@ class TrackingController:
     _alpha_t: float = field(init=False, repr=False, default=0.0)
     _inv_dt: float = field(init=False, repr=False, default=0.0)
     _inv_K: float = field(init=False, repr=False, default=0.0)
-    _jl: float = field(init=False, repr=False, default=0.0)
     _slew: float = field(init=False, repr=False, default=0.0)
     _r_mode: int = field(init=False, repr=False, default=0)
     _r_terms: tuple[tuple[float, float, float], ...] = field(init=False, repr=False, default=())
@@ -331,9 +354,6 @@ class TrackingController:
         object.__setattr__(self, "_alpha_t", lowpass_alpha(self.torque_rate_cutoff_hz, self.dt))
         object.__setattr__(self, "_inv_dt", 1.0 / self.dt)
         object.__setattr__(self, "_inv_K", 1.0 / self.params.K)
-        # the link inertia the feedforward uses (a live gain schedule sets it in the loop's
-        # working copy, lbrtrack.control.runtime.schedule)
-        object.__setattr__(self, "_jl", self.params.Jl)
         object.__setattr__(self, "_slew", self.limits.torque_rate * self.dt)
         self._setup_ripple()
         setup_feedforward(self)
@@ -486,7 +506,7 @@ class TrackingController:
         governed offset (anti-windup, module doc) and the slew limiter continues from it."""
         d = tau_sent - state.tau_d
         if d != 0.0 and _isfinite(tau_sent):
-            state.gov_pos += d * self._g_inv_cp
+            state.gov_pos += d * state.gov_inv_cp
             state.tau_d = tau_sent
             state.saturated = True
 
@@ -496,7 +516,24 @@ class TrackingController:
         state = ControllerState()
         if self._ff_code >= 2 and self.measurement_delay:
             state.history = [[0.0] * (self.measurement_delay + 1) for _ in range(4)]
+        self.design_gains(state)
         return state
+
+    def design_gains(self, state: ControllerState) -> None:
+        """Put this description's design gains in force in ``state`` (``Cp``, ``Cd``, ``Ct``,
+        ``Cu``, the feedforward's ``jl`` = ``params.Jl`` kg m^2, ``ff_gain``, ``gov_inv_cp``):
+        what :meth:`new_state` starts from and a gain schedule moves away from."""
+        state.Cp = self.Cp
+        state.Cd = self.Cd
+        state.Ct = self.Ct
+        state.Cu = self.Cu
+        state.jl = self.params.Jl
+        state.ff_gain = self._design_ff_gain()
+        state.gov_inv_cp = self._g_inv_cp
+
+    def _design_ff_gain(self) -> float:
+        """The inertial feedforward gain of the design (kg m^2; FSF's, 0 for the others)."""
+        return 0.0
 
     def clear_fault(self, state: ControllerState) -> None:
         """Acknowledge a latched fault; the next step follows the reference again."""
@@ -560,10 +597,10 @@ class TrackingController:
         self._desired(state, state.hold if state.fault else ref)
 
         tau = (
-            self.Cp * (state.theta_m_des + state.gov_pos - theta_m)
-            + self.Cd * (state.omega_m_des + state.gov_vel - state.omega_m)
-            + self.Ct * (state.tau_J_des - tau_J)
-            - self.Cu * (state.tau_J_dot_des - state.tau_J_dot)
+            state.Cp * (state.theta_m_des + state.gov_pos - theta_m)
+            + state.Cd * (state.omega_m_des + state.gov_vel - state.omega_m)
+            + state.Ct * (state.tau_J_des - tau_J)
+            - state.Cu * (state.tau_J_dot_des - state.tau_J_dot)
             + state.tau_ff
         )
         if self._r_mode == 1:
@@ -588,7 +625,7 @@ class TrackingController:
             state.saturated = True
             state.sat_run += 1
             if state.sat_run > RECOVERY_ONSET_CYCLES:
-                state.gov_pos += (tau - u) * self._g_inv_cp
+                state.gov_pos += (tau - u) * state.gov_inv_cp
         else:
             state.saturated = False
             state.sat_run = 0
@@ -622,7 +659,7 @@ class TrackingController:
         terms = self._r_terms
         return {
             "law": self.law,
-            **{"Jc": p.Jc, "bc": p.bc, "Jl": self._jl, "bl": p.bl, "K": p.K},
+            **{"Jc": p.Jc, "bc": p.bc, "Jl": p.Jl, "bl": p.bl, "K": p.K},
             **{"Cp": self.Cp, "Cd": self.Cd, "Ct": self.Ct, "Cu": self.Cu},
             **{"alpha_v": self._alpha_v, "alpha_t": self._alpha_t, "inv_dt": self._inv_dt},
             **{"inv_K": self._inv_K, "slew": self._slew},

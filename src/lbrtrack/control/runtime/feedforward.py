@@ -233,9 +233,9 @@ def _inverse(
     h2 = -2.0 * h * h1 * ie
     f1 = g1 * h + g * h1 + ctrl._bv
     f2 = g2 * h + 2.0 * g1 * h1 + g * h2
-    tau = ctrl._jl * a + g * h + ctrl._bv * v
-    tau_dot = ctrl._jl * j + f1 * a
-    tau_ddot = ctrl._jl * ref.snap + f2 * a * a + f1 * j
+    tau = state.jl * a + g * h + ctrl._bv * v
+    tau_dot = state.jl * j + f1 * a
+    tau_ddot = state.jl * ref.snap + f2 * a * a + f1 * j
     ik = ctrl._inv_K
     theta_des = ref.pos + tau * ik
     # desired rates through the same lag as the measured ones (low-pass, and the backward

@@ -79,7 +79,7 @@ class PDInertial(TrackingController):
         state.omega_m_des = ref.vel
         state.tau_J_des = 0.0
         state.tau_J_dot_des = 0.0
-        state.tau_ff = self._jl * ref.acc if self._ff_code else 0.0
+        state.tau_ff = state.jl * ref.acc if self._ff_code else 0.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -99,13 +99,13 @@ class PDStiffness(TrackingController):
             _MODEL_DESIRED[self._ff_code](self, state, ref)
             return
         p = self.params
-        tau = self._jl * ref.acc + p.bl * ref.vel
-        tau_dot = self._jl * ref.jerk + p.bl * ref.acc
+        tau = state.jl * ref.acc + p.bl * ref.vel
+        tau_dot = state.jl * ref.jerk + p.bl * ref.acc
         state.tau_J_des = tau
         state.tau_J_dot_des = tau_dot
         state.theta_m_des = ref.pos + tau * self._inv_K
         state.omega_m_des = ref.vel + tau_dot * self._inv_K
-        state.tau_ff = self._jl * ref.acc if self._ff_code else 0.0
+        state.tau_ff = state.jl * ref.acc if self._ff_code else 0.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -136,13 +136,16 @@ class FullStateFeedback(TrackingController):
             _MODEL_DESIRED[self._ff_code](self, state, ref)
             return
         p = self.params
-        tau = self._jl * ref.acc + p.bl * ref.vel
-        tau_dot = self._jl * ref.jerk + p.bl * ref.acc
+        tau = state.jl * ref.acc + p.bl * ref.vel
+        tau_dot = state.jl * ref.jerk + p.bl * ref.acc
         state.tau_J_des = tau
         state.tau_J_dot_des = tau_dot
         state.theta_m_des = ref.pos + tau * self._inv_K
         state.omega_m_des = ref.vel + tau_dot * self._inv_K
-        state.tau_ff = self._ff_gain * ref.acc
+        state.tau_ff = state.ff_gain * ref.acc
+
+    def _design_ff_gain(self) -> float:
+        return self._ff_gain
 
     def native_fields(self) -> dict[str, object]:
         """The base fields and the inertial feedforward's gain (kg m^2)."""

@@ -12,20 +12,24 @@ Here the gains follow the pose during a run:
   A PD controller's table sets ``Jl`` only.
 - :class:`ArmGainSchedule` holds the seven (None: the joint keeps its design);
   :func:`build_arm_schedule` makes it for a controller and the load data's mass matrix.
-- :class:`LiveSchedule` is the run state: the loop's working copy of each scheduled joint's
-  controller description, the ``Jl`` in use. Every commanding cycle, before the controllers
-  step, :meth:`LiveSchedule.apply` takes the eq. 3 link estimates ``theta_l = theta_m - tau_J/K``
-  of the raw measurement moved on by ``lead_s`` (1.5 ms) at the controllers' filtered motor
-  velocities (the pose of the coming sample: the measurement is a sample old, the command is
-  held over the next one), ``M_ii`` there (the ``mass_diagonal`` function: pinocchio's mass
-  matrix, or the native core's Newton-Euler columns), clamps each to its grid and writes the
-  gains and ``Jl`` into the working copy. The description the run was built from is never
-  changed; the native core does the same in its own copy of the controller config
-  (``native/include/lbrtrack/schedule.hpp``, the same arithmetic in the same order).
+- :class:`LiveSchedule` is the run state's schedule part: the ``Jl`` in use and the counts.
+  Every commanding cycle, before the controllers step, :meth:`LiveSchedule.apply` takes the
+  eq. 3 link estimates ``theta_l = theta_m - tau_J/K`` of the raw measurement moved on by
+  ``lead_s`` (1.5 ms) at the controllers' filtered motor velocities (the pose of the coming
+  sample: the measurement is a sample old, the command is held over the next one), ``M_ii``
+  there (the ``mass_diagonal`` function: pinocchio's mass matrix, or the native core's
+  Newton-Euler columns), clamps each to its grid and writes the gains and ``Jl`` into the
+  gains in force of each scheduled joint's run state
+  (:class:`~lbrtrack.control.runtime.ControllerState`: ``Cp, Cd, Ct, Cu, jl, ff_gain,
+  gov_inv_cp``). This is pinocchio's ``Model``/``Data`` split: the frozen controller
+  description and the frozen tables are the model, the gains in force are data of the run;
+  no description is ever changed (a test hashes them before and after a run). The native
+  core does the same in its own run state (``native/include/lbrtrack/schedule.hpp``,
+  ``Gains`` of ``controller.hpp``; the same arithmetic in the same order).
 
 Per cycle, not every N cycles: the cost is small (``benchmarks/bench_arm_loop.py``) and a gain
-change per cycle is the smallest step. Bumpless by construction: the controller state (rate
-filters, the model-based feedforward lag and delay ring) is not touched, so a change of gains
+change per cycle is the smallest step. Bumpless by construction: the run state's memories
+(rate filters, the model-based feedforward lag and delay ring) are not touched, so a change of gains
 changes the command by exactly what the new gains give on the same state; the laws have no
 integrator whose stored value would need rescaling. ``Jl`` outside the grid is clamped; a
 non-finite link estimate or inertia keeps the last gains (counted in ``held``), never NaN.
@@ -33,14 +37,13 @@ non-finite link estimate or inertia keeps the last gains (counted in ``held``), 
 
 from __future__ import annotations
 
-import copy
 import math
 from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from lbrtrack.control.runtime.controller import TrackingController
+from lbrtrack.control.runtime.controller import ControllerState, TrackingController
 from lbrtrack.control.runtime.laws import FullStateFeedback, PDInertial, PDStiffness
 from lbrtrack.errors import ParameterError
 
@@ -52,7 +55,6 @@ __all__ = [
     "JointGainTable",
     "LiveSchedule",
     "build_arm_schedule",
-    "working_copy",
 ]
 
 #: ``schedule`` values: ``live`` the gains follow M(q) every cycle, ``start`` placed once on
@@ -147,24 +149,24 @@ class JointGainTable:
             ((c[b + 12] * u + c[b + 13]) * u + c[b + 14]) * u + c[b + 15],
         )
 
-    def apply(self, working: TrackingController, jl: float) -> float | None:
-        """Set the working copy's gains and ``Jl`` for ``M_ii = jl``; returns the ``Jl`` used,
-        or None (the copy unchanged) for a non-finite or non-positive inertia."""
+    def apply(self, state: ControllerState, jl: float) -> float | None:
+        """Put the gains and ``Jl`` for ``M_ii = jl`` (kg m^2) in force in the joint's run
+        state; returns the ``Jl`` used, or None (the state's gains unchanged) for a
+        non-finite or non-positive inertia."""
         if not (math.isfinite(jl) and jl > 0.0):
             return None
         x = self.clamp(jl)
-        put = object.__setattr__
         if self.gains:
             cp, cd, ct, cu = self.gains_at(x)
-            put(working, "Cp", cp)
-            put(working, "Cd", cd)
-            put(working, "Ct", ct)
-            put(working, "Cu", cu)
-            if working._g_inv_cp != 0.0 and cp > 0.0:  # back-calculation on the gain in use
-                put(working, "_g_inv_cp", 1.0 / cp)
-        put(working, "_jl", x)
+            state.Cp = cp
+            state.Cd = cd
+            state.Ct = ct
+            state.Cu = cu
+            if state.gov_inv_cp != 0.0 and cp > 0.0:  # back-calculation on the gain in use
+                state.gov_inv_cp = 1.0 / cp
+        state.jl = x
         if self.ff_inertial:
-            put(working, "_ff_gain", x)
+            state.ff_gain = x
         return x
 
 
@@ -214,24 +216,19 @@ class ArmGainSchedule:
         }
 
 
-def working_copy(controller: TrackingController) -> TrackingController:
-    """A private copy of a controller description whose gains a :class:`LiveSchedule` sets
-    (the original stays as it was built)."""
-    return copy.copy(controller)
-
-
 class LiveSchedule:
-    """Run state of the live schedule (module doc): working copies and the ``Jl`` in use.
+    """Run state of the live schedule (module doc): the ``Jl`` in use and the counts; the
+    gains themselves are put in force in the joints' :class:`ControllerState`.
 
     Args:
         schedule: the frozen tables.
-        controllers: the seven descriptions the run was built with.
+        controllers: the seven descriptions the run was built with (frozen, never changed:
+            the loop steps them with the gains in force of their run states).
         mass_diagonal: ``theta_l (7, rad) -> M_ii`` (a sequence of 7, kg m^2; only the
             scheduled joints' entries are read).
 
     Attributes:
-        controllers: what the loop steps: the working copies for scheduled joints, the
-            descriptions for the others.
+        controllers: the seven descriptions, as given.
         jl: the ``Jl`` in use per joint (kg m^2; 0 for joints not scheduled or before the
             first cycle).
         updates, held: cycles whose gains were set / that kept the last gains.
@@ -247,10 +244,7 @@ class LiveSchedule:
             raise ParameterError("LiveSchedule: seven controllers")
         self.schedule = schedule
         self.tables = schedule.tables
-        self.controllers = tuple(
-            working_copy(c) if t is not None else c
-            for c, t in zip(controllers, schedule.tables, strict=True)
-        )
+        self.controllers = tuple(controllers)
         self.mass_diagonal = mass_diagonal
         self.lead = float(schedule.lead_s)
         self.jl = [0.0] * 7
@@ -263,11 +257,12 @@ class LiveSchedule:
         theta_m: Sequence[float],
         tau_J: Sequence[float],
         inv_K: Sequence[float],
-        states: Sequence[Any],
+        states: Sequence[ControllerState],
     ) -> None:
-        """One cycle: the link estimates of the raw measurement, moved on by ``lead_s`` at
-        the controllers' filtered motor velocities of the last cycle (``states``, their
-        :class:`~lbrtrack.control.runtime.ControllerState`) -> the scheduled joints' gains."""
+        """One cycle: the link estimates of the raw measurement (rad, N m; ``inv_K`` 1/K in
+        rad/(N m)), moved on by ``lead_s`` at the controllers' filtered motor velocities of
+        the last cycle (``states``, the joints' run states) -> the scheduled joints' gains in
+        force in those states."""
         q = self._q
         isfinite = math.isfinite
         lead = self.lead
@@ -280,12 +275,11 @@ class LiveSchedule:
             q[i] = v
         diag = self.mass_diagonal(q)
         ok = True
-        ctrls = self.controllers
         jl = self.jl
         for i, table in enumerate(self.tables):
             if table is None:
                 continue
-            used = table.apply(ctrls[i], float(diag[i]))
+            used = table.apply(states[i], float(diag[i]))
             if used is None:
                 ok = False
             else:
