@@ -109,6 +109,17 @@ void set_table(Session& s, nb::ndarray<const double, nb::shape<-1, 5>, nb::c_con
   d.q0 = d.table[0];
 }
 
+// The session's cycle as mode type T (std::invalid_argument naming `what` and the mode else).
+template <class T>
+T& mode_cycle(Session& s, const char* what) {
+  T* c = std::get_if<T>(&s.cycle_state);
+  if (!c)
+    throw std::invalid_argument(std::string(what) + ": the session's mode is " +
+                                kCycleModeCodes[s.mode()].name + ", not " +
+                                kCycleModeCodes[T::kMode].name);
+  return *c;
+}
+
 template <std::size_t N>
 nb::dict codes(const NamedCode (&table)[N]) {
   nb::dict d;
@@ -140,6 +151,7 @@ NB_MODULE(_core, m) {
   vocabulary["TARGET"] = codes(kTargetCodes);
   vocabulary["LOG_COLUMNS"] = nb::tuple(log_names);
   vocabulary["ARM_FLAG"] = codes(kArmFlagCodes);
+  vocabulary["CYCLE_MODE"] = codes(kCycleModeCodes);
   nb::list arm_constants;
   for (int c = 0; c < kArmCols; ++c) arm_constants.append(kArmConstantNames[c]);
   vocabulary["ARM_CONSTANTS"] = nb::tuple(arm_constants);
@@ -397,7 +409,9 @@ NB_MODULE(_core, m) {
       });
 
   nb::class_<Session>(m, "Session")
-      .def(nb::init<const SessionConfig&, std::size_t>(), "config"_a, "log_capacity_pow2"_a)
+      .def(nb::init<const SessionConfig&, std::size_t, int>(), "config"_a, "log_capacity_pow2"_a,
+           "mode"_a, "A session of one command mode (lbrtrack.core.vocabulary.CycleMode).")
+      .def_prop_ro("mode", &Session::mode)
       .def("set_controller",
            [](Session& s, int i, const ControllerConfig& c) {
              if (i < 0 || i >= kJoints) throw std::invalid_argument("joint index 0..6");
@@ -414,7 +428,6 @@ NB_MODULE(_core, m) {
              if (inv_K.size() != kJoints) throw std::invalid_argument("seven values");
              for (int i = 0; i < kJoints; ++i) s.cyc.inv_K[i] = inv_K[i];
            })
-      .def("set_position_mode", [](Session& s, bool on) { s.cyc.position_mode = on; })
       .def(
           "set_watchdog",
           [](Session& s, double saturation_time, double error_bound, bool trip_on_fault,
@@ -448,7 +461,7 @@ NB_MODULE(_core, m) {
               double max_velocity, double max_torque, double kp, double kd, double alpha,
               int n_ramp, double bias_v, double bias_a, double kv) {
              if (joint < 0 || joint >= kJoints) throw std::invalid_argument("joint 0..6");
-             Excitation& e = s.cyc.exc;
+             Excitation& e = mode_cycle<ExcitationCycle>(s, "set_excitation").exc;
              e.table = std::move(table);
              e.joint = joint;
              e.dt = dt;
@@ -462,11 +475,10 @@ NB_MODULE(_core, m) {
              e.bias_v = bias_v;
              e.bias_a = bias_a;
              e.kv = kv;
-             s.cyc.excite = true;
            })
       .def("excitation_state",
            [](Session& s) {
-             const Excitation& e = s.cyc.exc;
+             const Excitation& e = mode_cycle<ExcitationCycle>(s, "excitation_state").exc;
              nb::dict d;
              d["done"] = e.done;
              d["reason"] = e.reason;
@@ -483,41 +495,47 @@ NB_MODULE(_core, m) {
            })
       .def("set_arm",
            [](Session& s, double max_age) {
-             s.cyc.arm = true;
+             if (!s.arm)
+               throw std::invalid_argument(std::string("set_arm: the session's mode is ") +
+                                           kCycleModeCodes[s.mode()].name +
+                                           ", not ARM_TORQUE or ARM_POSITION");
              for (int i = 0; i < kJoints; ++i) {
-               Desired& d = s.cyc.joint_desired(i);
+               Desired& d = s.arm->joint_desired(i);
                d.live = true;
                d.max_age = max_age;
              }
-             for (auto& b : s.cyc.arm_blend) b = s.cyc.blend;
+             for (auto& b : s.arm->arm_blend) b = s.cyc.blend;
            }, "max_age"_a,
            "Whole arm: every joint follows its own live target (after set_blend).")
       .def("set_gravity",
            [](Session& s, std::vector<double> rows, double gravity) {
-             links_from(rows, s.cyc.grav_links);
-             s.cyc.gravity = gravity;
-             s.cyc.gravity_view = true;
+             ArmTorque& a = mode_cycle<ArmTorque>(s, "set_gravity");
+             links_from(rows, a.grav_links);
+             a.gravity = gravity;
+             a.gravity_view = true;
            }, "rows"_a, "gravity"_a,
            "The arm's gravity view from the load data's links (7 x 28 rows), m/s^2.")
       .def("set_schedule_links",
            [](Session& s, std::vector<double> rows, double lead) {
-             if (!s.cyc.schedule) s.cyc.schedule = std::make_unique<ArmSchedule>();
-             links_from(rows, s.cyc.schedule->links);
-             s.cyc.schedule->lead = lead;
+             ArmTorque& a = mode_cycle<ArmTorque>(s, "set_schedule_links");
+             if (!a.schedule) a.schedule = std::make_unique<ArmSchedule>();
+             links_from(rows, a.schedule->links);
+             a.schedule->lead = lead;
            }, "rows"_a, "lead"_a,
            "Gain scheduling on M(q): the load data's links (7 x 28 rows) and the lead (s) of "
            "the pose it is evaluated at; then set_joint_schedule per scheduled joint.")
       .def("set_joint_schedule",
            [](Session& s, int i, bool gains, bool ff_inertial, std::vector<double> grid,
               std::vector<double> log_grid, std::vector<double> coef) {
-             if (!s.cyc.schedule) throw std::invalid_argument("set_schedule_links first");
+             ArmTorque& a = mode_cycle<ArmTorque>(s, "set_joint_schedule");
+             if (!a.schedule) throw std::invalid_argument("set_schedule_links first");
              if (i < 0 || i >= kJoints) throw std::invalid_argument("joint index 0..6");
              std::size_t n = grid.size();
              if (n < 2 || n > std::size_t(kMaxScheduleGrid) || log_grid.size() != n ||
                  coef.size() != (n - 1) * 4 * kScheduleGains)
                throw std::invalid_argument(
                    "schedule: 2..257 grid points, as many logs, 16 coefficients per interval");
-             JointSchedule& j = s.cyc.schedule->joint[i];
+             JointSchedule& j = a.schedule->joint[i];
              j.on = true;
              j.gains = gains;
              j.ff_inertial = ff_inertial;
@@ -534,8 +552,9 @@ NB_MODULE(_core, m) {
       .def("schedule_state",
            [](Session& s) {
              nb::dict d;
-             if (!s.cyc.schedule) return d;
-             const ScheduleState& a = s.cyc.schedule_run;
+             ArmTorque* arm = std::get_if<ArmTorque>(&s.cycle_state);
+             if (!arm || !arm->schedule) return d;
+             const ScheduleState& a = arm->schedule_run;
              d["jl"] = list7(a.jl);
              d["updates"] = a.updates;
              d["held"] = a.held;

@@ -39,13 +39,32 @@ int64_t monotonic_ns() {
   return int64_t(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
 }
 
-Session::Session(const SessionConfig& cfg, std::size_t log_capacity_pow2)
-    : log(log_capacity_pow2), cfg_(cfg) {
+namespace {
+// The session's cycle, checked against the FRI command mode the session asks for.
+Cycle checked_cycle(const SessionConfig& cfg, int mode) {
+  Cycle c = make_cycle(mode);
+  bool position = is_position_cycle(mode);
+  if (position != (cfg.command_mode == kPosition) ||
+      (!position && cfg.command_mode != kTorque))
+    throw std::invalid_argument(
+        std::string("cycle mode ") + kCycleModeCodes[mode].name +
+        (position ? " needs the POSITION command mode" : " needs the TORQUE command mode"));
+  return c;
+}
+}  // namespace
+
+Session::Session(const SessionConfig& cfg, std::size_t log_capacity_pow2, int mode)
+    : cycle_state(checked_cycle(cfg, mode)),
+      cyc(cycle_base(cycle_state)),
+      arm(arm_cycle(cycle_state)),
+      log(log_capacity_pow2),
+      cfg_(cfg) {
   guard.lim = cfg.guard;
   check.lim = &guard.lim;
   cyc.log = &log;
   cyc.desired.slot = &target;
-  for (int i = 1; i < kJoints; ++i) cyc.arm_desired[i].slot = &arm_targets[i];
+  if (arm)
+    for (int i = 1; i < kJoints; ++i) arm->arm_desired[i].slot = &arm_targets[i];
   for (int i = 0; i < kJoints; ++i) {
     a_arm_est[i].store(0.0);
     a_arm_des[i].store(0.0);
@@ -165,10 +184,10 @@ void Session::publish_snapshot() {
   a_quality.store(cyc.snap_quality, std::memory_order_relaxed);
   a_fault.store(cyc.snap_fault, std::memory_order_relaxed);
   a_target.store(cyc.desired.status, std::memory_order_relaxed);
-  if (cyc.arm)
+  if (arm)
     for (int i = 0; i < kJoints; ++i) {
-      a_arm_est[i].store(cyc.arm_est[i], std::memory_order_relaxed);
-      a_arm_des[i].store(cyc.arm_des[i], std::memory_order_relaxed);
+      a_arm_est[i].store(arm->arm_est[i], std::memory_order_relaxed);
+      a_arm_des[i].store(arm->arm_des[i], std::memory_order_relaxed);
     }
   a_anchors.store(cyc.anchors, std::memory_order_relaxed);
   a_active_cycles.store(cyc.active_cycles, std::memory_order_relaxed);
@@ -350,7 +369,7 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
   }
   if (gap) {
     resync_all();
-    cyc.resync(in);
+    visit_cycle(cycle_state, [&](auto& c) { c.resync(in); });
   }
   if (state == kIdle) return 0;
   rm_count_ += 1;
@@ -362,20 +381,10 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
     int mode = ccm_;
     prefill(mode);
     if (mode == cfg_.command_mode) {
-      if (cyc.excite) {
-        if (state == kActive) cyc.command_excitation(in, cmd_tau);
-      } else if (state == kActive) {
-        if (cfg_.command_mode == kTorque && cyc.arm)
-          cyc.command_arm(in, local, cmd_tau);
-        else if (cfg_.command_mode == kTorque)
-          cyc.command_torque(in, local, cmd_tau);
-        else if (cyc.arm)
-          cyc.command_arm_position(in, local, cmd_q);
-        else
-          cyc.command_position(in, local, cmd_q);
-      } else {
-        cyc.record_idle(in, local);
-      }
+      if (state == kActive)
+        visit_cycle(cycle_state, [&](auto& c) { c.command(in, local, cmd_tau, cmd_q); });
+      else
+        visit_cycle(cycle_state, [&](auto& c) { c.idle(in, local); });
     } else {
       stats.mode_mismatch += 1;
     }
@@ -384,7 +393,8 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
     if (mode == kTorque) {
       guard.torque(cmd_tau, dt, tau_J);
       guard.position_offset(cmd_q, theta_m);
-      if (state == kActive && mode == cfg_.command_mode && !cyc.excite) cyc.sent(t, cmd_tau);
+      if (state == kActive && mode == cfg_.command_mode)
+        visit_cycle(cycle_state, [&](auto& c) { c.sent(t, cmd_tau); });
       out.joint_position = cmd_q;
       out.joint_torque = cmd_tau;
     } else {
@@ -392,9 +402,9 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
       out.joint_position = cmd_q;
     }
     out.wrench = mode == kWrench ? kZeroWrench : nullptr;
-    cyc.sent(mode == kTorque ? cmd_tau[0] : 0.0);
+    cyc.record_sent(mode == kTorque ? cmd_tau[0] : 0.0);
   } else {
-    if (!cyc.excite) cyc.record_idle(in, local);
+    visit_cycle(cycle_state, [&](auto& c) { c.idle(in, local); });
     if (is_1x(cfg_.version) && m.has_cjp) out.joint_position = m.cjp.v;
   }
   if (!do_reply) return 0;
@@ -507,7 +517,7 @@ int Session::step(int timeout_ms) {
   if (cyc.wd.reason) return kEndWatchdog;
   if (cfg_.run_s >= 0.0 && !std::isnan(cyc.t_active) && cyc.elapsed() >= cfg_.run_s) return kDone;
   if (cfg_.end_on_idle && session_state == kIdle && ever_active_) return kEndIdle;
-  if (cyc.excite && cyc.exc.done) return kDone;
+  if (visit_cycle(cycle_state, [](const auto& c) { return c.done(); })) return kDone;
   if (cfg_.end_on_dropout && ever_active_ && session_state < kWait) return kEndDropout;
   return kRunning;
 }

@@ -1,7 +1,8 @@
 // The native FRI client session (lbrtrack.fri.client.FriSession with the tracking client of
 // lbrtrack.live.client behind its hooks), run in its own thread without the GIL:
 // socket -> newest valid datagram of the batch -> sequence/gap/resync logic -> session state
-// -> receive multiplier -> tracking cycle -> command guard -> encode -> reply, with the
+// -> receive multiplier -> the command mode's cycle (cycles.hpp) -> command guard -> encode ->
+// reply, with the
 // statistics and latency/period histograms of lbrtrack.fri.stats. Nothing is allocated per
 // cycle. `process()` runs the same cycle on a given datagram without a socket (lockstep tests).
 #pragma once
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "lbrtrack/codec.hpp"
+#include "lbrtrack/cycles.hpp"
 #include "lbrtrack/guard.hpp"
 #include "lbrtrack/tracking.hpp"
 
@@ -93,12 +95,18 @@ struct RealtimeReport {
 
 class Session {
  public:
-  Session(const SessionConfig& cfg, std::size_t log_capacity_pow2);
+  // `mode`: a CycleMode (kMode*), fixed for the session's life; it must agree with
+  // cfg.command_mode (position modes: POSITION, the others: TORQUE), else
+  // std::invalid_argument.
+  Session(const SessionConfig& cfg, std::size_t log_capacity_pow2, int mode);
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
-  TrackingCycle cyc;
+  Cycle cycle_state;   // the mode's cycle (one type per command mode)
+  CycleBase& cyc;      // its common part
+  ArmCycle* arm;       // its seven-joint part (the arm modes), else null
+  int mode() const { return int(cycle_state.index()); }
   TargetSlot target;              // A1's live target
   TargetSlot arm_targets[kJoints];  // A2-A7's (index 1..6) when the whole arm tracks
   LogRing log;

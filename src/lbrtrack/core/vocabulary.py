@@ -1,9 +1,10 @@
 """The codes shared by the Python path and the native core: one source for both.
 
 Every number that crosses between Python and C++ by value is defined here once: the
-tracking laws, the reference feedforwards, the FRI wire versions, the decoder's reject
-reasons, why a native loop ended, the saturation watchdog's reasons, the controllers' fault
-bits, the ``target`` column's status codes and the session log's column names. The native
+tracking laws, the native loop's command modes, the reference feedforwards, the FRI wire
+versions, the decoder's reject reasons, why a native loop ended, the saturation watchdog's
+reasons, the controllers' fault bits, the ``target`` column's status codes and the session
+log's column names. The native
 core's build turns this table into ``lbrtrack/vocabulary.hpp`` (CMake runs this file as a
 script: ``python vocabulary.py OUT.hpp``), which the C++ headers
 include instead of keeping their own copies; the compiled module exports the values it was
@@ -28,6 +29,7 @@ __all__ = [
     "LOG_SENT",
     "REJECT_REASONS",
     "ArmFlag",
+    "CycleMode",
     "EndReason",
     "Fault",
     "FeedforwardCode",
@@ -48,6 +50,21 @@ class Law(IntEnum):
     PD_STIFFNESS = 1
     FSF = 2
     MODEL_BASED = 3
+
+
+class CycleMode(IntEnum):
+    """The native loop's command modes, one cycle type each
+    (``native/include/lbrtrack/cycles.hpp``; the Python path's client of each in brackets):
+    A1 tracks in torque mode, A2-A7 hold (``TrackingClient``); A1 through the robot's
+    position mode (``PositionClient``); the whole arm in torque mode (``ArmTrackingClient``);
+    the whole arm in position mode (``ArmPositionClient``); an identification experiment on
+    one joint (``ExperimentRun``)."""
+
+    A1_TORQUE = 0
+    A1_POSITION = 1
+    ARM_TORQUE = 2
+    ARM_POSITION = 3
+    EXCITATION = 4
 
 
 class FeedforwardCode(IntEnum):
@@ -237,6 +254,7 @@ _ENUMS: tuple[tuple[str, type[IntEnum] | type[IntFlag]], ...] = (
     ("END_REASON", EndReason),
     ("FAULT", Fault),
     ("TARGET", TargetCode),
+    ("CYCLE_MODE", CycleMode),
 )
 
 
@@ -278,6 +296,7 @@ def header() -> str:
     cxx_ff = {"NONE": "kFFNone", "INERTIAL": "kFFInertial", "MODEL": "kFFModel"}
     feedforward = {cxx_ff.get(m.name, "kFFFollowing"): int(m) for m in FeedforwardCode}
     watchdog = _cxx_enum("WatchdogReason", "kWd", data["WATCHDOG"])  # type: ignore[arg-type]
+    cycle_mode = _cxx_enum("CycleMode", "kMode", data["CYCLE_MODE"])  # type: ignore[arg-type]
     faults = "\n".join(
         f"constexpr int kFault{''.join(p.capitalize() for p in k.lower().split('_'))} = {v};"
         for k, v in data["FAULT"].items()  # type: ignore[union-attr]
@@ -311,6 +330,7 @@ namespace lbrtrack {{
 enum Law : int {{ {", ".join(f"{k} = {v}" for k, v in law.items())} }};
 enum FeedforwardMode : int {{ {", ".join(f"{k} = {v}" for k, v in feedforward.items())} }};
 {watchdog}
+{cycle_mode}
 enum Version : int {{ {versions} }};
 {reject}
 {end}
@@ -349,6 +369,7 @@ inline const NamedCode kEndReasonCodes[] = {{{pairs("END_REASON")}}};
 inline const NamedCode kFaultCodes[] = {{{pairs("FAULT")}}};
 inline const NamedCode kTargetCodes[] = {{{pairs("TARGET")}}};
 inline const NamedCode kArmFlagCodes[] = {{{pairs("ARM_FLAG")}}};
+inline const NamedCode kCycleModeCodes[] = {{{pairs("CYCLE_MODE")}}};
 inline const char* const kArmConstantNames[kArmCols] = {{{arm_names}}};
 
 }}  // namespace lbrtrack

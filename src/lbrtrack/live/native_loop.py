@@ -19,7 +19,14 @@ import numpy as np
 from lbrtrack.control.runtime import describe_fault
 from lbrtrack.control.runtime.controller import TrackingController
 from lbrtrack.control.runtime.watchdog import DEFAULT_WATCHDOG, WatchdogConfig, WatchdogReason
-from lbrtrack.core.vocabulary import LOG_A1, LOG_ARM, LOG_REQUIRED, LOG_SENT, EndReason
+from lbrtrack.core.vocabulary import (
+    LOG_A1,
+    LOG_ARM,
+    LOG_REQUIRED,
+    LOG_SENT,
+    CycleMode,
+    EndReason,
+)
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.client import ClientConfig, implausible_reason
 from lbrtrack.fri.stats import SessionStats
@@ -317,12 +324,13 @@ class NativeTrackingSession(_NativeLoop):
             **socket,
         )
         pow2 = 1 << max(10, int(log_rows - 1).bit_length())
-        self._init_loop(config, mod.Session(sc, pow2))
         position = controllers is None
+        if position and (params is None or len(params) != 7):
+            raise ParameterError("position mode: need seven joint parameter sets")
+        self.cycle_mode = self._cycle_mode(position)
+        self._init_loop(config, mod.Session(sc, pow2, int(self.cycle_mode)))
         if position:
-            if params is None or len(params) != 7:
-                raise ParameterError("position mode: need seven joint parameter sets")
-            self._s.set_position_mode(True)
+            assert params is not None
             self._s.set_inv_K([1.0 / p.K for p in params])
             self.controllers: tuple[TrackingController, ...] = ()
         else:
@@ -352,6 +360,11 @@ class NativeTrackingSession(_NativeLoop):
         else:
             raise ParameterError("desired must be an AnchoredTrajectory or a LiveTarget")
         self.log = _LogView()
+
+    @staticmethod
+    def _cycle_mode(position: bool) -> CycleMode:
+        """The native cycle type of this session (A1 in position or torque mode)."""
+        return CycleMode.A1_POSITION if position else CycleMode.A1_TORQUE
 
     def drain(self) -> int:
         """Move the rows the loop logged so far into :attr:`log`; returns how many."""
@@ -465,6 +478,11 @@ class _NativeArmSession(NativeTrackingSession):
             latest[i].bind(self._s, i)
         self.log = _LogView()
         self.log.names = LOG_NAMES + ARM_LOG_EXTRA
+
+    @staticmethod
+    def _cycle_mode(position: bool) -> CycleMode:
+        """The whole arm in position or torque mode."""
+        return CycleMode.ARM_POSITION if position else CycleMode.ARM_TORQUE
 
     @property
     def link_estimates(self) -> list[float]:
@@ -582,7 +600,8 @@ class NativeExcitationSession(_NativeLoop):
         sc.end_on_dropout = bool(end_on_dropout)
         rows = len(run.excitation) + run.n_ramp
         pow2 = 1 << max(10, int(min(rows, 1 << 16) - 1).bit_length())
-        self._init_loop(config, core().Session(sc, pow2))
+        self.cycle_mode = CycleMode.EXCITATION
+        self._init_loop(config, core().Session(sc, pow2, int(self.cycle_mode)))
         self._s.set_excitation(
             list(run.excitation),
             controller.joint,
