@@ -423,6 +423,13 @@ NB_MODULE(_core, m) {
              s.cyc.st[i].gains = design_gains(c);  // the run starts on the design's gains
              s.cyc.inv_K[i] = c.inv_K;
            })
+      .def("controller_config",
+           [](Session& s, int i) {
+             if (i < 0 || i >= kJoints) throw std::invalid_argument("joint index 0..6");
+             return s.cyc.ctrl[i];
+           }, "joint"_a,
+           "A copy of joint i's configuration as the loop holds it (frozen once set: a gain "
+           "schedule moves the gains in force, never the config).")
       .def("set_inv_K",
            [](Session& s, std::vector<double> inv_K) {
              if (inv_K.size() != kJoints) throw std::invalid_argument("seven values");

@@ -72,6 +72,11 @@ def _run_arm(controller: str, mass: float, schedule: bool = False, **options):
             s = client.states[i]  # the gains in force are run state
             assert state["gains"][i] == [s.Cp, s.Cd, s.Ct, s.Cu], i
         assert any(s.Cp != c.Cp for s, c in zip(client.states, client.controllers, strict=True))
+        # the core's configs are as set: the schedule moved the gains in force, not the config
+        for i, c in enumerate(client.controllers):
+            cfg = native._s.controller_config(i)
+            assert (cfg.Cp, cfg.Cd, cfg.Ct, cfg.Cu) == (c.Cp, c.Cd, c.Ct, c.Cu), i
+            assert (cfg.Jl, cfg.gov_inv_cp) == (c.params.Jl, c.native_fields()["gov_inv_cp"]), i
     # the frozen descriptions the run was built from are as built, to the bit
     for c, (h, copied) in zip(client.controllers, built, strict=True):
         assert hash(c) == h and c == copied
