@@ -150,6 +150,10 @@ def conditioning_config(config: DemoConfig) -> Any:
     remains as lag. With ``tremor_hz`` the filter estimates the hand's tremor beside its
     voluntary motion and the target leaves it out (the target's error against the hand halves,
     ``docs/targets.md``).
+
+    Args:
+        config: the demo's settings (``tracker_latency``, ``tracker_processing`` in s,
+            ``compensate_transit``, ``tremor_hz`` in Hz).
     """
     from lbrtrack.targets import ConditioningConfig
 
@@ -198,7 +202,12 @@ def scored(u: np.ndarray, config: DemoConfig) -> np.ndarray:
     """The samples of a hand run (times ``u`` s since commanding started) its tip error is
     measured on: from :data:`~lbrtrack.demo.runs.SETTLE_S` (the arm settles onto the target)
     to the end of the hand's motion, while the tracker sees the hand; with ``score_tail`` also
-    the hold after the tracker's last frame."""
+    the hold after the tracker's last frame.
+
+    Args:
+        u: sample times since commanding started, s.
+        config: the demo's settings (``hand_seconds`` in s, ``score_tail``).
+    """
     keep = u >= SETTLE_S
     return keep if config.score_tail else keep & (u <= config.hand_seconds)
 
