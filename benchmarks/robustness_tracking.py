@@ -1,4 +1,4 @@
-"""Robustness of the ranking: ``experiment tracking``'s defaults with each plant parameter 20 % off.
+"""Robustness of the ranking: the tracking experiment with each plant parameter 20 % off.
 
 The controllers are designed on the nominal joint (the default designs: ``lbrtrack.control.fsf``)
 and run, gains fixed, on the simulator (every non-ideality, the Sec. V accel-square reference)
@@ -7,8 +7,15 @@ on the same perturbed joint. Prints one row per case: each law's max link error 
 order of the laws, whether it is the nominal order, and each FSF law's error as a fraction of the
 position mode's (the nominal goals: fsf <= 0.33, fsf-aggressive <= 0.25, model-based <= 0.2,
 reported per case). Exit 0 when every case keeps the nominal ranking: the same order of the six
-laws (ties kept) and the groups (pd laws > position mode > FSF laws).
-Run: ``python benchmarks/robustness_tracking.py [--json FILE]`` (about 10 s).
+laws (ties kept) and the groups (each law's own feedforward: pd laws > position mode > FSF
+laws; ``--defaults``: position mode > pd laws > FSF laws).
+
+``--defaults`` runs every law as ``lbrtrack experiment tracking`` does by default: the
+model-following feedforward and the gearing ripple cancelled (identified once from a simulated
+ramp on the nominal joint, position-indexed feedforward, internal poles
+:data:`lbrtrack.cli.feedforwardargs.RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ`); without it each law
+runs its own feedforward (the paper's laws ``inertial``, model-based ``model``).
+Run: ``python benchmarks/robustness_tracking.py [--defaults] [--json FILE]`` (about 10 s).
 """
 
 from __future__ import annotations
@@ -33,12 +40,30 @@ CASES = [(None, 1.0)] + [(p, f) for p in ("Jc", "bc", "Jl", "bl", "K") for f in 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", help="write the table here")
+    ap.add_argument(
+        "--defaults", action="store_true", help="every law with experiment tracking's defaults"
+    )
     args = ap.parse_args(argv)
     nominal = JointSimConfig(params=PAPER_A1, nonideal=NonIdealities.paper())
     p = nominal.observable_params()
     fr = friction_from_simulation(nominal)
+    options: dict[str, object] = {}
+    if args.defaults:
+        from lbrtrack.cli.feedforwardargs import RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ
+        from lbrtrack.experiments.ripple_compensation import identify_simulated_ripple
+
+        options = {
+            "feedforward": "model-following",
+            "ripple": identify_simulated_ripple(nominal, seed=0).model,
+            "ripple_compensation": "feedforward",
+            "following_poles_hz": RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ,
+        }
     laws = {
-        n: (n if n == "position-mode" else make_controller(n, p, friction=fr, measurement_delay=1))
+        n: (
+            n
+            if n == "position-mode"
+            else make_controller(n, p, friction=fr, measurement_delay=1, **options)
+        )
         for n in EXPERIMENT_CONTROLLERS
     }
     traj = sec5_reference()
@@ -56,7 +81,11 @@ def main(argv: list[str] | None = None) -> int:
         order = sorted(err, key=err.get)
         pm = err["position-mode"]
         ratios = {k: err[k] / pm for k in GOALS}
-        groups = max(err[k] for k in GOALS) < pm < min(err["pd"], err["pd-stiffness"])
+        pd_laws = (err["pd"], err["pd-stiffness"])
+        if args.defaults:
+            groups = max(err[k] for k in GOALS) < min(pd_laws) and max(pd_laws) < pm
+        else:
+            groups = max(err[k] for k in GOALS) < pm < min(pd_laws)
         rows.append(
             {
                 "case": "nominal" if name is None else f"{name} x{factor:g}",

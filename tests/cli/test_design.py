@@ -89,8 +89,10 @@ def test_default_swept_design_meets_the_margins(capsys):
     assert data["gain_margin_db"] >= 6.0 and data["phase_margin_deg"] >= 35.0
     assert data["delay_margin_samples"] >= 2.0
     assert data["Cp"] == pytest.approx(6537.88, rel=1e-5)
-    # linear prediction 1.092 mrad; the simulator with every non-ideality measures 1.079
-    assert data["predicted_max_error"] == pytest.approx(1.092e-3, rel=0.01)
+    # the linear loop behind the guard's 2000 N m/s: 1.049 mrad (1.092 without the slew
+    # limit); the lockstep emulator (run --emulate --feedforward law) measures 1.051
+    assert data["predicted_max_error"] == pytest.approx(1.049e-3, rel=0.01)
+    assert data["prediction"]["slew_rate"] == 2000.0
 
 
 @pytest.mark.parametrize(

@@ -24,7 +24,9 @@ def test_experiment_reports_the_feedforward_and_it_acts(capsys):
     mf = json.loads(capsys.readouterr().out)
     assert mf["feedforward"] == "model-following"
     desc = mf["controllers"]["fsf"]["description"]
-    assert desc["feedforward"] == "model-following" and desc["following_poles_hz"] == [7.5] * 4
+    # the gearing ripple is cancelled by default, and the internal poles are then 8.5 Hz
+    assert mf["ripple_compensation"] == desc["ripple_compensation"] == "feedforward"
+    assert desc["feedforward"] == "model-following" and desc["following_poles_hz"] == [8.5] * 4
     assert desc["feedforward_limited_cycles"] == 0  # 1e4 N m/s is enough for 1.2 rad/s^2
     assert main([*SHORT, "--feedforward", "law"]) == 0
     law = json.loads(capsys.readouterr().out)
@@ -32,6 +34,10 @@ def test_experiment_reports_the_feedforward_and_it_acts(capsys):
     # the model feedforward tracks the 0.2 s square wave better than the inertial one (with the
     # sampled default design: 0.91 against 1.17 mrad; 0.5x with the filter-aware design)
     assert mf["controllers"]["fsf"]["max_error"] < 0.85 * law["controllers"]["fsf"]["max_error"]
+    assert main([*SHORT, "--ripple-compensation", "none"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert plain["ripple"] is None
+    assert plain["controllers"]["fsf"]["description"]["following_poles_hz"] == [7.5] * 4
 
 
 @pytest.mark.parametrize(

@@ -7,7 +7,8 @@ the 50 Hz velocity and torque-rate filters; ``lqr``, ``filter-aware``, ``ideal-d
 ``paper``). The report has the sampled loop (every pole, Hz and damping, the gain, phase and delay
 margins broken at the torque command, the sensitivity peak: ``sampled_poles_hz``,
 ``gain_margin_db``, ``phase_margin_deg``, ``delay_margin_samples``, ``sensitivity_peak``) and the
-predicted max error on the Sec. V reference (the ``fsf`` law on the linear sampled joint,
+predicted max error on the Sec. V reference (the ``fsf`` law on the linear sampled joint behind
+the FRI guard's 2000 N m/s slew limit, the torque sent told back to the law,
 :func:`lbrtrack.experiments.prediction.predicted_tracking`, ``predicted_max_error`` rad). The
 output has the gains ``Cp, Cd, Ct, Cu`` (SI, the sign convention of
 :mod:`lbrtrack.control.gains`), the achieved poles on the design model (``poles``) and, as a
@@ -69,9 +70,13 @@ def run(args: argparse.Namespace) -> int:
     report = sampled_loop_report(params, gains, delay_samples=args.delay_samples)
     from lbrtrack.control.runtime.factory import make_controller
     from lbrtrack.experiments.prediction import predicted_tracking
+    from lbrtrack.simulation.config import SlewLimit
 
     law = make_controller("fsf", params, design=design)
-    predicted = predicted_tracking(law, delay_samples=args.delay_samples, friction=source.friction)
+    slew = SlewLimit().rate  # the FRI guard's (and the drive's) 2000 N m/s
+    predicted = predicted_tracking(
+        law, delay_samples=args.delay_samples, friction=source.friction, slew_rate=slew
+    )
     saved = None
     if args.output is not None:
         tables = {k: v for k, v in (source.tables or {}).items()}
@@ -93,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
             "reference": "Sec. V accel-square 1.2 rad/s^2, 0.5 s half-period",
             "law": "fsf",
             "friction": "identified" if source.friction is not None else "linear bl",
+            "slew_rate": slew,
             **predicted.as_dict(),
         },
         "check": {

@@ -25,6 +25,7 @@ from lbrtrack.cli.feedforwardargs import add_feedforward_arguments, feedforward_
 from lbrtrack.control.fsf import design_summary
 from lbrtrack.control.gains import FSFGains
 from lbrtrack.control.zdesign import sampled_loop_report
+from lbrtrack.core.modes import is_position_mode
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments import EXPERIMENT_CONTROLLERS, OpticalTracker, run_tracking
 from lbrtrack.model.paramfile import resolve_param_file
@@ -98,10 +99,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--ripple-compensation",
         choices=("none", "feedforward", "spatial"),
-        default="none",
+        default="feedforward",
         help="gearing-ripple compensation of every torque controller: position-indexed"
         " feedforward or spatial notch on tau_J (the [ripple] table of --params, else the"
-        " ripple identified from a simulated constant-velocity ramp first; default none)",
+        " ripple identified from a simulated constant-velocity ramp first; default"
+        " feedforward, measured best: docs/controllers.md; none: uncompensated)",
     )
     add_feedforward_arguments(p)
     add_progress_argument(p)
@@ -136,9 +138,10 @@ def _trajectory(args: argparse.Namespace):
     return load_csv_trajectory(args.csv)
 
 
-def _ripple_model(args: argparse.Namespace, source, config):
-    """The ripple model the compensation runs with, and a JSON record of where it came from."""
-    if args.ripple_compensation == "none":
+def _ripple_model(args: argparse.Namespace, source, config, names):
+    """The ripple model the compensation runs with, and a JSON record of where it came from
+    (none without a torque controller among ``names``: the position mode is not compensated)."""
+    if args.ripple_compensation == "none" or all(is_position_mode(n) for n in names):
         return None, None
     if source.ripple is not None:
         return source.ripple, {"source": source.source, "model": source.ripple.as_dict()}
@@ -161,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
     if args.ideal:
         config = replace(config, nonideal=NonIdealities.off())
     with progress(args, "experiment tracking"):
-        ripple, ripple_info = _ripple_model(args, source, config)
+        ripple, ripple_info = _ripple_model(args, source, config, names)
         result = run_tracking(
             names,
             _trajectory(args),

@@ -31,8 +31,10 @@ DEFAULT_FEEDFORWARD = "model-following"
 LIVE_TARGET_FEEDFORWARD = "model"
 #: The internal poles when the gearing ripple is compensated (``--ripple-compensation`` not
 #: ``none``), Hz: with the ripple cancelled the band velocity leaves room for a faster
-#: corner recovery (docs/controllers.md: every law <= 0.18x the position mode).
-RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ = (10.0, 10.0, 10.0, 10.0)
+#: corner recovery. 8.5 Hz is the fastest that keeps every law's 15-32 Hz band velocity
+#: below that of the uncompensated default (fsf 2.59 vs 2.80 mrad/s; 9 Hz: 2.79, 10 Hz: 3.15)
+#: with every law <= 0.2x the position mode (fsf 0.185x, pd 0.195x; docs/controllers.md).
+RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ = (8.5, 8.5, 8.5, 8.5)
 
 
 def add_feedforward_arguments(

@@ -6,7 +6,8 @@ Table I, linear, discretised exactly (zero-order hold) at the controller's sampl
 measurement ``delay_samples`` old: the loop :mod:`lbrtrack.control.zdesign` designs on. With
 ``friction`` (the identified link friction of Fig. 4, :class:`~lbrtrack.model.friction.
 LinkFriction`) the link also feels ``f(omega_l) - bl omega_l`` beyond the linear ``bl``, held
-over each sample; no other non-ideality (no ripple, no noise, no quantisation). Its max link
+over each sample; with ``slew_rate`` the FRI guard's torque-rate limit and its report of the
+torque sent; no other non-ideality (no ripple, no noise, no quantisation). Its max link
 error over the motion is the design's **predicted max error**, to be compared with what the
 simulator (every non-ideality) or the emulator measures.
 """
@@ -62,6 +63,7 @@ def predicted_tracking(
     delay_samples: int = 1,
     settle: float = 0.5,
     friction: LinkFriction | None = None,
+    slew_rate: float | None = None,
 ) -> Prediction:
     """Run ``controller`` on the linear sampled joint of its own ``params`` (module doc).
 
@@ -77,9 +79,17 @@ def predicted_tracking(
         Time after the trajectory's end included in the run, s.
     friction : LinkFriction, optional
         The identified link friction (default: only the linear ``bl`` of the model).
+    slew_rate : float, optional
+        The torque-rate limit between the law and the joint, N m/s, as the loop that runs
+        through FRI has it: the guard (:mod:`lbrtrack.fri.guard`, 2000 N m/s, the drive's own
+        feasibility filter too) slews the command and the session tells the law the torque
+        that went out (:meth:`TrackingController.sent`, the governed offset absorbs the
+        difference). None: the command acts as the controller computed it.
     """
     if isinstance(delay_samples, bool) or not isinstance(delay_samples, int) or delay_samples < 0:
         raise ParameterError(f"delay_samples must be an integer >= 0, got {delay_samples!r}")
+    if slew_rate is not None and not (isinstance(slew_rate, int | float) and slew_rate > 0.0):
+        raise ParameterError(f"slew_rate must be a number > 0 N m/s or None, got {slew_rate!r}")
     traj = trajectory if trajectory is not None else sec5_reference()
     dt = controller.dt
     ss = plant_state_space(controller.params)
@@ -102,6 +112,8 @@ def predicted_tracking(
     start = getattr(traj, "start", 0.0)
     errors = []
     peak = 0.0
+    acting = 0.0  # the torque that acts (after the guard's slew limit)
+    step_max = None if slew_rate is None else slew_rate * dt
     for k in range(steps):
         t = k * dt
         traj.sample(t, ref)
@@ -110,7 +122,12 @@ def predicted_tracking(
         seen = history[0]
         tau = controller.step(state, t, float(c_theta @ seen), float(c_tau @ seen), ref)
         peak = max(peak, abs(tau))
-        x = Ad @ x + bd * tau
+        if step_max is None:
+            acting = tau
+        else:
+            acting += min(max(tau - acting, -step_max), step_max)
+            controller.sent(state, acting)  # as the session tells it the guarded torque
+        x = Ad @ x + bd * acting
         if friction is not None:
             w = float(history[-1][3])
             x += bl_link * (p.bl * w - friction.torque(w))
