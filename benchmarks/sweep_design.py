@@ -32,9 +32,9 @@ dominant pair ``WD@ZD`` and a fast pair ``WF@ZF`` (Hz, damping). For each the sc
    15-32 Hz band velocity of each law at most its cap (that of the previous, filter-aware
    design of each law, measured in the same run);
 6. ranks: the default design (``fsf`` and ``model-based``) by the worst max link error over the
-   nominal and the ten perturbed runs; the aggressive variant (``fsf-aggressive``) under its
-   own band cap (the filter-aware aggressive design's band velocity) by the worse of its
-   nominal max error on the simulator and through FRI on the emulator.
+   nominal and the ten perturbed runs; the aggressive variant (``fsf-aggressive``) by the same,
+   under its own band cap (the filter-aware aggressive design's band velocity) and tracking no
+   worse than the default design (5@0.65 120@0.6) under the defaults.
 
 Prints a table (figure, goal, ratio against the baseline of the same run) and, with ``--json
 FILE``, writes every row; exit 0 when both rules have a winner. Run: ``python
@@ -223,12 +223,6 @@ def agreement_check(params, poles, fr) -> tuple[float, float]:
     return measured, predicted
 
 
-def _aggressive_key(r: dict) -> float:
-    """The aggressive variant's rank: the worse of the nominal max error on the simulator
-    (``experiment tracking``) and through FRI on the emulator (the loop that runs), rad."""
-    return max(r["fsf_max"], r["emu_max"])
-
-
 def _floats(text: str) -> list[float]:
     return [float(v) for v in text.split(",") if v.strip()]
 
@@ -258,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
     # experiment tracking's previous defaults (model-following at 7.5 Hz, no ripple feedforward)
     prev = fsf_design(p, pole_pair_hz(5.0, 0.65) + pole_pair_hz(120.0, 0.6)).gains
     today_max, cap_today, _ = _defaults_run(prev, cfg, traj, fr, None)
+    # the aggressive variant must track no worse than the default design under the defaults
+    cap_defaults = _defaults_run(prev, cfg, traj, fr, ripple)[0]
     if args.quick:
         grid = list(itertools.product([6, 8], [0.6], [100, 120, 140], [0.5, 0.6]))
     else:
@@ -307,11 +303,17 @@ def main(argv: list[str] | None = None) -> int:
                 and row["fsf_band"] <= cap_fsf
                 and row["mb_band"] <= cap_mb
             )
-            row["ok_aggressive"] = bool(robust and today and agrees and row["fsf_band"] <= cap_agg)
+            row["ok_aggressive"] = bool(
+                robust
+                and today
+                and agrees
+                and row["fsf_band"] <= cap_agg
+                and row["defaults_max"] <= cap_defaults
+            )
         rows.append(row)
         print(_line(row), flush=True)
     ok = sorted((r for r in rows if r.get("ok")), key=lambda r: r["fsf_worst"])
-    ok_agg = sorted((r for r in rows if r.get("ok_aggressive")), key=_aggressive_key)
+    ok_agg = sorted((r for r in rows if r.get("ok_aggressive")), key=lambda r: r["fsf_worst"])
     elapsed = time.perf_counter() - t0
     print(
         f"\nbaseline (filter-aware, paper poles): fsf max {1e3 * ref['fsf_max']:.3f} mrad"
@@ -348,10 +350,13 @@ def main(argv: list[str] | None = None) -> int:
         _print_agreement(w)
     if ok_agg:
         a = ok_agg[0]
-        print(f"aggressive winner {a['poles']} (band cap {1e3 * cap_agg:.3f} mrad/s)")
+        print(
+            f"aggressive winner {a['poles']} (band cap {1e3 * cap_agg:.3f} mrad/s; under the"
+            f" defaults at most the default design's {1e3 * cap_defaults:.3f} mrad)"
+        )
         for label, key in (
-            ("fsf-aggressive max error [mrad]", "fsf_max"),
-            ("  worst +-20 % [mrad]", "fsf_worst"),
+            ("fsf-aggressive worst +-20 % [mrad]", "fsf_worst"),
+            ("  nominal max error [mrad]", "fsf_max"),
             ("  band velocity [mrad/s]", "fsf_band"),
             ("  under the defaults [mrad]", "defaults_max"),
             ("  band under the defaults [mrad/s]", "defaults_band"),

@@ -56,6 +56,7 @@ from lbrtrack.model.paramfile import DesignTable
 from lbrtrack.model.params import JointParams
 
 __all__ = [
+    "AGGRESSIVE_MARGINS",
     "DEFAULT_AGGRESSIVE_POLES_HZ",
     "DEFAULT_DESIGN_CUTOFF_HZ",
     "DEFAULT_DESIGN_METHOD",
@@ -86,14 +87,20 @@ DEFAULT_DESIGN_CUTOFF_HZ: float | None = PAPER_DERIVATIVE_CUTOFF_HZ
 DEFAULT_DESIGN_METHOD = DesignMethod.SAMPLED
 
 #: The default poles of the sampled design (Hz; a dominant pair and a fast pair), the winner of
-#: ``benchmarks/sweep_design.py`` (``docs/design.md``), and of its aggressive variant.
+#: ``benchmarks/sweep_design.py`` (``docs/design.md``).
 DEFAULT_POLES_HZ: tuple[float | complex, ...] = (
     *pole_pair_hz(5.0, 0.65),
     *pole_pair_hz(120.0, 0.6),
 )
-#: The sweep's aggressive rule (its own band cap, ranked by the nominal error) picks the same
-#: design: no candidate that passes the stop check tracks better (``docs/design.md``).
-DEFAULT_AGGRESSIVE_POLES_HZ: tuple[float | complex, ...] = DEFAULT_POLES_HZ
+#: The aggressive variant's poles (``fsf-aggressive``, Hz): the winner of the sweep's aggressive
+#: rule with the rate-saturation-aware law and the watchdog in the loop (the worst max error
+#: over +-20 % plant errors, its own band cap, no worse than the default under ``experiment
+#: tracking``'s defaults; ``docs/design.md``): 9 Hz zeta 0.4 and 115 Hz zeta 0.7, Cp 15266
+#: on A1 (the default's 6538). Joints it does not suit run the default (:func:`fsf_design`).
+DEFAULT_AGGRESSIVE_POLES_HZ: tuple[float | complex, ...] = (
+    *pole_pair_hz(9.0, 0.4),
+    *pole_pair_hz(115.0, 0.7),
+)
 
 #: Least static stiffness ``Cp + (1 + Ct) K`` of the FSF loop with the link stuck, as a
 #: fraction of the joint stiffness ``K``.
@@ -374,6 +381,8 @@ def fsf_design(
     """
     method = _resolve_method(method, derivative_cutoff_hz)
     default = poles_hz is None
+    if default and aggressive and method in (DesignMethod.SAMPLED, DesignMethod.LQR):
+        return _aggressive_default(params, method, model, derivative_cutoff_hz, stuck_link_fraction)
     if poles_hz is None:
         poles_hz = default_poles_hz(method, aggressive=aggressive)
     requested = tuple(poles_hz)
@@ -393,6 +402,47 @@ def fsf_design(
         params, placed, method=method, model=model, derivative_cutoff_hz=derivative_cutoff_hz
     )
     return replace(design, poles_hz=placed, requested_poles_hz=requested)
+
+
+#: Margins (gain dB, phase deg, delay samples) the aggressive default must keep on a joint,
+#: those the sweep asks of every candidate (``benchmarks/sweep_design.py``).
+AGGRESSIVE_MARGINS = (6.0, 35.0, 2.0)
+
+
+def _aggressive_default(
+    params: JointParams,
+    method: DesignMethod,
+    model: str,
+    derivative_cutoff_hz: float | None,
+    stuck_link_fraction: float | None,
+) -> FSFDesign:
+    """The aggressive variant's default design on ``params``: :data:`DEFAULT_AGGRESSIVE_POLES_HZ`
+    where it can be placed and its sampled loop keeps :data:`AGGRESSIVE_MARGINS`, else the
+    default design (:data:`DEFAULT_POLES_HZ`), reported against the aggressive poles asked.
+
+    The aggressive set was swept on A1; on the light wrist joints its 9 Hz pair needs positive
+    torque feedback (sim-A7: the stuck link would run away) or leaves too little phase margin
+    (sim-A5 33.9 deg, sim-A6 28.6 deg), so those joints run the default design.
+    """
+    from lbrtrack.control.zdesign import sampled_loop_report
+
+    asked = DEFAULT_AGGRESSIVE_POLES_HZ
+    common = {
+        "model": model,
+        "derivative_cutoff_hz": derivative_cutoff_hz,
+        "stuck_link_fraction": stuck_link_fraction,
+        "method": method,
+    }
+    try:
+        design = fsf_design(params, asked, **common)  # type: ignore[arg-type]
+        gm, pm, dm = AGGRESSIVE_MARGINS
+        report = sampled_loop_report(params, design.gains)
+        if report.meets(gain_margin_db=gm, phase_margin_deg=pm, delay_margin_samples=dm):
+            return design
+    except DesignError:
+        pass
+    design = fsf_design(params, **common)  # type: ignore[arg-type]
+    return replace(design, requested_poles_hz=asked)
 
 
 def design_from_table(table: DesignTable, params: JointParams) -> FSFDesign:
