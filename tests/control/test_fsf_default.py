@@ -31,8 +31,8 @@ def test_default_is_the_sampled_placement_of_the_swept_poles():
     assert DEFAULT_DESIGN_CUTOFF_HZ == PAPER_DERIVATIVE_CUTOFF_HZ == 50.0
     assert DEFAULT_DESIGN_METHOD is DesignMethod.SAMPLED
     assert (*pole_pair_hz(5.0, 0.65), *pole_pair_hz(120.0, 0.6)) == DEFAULT_POLES_HZ
-    # the sweep's aggressive rule picks the same design (docs/design.md)
-    assert DEFAULT_AGGRESSIVE_POLES_HZ == DEFAULT_POLES_HZ
+    # the sweep's aggressive rule picks its own, stiffer design (docs/design.md)
+    assert (*pole_pair_hz(9.0, 0.4), *pole_pair_hz(115.0, 0.7)) == DEFAULT_AGGRESSIVE_POLES_HZ
     design = fsf_design(PAPER_A1)
     assert design.name is DesignMethod.SAMPLED and design.pole_scale == 1.0
     # the sampled loop (1 kHz, delay 1, 50 Hz filters) has the asked poles within 1 %
@@ -50,16 +50,54 @@ def test_default_is_the_sampled_placement_of_the_swept_poles():
     assert make_controller("model-based", PAPER_A1).gains == g
 
 
-@pytest.mark.parametrize("aggressive", [False, True])
-def test_default_meets_the_margins(aggressive):
+@pytest.mark.parametrize(
+    ("aggressive", "margins", "peak"),
+    [(False, (8.325, 54.28, 2.221), 1.772), (True, (9.334, 59.13, 2.680), 1.644)],
+    ids=["default", "aggressive"],
+)
+def test_default_meets_the_margins(aggressive, margins, peak):
     design = fsf_design(PAPER_A1, aggressive=aggressive)
     report = sampled_loop_report(PAPER_A1, design.gains)
     assert report.stable
     assert report.meets(gain_margin_db=6.0, phase_margin_deg=35.0, delay_margin_samples=2.0)
-    # measured: 8.33 dB, 54.3 deg, 2.22 samples, sensitivity peak 1.77
+    # measured: 8.33 dB, 54.3 deg, 2.22 samples, sensitivity peak 1.77 (aggressive: 9.33 dB,
+    # 59.1 deg, 2.68 samples, 1.64)
     got = (report.gain_margin_db, report.phase_margin_deg, report.delay_margin_samples)
-    assert got == pytest.approx((8.325, 54.28, 2.221), abs=0.01)
-    assert report.sensitivity_peak == pytest.approx(1.772, abs=0.001)
+    assert got == pytest.approx(margins, abs=0.01)
+    if peak is not None:
+        assert report.sensitivity_peak == pytest.approx(peak, abs=0.001)
+
+
+def test_the_aggressive_design_is_stiffer_and_placed_where_asked():
+    design = fsf_design(PAPER_A1, aggressive=True)
+    assert design.name is DesignMethod.SAMPLED
+    assert design.poles_hz == design.requested_poles_hz == DEFAULT_AGGRESSIVE_POLES_HZ
+    sampled = sampled_closed_loop_poles(PAPER_A1, design.gains, delay_samples=1)
+    for z in np.exp(poles_hz_to_s(DEFAULT_AGGRESSIVE_POLES_HZ) * 1e-3):
+        assert np.min(np.abs(sampled.z - z)) < 0.01 * abs(np.log(z))
+    g = design.gains  # pinned: Cp 15266 against the default's 6538
+    assert g.Cp == pytest.approx(15266.3, rel=1e-4) and g.Cd == pytest.approx(525.2, rel=1e-3)
+    assert g.Ct == pytest.approx(-0.06539, abs=1e-4)
+    assert g.Cp > 2.0 * fsf_design(PAPER_A1).gains.Cp
+    assert make_controller("fsf-aggressive", PAPER_A1).gains == g
+
+
+def test_a_joint_the_aggressive_design_does_not_suit_runs_the_default():
+    """sim-A7 (a link lighter than its motor): the aggressive 9 Hz pair leaves the stuck link
+    too soft even scaled; A2-A6 take it with the margins kept."""
+    from lbrtrack.simulation import ARM_PARAMS
+
+    a7 = ARM_PARAMS[6]
+    with pytest.raises(DesignError, match="stuck-link"):
+        fsf_design(a7, DEFAULT_AGGRESSIVE_POLES_HZ)
+    design = fsf_design(a7, aggressive=True)
+    assert design.requested_poles_hz == DEFAULT_AGGRESSIVE_POLES_HZ
+    assert design.gains == fsf_design(a7).gains
+    for p in ARM_PARAMS[1:6]:
+        d = fsf_design(p, aggressive=True)
+        assert d.poles_hz == DEFAULT_AGGRESSIVE_POLES_HZ, p.name
+        r = sampled_loop_report(p, d.gains)
+        assert r.meets(gain_margin_db=6.0, phase_margin_deg=35.0, delay_margin_samples=2.0)
 
 
 def test_filter_aware_placement_puts_the_continuous_filtered_poles_where_asked():

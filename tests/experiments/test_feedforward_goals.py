@@ -43,9 +43,14 @@ def test_model_following_takes_every_law_to_a_third_of_the_position_mode(runs):
     mf = runs["model-following"]
     for law in LAWS:
         assert mf[law].max_error <= 0.33 * pm, law
-        # model-following beats each law's own feedforward (by 0.82x for the FSF laws with the
-        # sampled default design; model-based's own model inverse is better still: 0.77 mrad)
-        assert mf[law].max_error < 0.85 * runs["law"][law].max_error or law == "model-based"
+        # model-following beats each law's own feedforward (by 0.82x for fsf with the sampled
+        # default design); model-based's own model inverse is better still (0.77 mrad), and so
+        # is the stiff aggressive design with its inertial feedforward (0.50 against 0.89 mrad:
+        # with the ripple uncancelled the internal loop's corner recovery is what limits it)
+        if law in ("model-based", "fsf-aggressive"):
+            assert runs["law"][law].max_error < mf[law].max_error, law
+        else:
+            assert mf[law].max_error < 0.85 * runs["law"][law].max_error, law
     assert mf["fsf-aggressive"].max_error <= 0.25 * pm
     assert mf["fsf"].max_error <= 0.33 * pm
 

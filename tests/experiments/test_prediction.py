@@ -39,7 +39,7 @@ def test_a_slew_limit_the_law_never_reaches_changes_nothing():
 
 @pytest.mark.parametrize(
     ("poles", "measured_mrad"),
-    [(DEFAULT_POLES_HZ, 1.051), (DEFAULT_AGGRESSIVE_POLES_HZ, None)],
+    [(DEFAULT_POLES_HZ, 1.051), (DEFAULT_AGGRESSIVE_POLES_HZ, 0.631)],
     ids=["default", "aggressive"],
 )
 def test_the_prediction_and_the_emulator_agree_within_15_percent(poles, measured_mrad):
