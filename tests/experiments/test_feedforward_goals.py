@@ -72,9 +72,10 @@ def test_fsf_band_velocity_not_above_its_own_with_model_following(runs):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="model-based's remaining 0.77 mrad (0.205x, its own model inverse with the sampled"
-    " default design; 0.88 mrad with model-following) is the ripple at low speed: a disturbance"
-    " for the feedback, not a reference for the feedforward (0.56 mrad with it cancelled)",
+    reason="with the ripple uncancelled model-based's remaining 0.77 mrad (0.205x, its own model"
+    " inverse with the sampled default design; 0.88 mrad with model-following) is the ripple at"
+    " low speed: a disturbance for the feedback, not a reference for the feedforward; cancelled"
+    " (experiment tracking's default) it is 0.695 mrad = 0.185x (test_tracking.py)",
 )
 def test_model_based_at_a_fifth_of_the_position_mode(runs):
     pm = runs["law"]["position-mode"].max_error

@@ -417,8 +417,9 @@ def _aggressive_default(
     stuck_link_fraction: float | None,
 ) -> FSFDesign:
     """The aggressive variant's default design on ``params``: :data:`DEFAULT_AGGRESSIVE_POLES_HZ`
-    where it can be placed and its sampled loop keeps :data:`AGGRESSIVE_MARGINS`, else the
-    default design (:data:`DEFAULT_POLES_HZ`), reported against the aggressive poles asked.
+    (its fast pair lowered in 5 % steps where the placement needs it, as the default's) where it
+    can be placed and its sampled loop keeps :data:`AGGRESSIVE_MARGINS`, else the default
+    design (:data:`DEFAULT_POLES_HZ`), reported against the aggressive poles asked.
 
     The aggressive set was swept on A1; on the light wrist joints its 9 Hz pair needs positive
     torque feedback (sim-A7: the stuck link would run away) or leaves too little phase margin
@@ -434,11 +435,13 @@ def _aggressive_default(
         "method": method,
     }
     try:
-        design = fsf_design(params, asked, **common)  # type: ignore[arg-type]
+        # the fast pair lowered where the placement needs it, as the default's
+        placed = _default_fast_pair(params, asked, method, model, derivative_cutoff_hz)
+        design = fsf_design(params, placed, **common)  # type: ignore[arg-type]
         gm, pm, dm = AGGRESSIVE_MARGINS
         report = sampled_loop_report(params, design.gains)
         if report.meets(gain_margin_db=gm, phase_margin_deg=pm, delay_margin_samples=dm):
-            return design
+            return replace(design, requested_poles_hz=asked)
     except DesignError:
         pass
     design = fsf_design(params, **common)  # type: ignore[arg-type]
