@@ -67,15 +67,11 @@ def test_best_controller_meets_the_issue_goals_and_position_mode_does_not(demo):
     assert best["band_velocity_rad_s"] < 3.0 * best["band_velocity_target_rad_s"] + 1e-3
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="best RMS tip error 3.12 mm (fsf = model-based, sampled design, model feedforward;"
-    " 3.05 mm with model-following, 3.07 mm with the previous filter-aware design and each law's"
-    " own feedforward) against 3 mm: the hand's latency and prediction, not the joint loop,"
-    " dominate (every law and design lands at 3.0-3.2 mm)",
-)
 def test_best_controller_rms_tip_error_below_3_mm(demo):
+    # fsf-aggressive with its own design (9@0.4 115@0.7, docs/design.md): 5.2 mm max / 2.14 mm
+    # RMS (fsf and model-based 7.5 / 3.1 mm, every law and the default design 3.0-3.2 mm RMS)
     _, summary = demo
+    assert summary["best"] == "fsf-aggressive"
     assert summary["controllers"][summary["best"]]["rms_endpoint_m"] < 0.003
 
 
