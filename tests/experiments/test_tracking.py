@@ -126,7 +126,7 @@ def test_paper_claim_fsf_torque_ripple_at_most_a_third_of_pd(runs):
 
 
 def test_aggressive_fsf_commands_more_ripple_than_fsf(filter_aware):
-    # the paper's pole sets (filter-aware); the swept default has one design for both laws
+    # the paper's pole sets (filter-aware)
     assert filter_aware["fsf-aggressive"].torque_ripple > filter_aware["fsf"].torque_ripple
 
 
