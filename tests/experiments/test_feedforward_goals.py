@@ -43,9 +43,14 @@ def test_model_following_takes_every_law_to_a_third_of_the_position_mode(runs):
     mf = runs["model-following"]
     for law in LAWS:
         assert mf[law].max_error <= 0.33 * pm, law
-        # model-following beats each law's own feedforward (by 0.82x for the FSF laws with the
-        # sampled default design; model-based's own model inverse is better still: 0.77 mrad)
-        assert mf[law].max_error < 0.85 * runs["law"][law].max_error or law == "model-based"
+        # model-following beats each law's own feedforward (by 0.82x for fsf with the sampled
+        # default design); model-based's own model inverse is better still (0.77 mrad), and so
+        # is the stiff aggressive design with its inertial feedforward (0.50 against 0.89 mrad:
+        # with the ripple uncancelled the internal loop's corner recovery is what limits it)
+        if law in ("model-based", "fsf-aggressive"):
+            assert runs["law"][law].max_error < mf[law].max_error, law
+        else:
+            assert mf[law].max_error < 0.85 * runs["law"][law].max_error, law
     assert mf["fsf-aggressive"].max_error <= 0.25 * pm
     assert mf["fsf"].max_error <= 0.33 * pm
 
@@ -67,9 +72,10 @@ def test_fsf_band_velocity_not_above_its_own_with_model_following(runs):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="model-based's remaining 0.77 mrad (0.205x, its own model inverse with the sampled"
-    " default design; 0.88 mrad with model-following) is the ripple at low speed: a disturbance"
-    " for the feedback, not a reference for the feedforward (0.56 mrad with it cancelled)",
+    reason="with the ripple uncancelled model-based's remaining 0.77 mrad (0.205x, its own model"
+    " inverse with the sampled default design; 0.88 mrad with model-following) is the ripple at"
+    " low speed: a disturbance for the feedback, not a reference for the feedforward; cancelled"
+    " (experiment tracking's default) it is 0.695 mrad = 0.185x (test_tracking.py)",
 )
 def test_model_based_at_a_fifth_of_the_position_mode(runs):
     pm = runs["law"]["position-mode"].max_error
