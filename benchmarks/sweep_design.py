@@ -217,7 +217,7 @@ def agreement_check(params, poles, fr) -> tuple[float, float]:
         design=design,
         handle_sigint=False,
     )
-    measured = float(result.summary["tracking_error_true"]["max"])
+    measured = float(result.summary.truth.tracking_error.max)
     law = make_controller("fsf", params, design=design)
     predicted = predicted_tracking(law, friction=fr, slew_rate=GUARD_RATE).max_error
     return measured, predicted

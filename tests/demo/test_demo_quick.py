@@ -79,16 +79,13 @@ def test_fsf_meets_its_tip_error_goal_and_the_best_rms_is_below_3_mm(demo):
     assert 0.08 < runs["position-mode"]["max_endpoint_m"] < 0.15
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="best tip error 6.6 mm max / 2.4 mm RMS against 5 / 2 mm: the loop's error against"
-    " the conditioned target (2.4 mm RMS) dominates, not the latency (0.0 ms left) or the"
-    " prediction (0.5 mm RMS): the link starts late at each reach onset, where the target's"
-    " velocity and acceleration estimates lag (the same target angle with the hand's exact"
-    " derivatives: 0.6 mm RMS); benchmarks/bench_demo_error.py",
-)
 def test_best_controller_meets_the_5_mm_max_and_2_mm_rms_goal(demo):
+    """The best torque-mode law is fsf-aggressive with its own stiffer design (9 Hz zeta 0.4 +
+    115 Hz zeta 0.7, docs/design.md) on the conditioned hand (transit compensated, tremor
+    estimated): measured 4.68 mm max / 1.64 mm RMS against the true hand (fsf 6.61 / 2.42,
+    position mode 116 mm)."""
     _, summary = demo
+    assert summary["best"] == "fsf-aggressive"
     best = summary["controllers"][summary["best"]]
     assert best["max_endpoint_m"] <= 0.005 and best["rms_endpoint_m"] <= 0.002
 

@@ -52,7 +52,7 @@ def test_the_prediction_and_the_emulator_agree_within_15_percent(poles, measured
         "fsf", sec5_reference(), link=LinkSettings(harness=EMULATED), design=design,
         handle_sigint=False,
     )  # fmt: skip
-    measured = result.summary["tracking_error_true"]["max"]
+    measured = result.summary.truth.tracking_error.max
     friction = friction_from_simulation(JointSimConfig())
     law = make_controller("fsf", params, design=design)
     predicted = predicted_tracking(law, friction=friction, slew_rate=GUARD_RATE).max_error
