@@ -24,6 +24,7 @@ def demo(tmp_path_factory):
         controllers=("fsf", "position-mode"),
         hand_s=3.0,
         identify=((0, "start"), (0, "stretched")),
+        arm_joints=(3,),
     )
     summary = run_arm_demo(config)
     return out, json.loads(json.dumps(summary))  # JSON-ready

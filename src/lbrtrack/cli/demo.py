@@ -146,6 +146,11 @@ def _run_arm(args: argparse.Namespace) -> int:
         for name, f in summary["controllers"].items()
         if f["ended"] != "done"
     ]
+    failures += [
+        f"{j['joint']} identification: did not complete"
+        for j in summary.get("arm_identification", {}).get("joints", [])
+        if not j["completed"]
+    ]
     return finish("demo", summary, failures, as_json=args.json, printer=_print_arm_summary)
 
 
@@ -168,6 +173,16 @@ def _print_arm_summary(summary: dict) -> None:
             f"pole spread {row['joint']}: fixed {100 * row['max_fixed']:.1f} %,"
             f" scheduled {100 * row['max_scheduled']:.3f} %"
         )
+    arm_id = summary.get("arm_identification")
+    if arm_id:
+        print(f"{'joint':<6}{'param':<6}{'true':>12}{'identified':>12}{'error':>9}{'goal':>7}")
+        for j in arm_id["joints"]:
+            for r in j["rows"]:
+                print(
+                    f"{r['joint']:<6}{r['parameter']:<6}{r['true']:>12.4g}{r['identified']:>12.4g}"
+                    f"{100 * r['error']:>+8.1f}%{100 * r['goal']:>6.0f}%"
+                    + ("" if r["ok"] else " missed")
+                )
     print(f"best: {summary['best']}; report: {summary.get('report')}")
 
 

@@ -24,6 +24,11 @@ from typing import Any
 import numpy as np
 
 from lbrtrack.core.modes import POSITION_MODE, is_position_mode
+from lbrtrack.demo.arm_identification import (
+    IDENTIFICATION_HOLD_HZ,
+    identification_hold,
+    identification_link,
+)
 from lbrtrack.errors import ParameterError
 
 __all__ = ["ARM_DEMO_CONTROLLERS", "ArmDemoConfig", "ArmRun", "pose_grid", "run_arm_demo"]
@@ -57,6 +62,11 @@ class ArmDemoConfig:
             :data:`IDENTIFICATION_POSES`); empty: none.
         feedforward: every torque controller's reference feedforward (``"law"``: each law's
             own; else a :class:`lbrtrack.control.runtime.Feedforward` name).
+        identify_arm: A2-A7 identified, each at its chosen pose
+            (:func:`lbrtrack.demo.arm_identification.identify_arm`), and every tracking
+            session's A2-A7 designed on the identified parameters (else on the emulator's).
+        arm_joints: the joints of ``identify_arm`` (0-based, of 1..6); the others keep the
+            emulator's parameters in the designs.
     """
 
     out_dir: Path = Path("lbrtrack-report")
@@ -72,25 +82,17 @@ class ArmDemoConfig:
     report: bool = True
     acceleration_feedforward: str = "auto"
     feedforward: str = "law"
-    identify: tuple[tuple[int, str], ...] = (
-        (0, "start"),
-        (0, "stretched"),
-        (1, "start"),
-        (1, "folded"),
-        (3, "start"),
-        (3, "wrist-straight"),
-        (3, "wrist-bent"),
-        (4, "start"),
-        (4, "wrist-straight"),
-        (5, "start"),
-        (5, "flange-turned"),
-    )
+    identify: tuple[tuple[int, str], ...] = ((0, "start"), (0, "stretched"), (3, "start"))
+    identify_arm: bool = True
+    arm_joints: tuple[int, ...] = (1, 2, 3, 4, 5, 6)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.hand_s) and self.hand_s > 1.0):
             raise ParameterError(f"demo --arm: hand seconds must be > 1 s, got {self.hand_s}")
         if not self.controllers:
             raise ParameterError("demo --arm: no controllers")
+        if not all(isinstance(j, int) and 1 <= j <= 6 for j in self.arm_joints):
+            raise ParameterError(f"demo --arm: arm joints must be of 1..6, got {self.arm_joints}")
 
 
 @dataclass
@@ -149,11 +151,6 @@ IDENTIFICATION_POSES = {
     "wrist-bent": (0.0, 0.6201, 0.0, -1.4767, 0.0, 2.0, 0.0),
     "flange-turned": (0.0, 0.6201, 0.0, -1.4767, 0.0, 1.0449, 1.5708),
 }
-#: The other joints' hold during a joint's chirp: each motor held by a PD at this natural
-#: frequency (Hz) and damping ratio on its own ``Jc`` (:meth:`~lbrtrack.identification.arm_pose.
-#: ArmHold.scaled`; A1-A4: 5000 N m/rad, 150 N m s/rad as before). One gain pair for all seven
-#: is unstable on the light wrist motors with a sample of sensor delay.
-IDENTIFICATION_HOLD_HZ = (11.1, 1.04)
 #: The wrist joints' chirp: lowest and top frequency (Hz), amplitude per unit of motor plus link
 #: inertia (N m per kg m^2 of ``Jc + M_ii``: 3.3 N m on A5, 1.4 N m on A7), rate taper (N m/s,
 #: below the wrist drives' slew limits, 600 and 300 N m/s): from 2 Hz, so that the light wrist
@@ -163,15 +160,6 @@ WRIST_CHIRP = (2.0, 150.0, 8.0, 250.0)
 #: axis, so that A6's inertia depends on A7 (without a tool, or with one on the axis, M_66 is
 #: the same at every pose; M_77 is at every pose whatever the tool).
 IDENTIFICATION_WRIST_TOOL = (2.0, (0.1, 0.0, 0.06))
-
-
-def identification_hold(robot_model: str = "iiwa14") -> Any:
-    """The :class:`~lbrtrack.identification.arm_pose.ArmHold` of :data:`IDENTIFICATION_HOLD_HZ`
-    on the emulated arm's joints."""
-    from lbrtrack.identification.arm_pose import ArmHold
-    from lbrtrack.simulation import ARM_PARAMS
-
-    return ArmHold.scaled(ARM_PARAMS, *IDENTIFICATION_HOLD_HZ)
 
 
 @dataclass(frozen=True)
@@ -206,25 +194,6 @@ class PoseIdentification:
             "params": self.params,
             "completed": self.completed,
         }
-
-
-def identification_link(template: Any) -> Any:
-    """The lockstep link of an identification at a pose: wall-clock silence is no gap.
-
-    With the FRI client's default gap timeout (0.1 s of wall time) a stalled process on a loaded
-    machine resyncs the client, which restarts the chirp at another robot time; the emulator's
-    own reply timeout would likewise advance the physics without the command. Both are raised
-    to :data:`lbrtrack.demo.runs.LOCKSTEP_GAP_TIMEOUT_S`, so that the run depends on robot
-    time only and a repeated identification gives the identical log."""
-    from lbrtrack.demo.runs import LOCKSTEP_GAP_TIMEOUT_S
-    from lbrtrack.harness.emulated import EMULATED
-    from lbrtrack.live.link import LinkSettings
-
-    return LinkSettings(
-        emulator=replace(template, lockstep_timeout_s=LOCKSTEP_GAP_TIMEOUT_S),
-        harness=EMULATED,
-        gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S,
-    )
 
 
 def identify_at_pose(
@@ -317,7 +286,9 @@ def identify_at_pose(
     )  # fmt: skip
 
 
-def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRun:
+def _session(
+    config: ArmDemoConfig, controller: str, load_error: float, other_params: Any = None
+) -> ArmRun:
     from lbrtrack.demo.runs import CLIENT_FIFO_PRIORITY, LOCKSTEP_GAP_TIMEOUT_S
     from lbrtrack.fri.rt import RealtimeOptions
     from lbrtrack.harness.emulated import EMULATED
@@ -353,6 +324,7 @@ def _session(config: ArmDemoConfig, controller: str, load_error: float) -> ArmRu
             realtime=RealtimeOptions(fifo_priority=CLIENT_FIFO_PRIORITY), harness=EMULATED
         ),
         duration=config.hand_s,
+        other_params=other_params,  # None: the emulator's own joints
         native=None,  # the native loop when built; LBRTRACK_PYTHON_PATH=1: the Python path
         handle_sigint=False,
         controller_options=(
@@ -401,12 +373,14 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
         )
         for j, name in config.identify
     ]
-    runs = [_session(config, c, 0.0) for c in config.controllers]
+    from lbrtrack.live.arm_session import ARM_START_POSE
+
+    arm_id, other = _identify_arm(config)
+    runs = [_session(config, c, 0.0, other) for c in config.controllers]
     torque = [r for r in runs if not is_position_mode(r.name)]
     best = min(torque, key=lambda r: r.figures()["rms_flange_m"]) if torque else None
-    robust = _session(config, best.name, config.load_error) if best is not None else None
+    robust = _session(config, best.name, config.load_error, other) if best is not None else None
     dyn = ArmDynamics(load_robot_model(config.robot_model))
-    from lbrtrack.live.arm_session import ARM_START_POSE
 
     spread = arm_pole_spread(
         ARM_PARAMS, dyn.mass_matrix, pose_grid(config.robot_model), ARM_START_POSE,
@@ -422,6 +396,9 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
         "pole_spread": [s.as_dict() for s in spread],
         "identification": [i.as_dict() for i in identified],
     }
+    if arm_id is not None:
+        summary["arm_identification"] = arm_id.as_dict()
+        summary["designed_on"] = "identified A2-A7"
     if best is not None:
         b = best.figures()
         goals: dict[str, Any] = {
@@ -444,6 +421,26 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
     if config.report:
         summary["report"] = str(_write_report(config, runs, robust, spread, summary, identified))
     return summary
+
+
+def _identify_arm(config: ArmDemoConfig) -> tuple[Any, Any]:
+    """A2-A7 identified (``config.identify_arm``) and moved to the tracking start pose with the
+    demo's tool: ``(ArmIdentification, the six JointParams)``, or ``(None, None)``."""
+    if not config.identify_arm:
+        return None, None
+    from lbrtrack.demo.arm_identification import identify_arm
+    from lbrtrack.live.arm_session import ARM_START_POSE
+    from lbrtrack.model.rigid import ArmDynamics, Payload
+    from lbrtrack.model.robot import load_robot_model
+    from lbrtrack.simulation import ARM_PARAMS
+
+    arm_id = identify_arm(config.robot_model, config.arm_joints, quick=config.quick)
+    tool = Payload(config.payload_mass, tuple(config.payload_com))
+    mass = ArmDynamics(load_robot_model(config.robot_model), payload=tool).mass_matrix(
+        np.array(ARM_START_POSE)
+    )
+    found = dict(zip(config.arm_joints, arm_id.params_at(mass), strict=True))
+    return arm_id, tuple(found.get(j, ARM_PARAMS[j]) for j in range(1, 7))
 
 
 def _fmt(value: float | None, percent: bool = False) -> str:
@@ -617,4 +614,8 @@ def _write_report(config, runs, robust, spread, summary, identified) -> Path:
     ]
     if identified:
         sections.append(_identification_section(identified))
+    if "arm_identification" in summary:
+        from lbrtrack.demo.arm_identification import report_section
+
+        sections.append(report_section(summary["arm_identification"]))
     return write_report(out, "lbrtrack: the whole arm", text, sections)

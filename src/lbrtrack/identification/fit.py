@@ -48,6 +48,7 @@ __all__ = [
     "fit_fixed",
     "fit_free",
     "fit_joint",
+    "fit_subset",
     "residual_report",
 ]
 
@@ -310,6 +311,24 @@ def fit_free(
     """Fit ``Jc, bc, Jl, bl, K`` to the free-space pair (Table I ``H_free``)."""
     _check_env(free, "free", "free-space")
     return _fit([(free, "free")], _FREE_SPACE, start or PAPER_A1, delays)
+
+
+def fit_subset(
+    free: ResponseSet,
+    start: JointParams,
+    names: Sequence[str],
+    delays: Sequence[int] = DEFAULT_DELAYS,
+) -> FitResult:
+    """Fit only ``names`` (a subset of ``Jc, bc, Jl, bl, K``) to the free-space pair, the other
+    parameters held at ``start``'s (a prior known from elsewhere: a link inertia from the rigid
+    model, ``lbrtrack.identification.arm``); ``delays``: the whole-sample delays searched."""
+    _check_env(free, "free", "free-space")
+    bad = [n for n in names if n not in _FREE_SPACE]
+    if not names or bad or len(set(names)) != len(names):
+        raise ParameterError(
+            f"fit_subset: names must be distinct ones of {_FREE_SPACE}, got {names}"
+        )
+    return _fit([(free, "free")], tuple(names), start, delays)
 
 
 def fit_fixed(

@@ -1,0 +1,355 @@
+"""``demo --arm``: A2-A7 identified on the coupled emulated arm, each at its chosen pose.
+
+Each joint is chirped through FRI in torque mode (the other six motors held by the scaled PD of
+:func:`identification_hold`) at the pose :func:`lbrtrack.identification.arm.
+choose_pose` found for it (:data:`~lbrtrack.identification.arm.ARM_IDENTIFICATION_POSES`: the
+other links decoupled from it, gravity light), with the identification tool on the flange
+(:data:`~lbrtrack.identification.arm.IDENTIFICATION_TOOL`, in the emulator and in ``M(q)``).
+The fit (:func:`identify_joint_log`) starts from a guess that knows only the drive sizes (the
+torque limits) and the rigid model's ``M_jj`` as the link inertia. The identified parameters
+are set against the emulated joints' (``Jc, bc, K`` of :data:`lbrtrack.simulation.ARM_PARAMS`,
+``Jl`` = ``M_jj`` at the pose, ``bl`` the link friction's viscous slope when link friction is
+on) and, moved to another pose through ``M(q)`` (:func:`at_pose`), are what the tracking
+sessions design their controllers on.
+
+Units SI: rad, kg m^2, N m, N m/rad, N m s/rad, s, Hz.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from lbrtrack.model.params import PAPER_A1, JointParams
+
+__all__ = [
+    "IDENTIFICATION_HOLD_HZ",
+    "ArmIdentification",
+    "JointIdentification",
+    "at_pose",
+    "drive_guess",
+    "identification_hold",
+    "identification_link",
+    "identify_arm",
+    "identify_joint",
+    "identify_joint_log",
+    "true_params",
+]
+
+#: The other joints' hold during a joint's chirp: each motor held by a PD at this natural
+#: frequency (Hz) and damping ratio on its own ``Jc`` (:meth:`~lbrtrack.identification.arm_pose.
+#: ArmHold.scaled`; A1-A4: 5000 N m/rad, 150 N m s/rad as before). One gain pair for all seven
+#: is unstable on the light wrist motors with a sample of sensor delay.
+IDENTIFICATION_HOLD_HZ = (11.1, 1.04)
+
+
+def identification_hold(robot_model: str = "iiwa14") -> Any:
+    """The :class:`~lbrtrack.identification.arm_pose.ArmHold` of :data:`IDENTIFICATION_HOLD_HZ`
+    on the emulated arm's joints (``robot_model``: the arm; its joints' ``Jc`` are the
+    emulator's whatever the model)."""
+    from lbrtrack.identification.arm_pose import ArmHold
+    from lbrtrack.simulation import ARM_PARAMS
+
+    return ArmHold.scaled(ARM_PARAMS, *IDENTIFICATION_HOLD_HZ)
+
+
+def identification_link(template: Any) -> Any:
+    """The lockstep link of an identification at a pose (``template``: the emulator's
+    configuration): wall-clock silence is no gap.
+
+    With the FRI client's default gap timeout (0.1 s of wall time) a stalled process on a loaded
+    machine resyncs the client, which restarts the chirp at another robot time; the emulator's
+    own reply timeout would likewise advance the physics without the command. Both are raised
+    to :data:`lbrtrack.demo.runs.LOCKSTEP_GAP_TIMEOUT_S`, so that the run depends on robot
+    time only and a repeated identification gives the identical log."""
+    from lbrtrack.demo.runs import LOCKSTEP_GAP_TIMEOUT_S
+    from lbrtrack.harness.emulated import EMULATED
+    from lbrtrack.live.link import LinkSettings
+
+    return LinkSettings(
+        emulator=replace(template, lockstep_timeout_s=LOCKSTEP_GAP_TIMEOUT_S),
+        harness=EMULATED,
+        gap_timeout_s=LOCKSTEP_GAP_TIMEOUT_S,
+    )
+
+
+#: The compared parameters, in table order.
+PARAMETERS = ("Jc", "bc", "Jl", "bl", "K")
+#: Periods of each joint's chirp (40 s with 8 s periods: the refinement's 20 one-second
+#: segments then do not overlap; with 16 s A4's linear Jc was 8-17 % off, with 40 s 3.6 %).
+CHIRP_REPEATS = 5
+#: A2-A7, 0-based.
+ARM_JOINTS = (1, 2, 3, 4, 5, 6)
+
+
+def drive_guess(robot: Any, joint: int, m_jj: float) -> JointParams:
+    """The fit's start for ``joint``: the paper's A1 scaled by the drive's size as the robot
+    model states it (``torque_limits[j] / torque_limits[0]``: ``Jc, bc, K``), the link inertia
+    the rigid model's ``m_jj`` and ``bl`` A1's per kg m^2 of link. Knows nothing of the
+    emulated joints (whose drives are scaled otherwise: A5 0.3, the guess 0.34; A7 0.15 / 0.125).
+    """
+    s = robot.torque_limits[joint] / robot.torque_limits[0]
+    return replace(
+        PAPER_A1,
+        Jc=PAPER_A1.Jc * s,
+        bc=PAPER_A1.bc * s,
+        K=PAPER_A1.K * s,
+        Jl=m_jj,
+        bl=PAPER_A1.bl * m_jj / PAPER_A1.Jl,
+        Jl_fixed=None,
+        Ke=None,
+        name=f"guess-A{joint + 1}",
+    )
+
+
+def true_params(joint: int, m_jj: float, ideal: bool = False) -> JointParams:
+    """The emulated joint's parameters at a pose: ``Jc, bc, K`` its own, ``Jl = m_jj`` and
+    ``bl`` its link friction's viscous slope (the linear ``bl`` when ``ideal``)."""
+    from lbrtrack.simulation import ARM_PARAMS, default_arm_configs
+
+    p = ARM_PARAMS[joint]
+    bl = p.bl if ideal else default_arm_configs()[joint].nonideal.link_friction.viscous
+    return replace(p, Jl=m_jj, bl=bl, name=f"emulated-A{joint + 1}")
+
+
+@dataclass(frozen=True)
+class JointIdentification:
+    """One joint identified at its pose (SI units): what was run and what it found."""
+
+    joint: int
+    pose: tuple[float, ...]
+    m_jj: float
+    decoupling: float
+    chirp: tuple[float, float, float, float, float]
+    completed: bool
+    params: JointParams
+    truth: JointParams
+    seconds: float
+    choice: dict[str, Any] | None = None
+
+    @property
+    def rows(self) -> list[Any]:
+        from lbrtrack.identification.arm import compare_parameters
+
+        return compare_parameters(self.joint, self.params, self.truth)
+
+    def as_dict(self) -> dict[str, Any]:
+        f0, f1, amp, rate, period = self.chirp
+        return {
+            "joint": f"A{self.joint + 1}",
+            "q": list(self.pose),
+            "M_jj": self.m_jj,
+            "decoupling": self.decoupling,
+            "chirp": {"f0_hz": f0, "f1_hz": f1, "amplitude_Nm": amp, "max_rate_Nm_s": rate,
+                      "period_s": period},
+            "completed": self.completed,
+            "identified": {n: float(getattr(self.params, n)) for n in PARAMETERS},
+            "true": {n: float(getattr(self.truth, n)) for n in PARAMETERS},
+            "rows": [r.as_dict() for r in self.rows],
+            "fit": self.choice,
+            "seconds": self.seconds,
+        }  # fmt: skip
+
+
+#: The drive-side nonlinear torques (motor friction and ripple, referred to ``tau_d``, from the
+#: refinement) against the chirp's amplitude at the joint's antiresonance above which the
+#: refined drive parameters are taken instead of the frequency-domain fit's.
+NONLINEAR_SHARE = 0.3
+
+
+def identify_joint_log(
+    log: Any,
+    start: JointParams,
+    band_hz: tuple[float, float],
+    chirp: tuple[float, float, float, float, float],
+    *,
+    greybox: bool = True,
+) -> tuple[JointParams, dict[str, Any]]:
+    """Identify one joint's chirp ``log`` at its chosen pose: the frequency-domain Table I fit
+    from ``start`` (the rigid model's ``M_jj`` its link inertia) on ``band_hz``, then the
+    time-domain refinement through friction and ripple (``greybox``; at a decoupled pose the
+    held arm is the single joint it models). ``chirp``: :func:`~lbrtrack.identification.arm.
+    arm_chirp`'s ``(f0, f1, amplitude N m, rate N m/s, period s)``.
+
+    Which fit gives the drive (``Jc, bc, Jl, K``): the frequency-domain one where the chirp at
+    the antiresonance ``sqrt(K / Jl)`` (its amplitude there, after the rate taper) is large
+    against the refinement's motor friction and ripple (their share below
+    :data:`NONLINEAR_SHARE`: A2-A4, a 30 N m chirp against 1-3 N m, where the refinement's
+    ``bc`` wanders by 10-15 % between logs while the linear fit's stays within 4 %); else the
+    refined one (the wrist, whose chirp its slew limit holds to 1-2 N m there). ``bl`` is the
+    refinement's link viscous slope either way (the linear ``bl`` carries the link's Coulomb
+    friction as damping: +100-240 %). Returns the parameters and what was chosen."""
+    from lbrtrack.identification.pipeline import identify_logs
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # low coherence at the chirp's edges
+        result = identify_logs(log, band_hz=band_hz, start=start, greybox=greybox)
+    linear = result.linear.params if result.linear is not None else result.params
+    if result.greybox is None:
+        return linear, {"drive": "frequency-domain fit", "bl": "frequency-domain fit"}
+    refined = result.greybox.params
+    e = result.greybox.estimates
+    drive_nl = sum(abs(e[n].value) for n in ("motor_coulomb", "motor_stribeck", "ripple_amplitude"))
+    _, _, amplitude, rate, _ = chirp
+    w_anti = math.sqrt(linear.K / linear.Jl)
+    at_anti = min(amplitude, rate / w_anti)
+    share = drive_nl / at_anti
+    drive = linear if share < NONLINEAR_SHARE else refined
+    choice = {
+        "drive": "frequency-domain fit" if drive is linear else "time-domain refinement",
+        "bl": "time-domain refinement",
+        "drive_nonlinear_Nm": drive_nl,
+        "chirp_at_antiresonance_Nm": at_anti,
+        "nonlinear_share": share,
+    }
+    return replace(drive, bl=refined.bl), choice
+
+
+def identify_joint(
+    joint: int, robot_model: str = "iiwa14", *, quick: bool = False, ideal: bool = False
+) -> JointIdentification:
+    """Chirp ``joint`` (1..6: A2-A7) at its chosen pose through FRI on the coupled emulated arm
+    (module doc) and fit it. ``robot_model``: the arm; ``quick``: the chirp's shorter period
+    (:func:`~lbrtrack.identification.arm.arm_chirp`); ``ideal``: the emulated joints without
+    their non-idealities (the frequency-domain fit alone, the truth's ``bl`` the linear one)."""
+    from lbrtrack.harness.emulated import default_emulator
+    from lbrtrack.identification.arm import (
+        ARM_IDENTIFICATION_POSES,
+        IDENTIFICATION_TOOL,
+        arm_chirp,
+        decoupling,
+    )
+    from lbrtrack.identification.excitation import ChirpSpec, SafetyBounds, WeakPositionLoop
+    from lbrtrack.live.session import run_excitation_session
+    from lbrtrack.model.rigid import ArmDynamics, Payload
+    from lbrtrack.model.robot import load_robot_model
+
+    t0 = time.perf_counter()
+    robot = load_robot_model(robot_model)
+    mass, com = IDENTIFICATION_TOOL
+    pose = ARM_IDENTIFICATION_POSES[joint]
+    M = ArmDynamics(robot, payload=Payload(mass, com)).mass_matrix(np.array(pose))
+    m_jj = float(M[joint, joint])
+    start = drive_guess(robot, joint, m_jj)
+    template = default_emulator(
+        arm_dynamics="coupled", robot_model=robot_model, ideal=ideal, payload_mass=mass,
+        payload_com=com,
+    )  # fmt: skip
+    template = replace(template, arm=replace(template.arm, initial_position=pose))
+    slew = template.arm.joints[joint].nonideal.slew.rate
+    chirp_args = arm_chirp(joint, start.Jc, m_jj, slew, quick=quick)
+    f0, f1, amplitude, rate, period = chirp_args
+    chirp = ChirpSpec(
+        f0_hz=f0, f1_hz=f1, duration=period, repeats=CHIRP_REPEATS, amplitude=amplitude,
+        max_rate=rate,
+    )  # fmt: skip
+    log = run_excitation_session(
+        chirp.signal(1e-3),
+        link=identification_link(template),
+        bounds=SafetyBounds(),
+        loop=WeakPositionLoop(),
+        joint=joint,
+        handle_sigint=False,
+        hold=identification_hold(robot_model).pair(),
+    )
+    completed = log.metadata.get("completed") == "yes"
+    params, choice = identify_joint_log(log, start, (f0, f1), chirp_args, greybox=not ideal)
+    return JointIdentification(
+        joint, pose, m_jj, decoupling(M, joint), chirp_args, completed,
+        replace(params, name=f"identified-A{joint + 1}"), true_params(joint, m_jj, ideal),
+        time.perf_counter() - t0, choice,
+    )  # fmt: skip
+
+
+def at_pose(identified: JointIdentification, mass_matrix: Any) -> JointParams:
+    """The identified joint at another pose whose ``M(q)`` is ``mass_matrix`` (kg m^2, with the
+    tool there): ``Jl`` that pose's ``M_jj`` scaled by what the fit found against the model at
+    the identification pose; ``Jc, bc, bl, K`` as identified (the drive does not change with
+    the pose)."""
+    j = identified.joint
+    m_jj = float(np.asarray(mass_matrix, dtype=float)[j, j])
+    return replace(identified.params, Jl=identified.params.Jl * m_jj / identified.m_jj)
+
+
+@dataclass(frozen=True)
+class ArmIdentification:
+    """A2-A7 identified (:func:`identify_arm`)."""
+
+    joints: tuple[JointIdentification, ...]
+
+    @property
+    def rows(self) -> list[Any]:
+        return [r for j in self.joints for r in j.rows]
+
+    @property
+    def all_within_goal(self) -> bool:
+        return all(r.ok for r in self.rows) and all(j.completed for j in self.joints)
+
+    @property
+    def worst_error(self) -> float:
+        return max((abs(r.error) for r in self.rows), default=math.nan)
+
+    def params_at(self, mass_matrix: Any) -> tuple[JointParams, ...]:
+        """The identified joints at the pose of ``mass_matrix`` (:func:`at_pose`), for the
+        tracking sessions' designs."""
+        return tuple(at_pose(j, mass_matrix) for j in self.joints)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "joints": [j.as_dict() for j in self.joints],
+            "all_within_goal": self.all_within_goal,
+            "worst_error": self.worst_error,
+        }
+
+
+def identify_arm(
+    robot_model: str = "iiwa14",
+    joints: tuple[int, ...] = ARM_JOINTS,
+    *,
+    quick: bool = False,
+    ideal: bool = False,
+) -> ArmIdentification:
+    """A2-A7 (``joints``, 0-based) identified one after the other on ``robot_model``
+    (:func:`identify_joint`, with its ``quick`` and ``ideal``)."""
+    return ArmIdentification(
+        tuple(identify_joint(j, robot_model, quick=quick, ideal=ideal) for j in joints)
+    )
+
+
+def report_section(summary: dict[str, Any]) -> Any:
+    """The report's section on A2-A7 identified (``summary``: :meth:`ArmIdentification.
+    as_dict`): one row per joint and parameter, true against identified."""
+    from lbrtrack.demo.report import Section, Table
+
+    rows = [
+        [r["joint"], r["parameter"], r["true"], r["identified"], f"{100 * r['error']:+.1f} %",
+         f"{100 * r['goal']:.0f} %" + ("" if r["ok"] else " (missed)")]
+        for j in summary["joints"]
+        for r in j["rows"]
+    ]  # fmt: skip
+    poses = "; ".join(
+        f"{j['joint']} at q = ({', '.join(f'{q:.2f}' for q in j['q'])}), decoupling"
+        f" {j['decoupling']:.4f}, M_jj {j['M_jj']:.4g} kg m^2"
+        for j in summary["joints"]
+    )
+    return Section(
+        "A2-A7 identified at their chosen poses",
+        "Each joint chirped through FRI on the coupled emulated arm (the other motors held),"
+        " at a pose where no other joint shares its link (decoupling 1/(M_jj (M^-1)_jj) near 1)"
+        " and gravity is light, with a 2 kg tool 0.1 m off the flange axis; the fit starts"
+        " from the drive sizes and the rigid model's M_jj, then the time-domain refinement."
+        " True: the emulated joint's Jc, bc, K, Jl = M_jj at the pose, bl its link friction's"
+        f" viscous slope. Poses: {poses}. The tracking sessions design A2-A7 on these.",
+        tables=[
+            Table(
+                "Identified against the emulator's parameters",
+                ["joint", "parameter", "true", "identified", "error", "goal"],
+                rows,
+            )
+        ],
+    )
