@@ -24,7 +24,7 @@ def demo(tmp_path_factory):
         controllers=("fsf", "position-mode"),
         hand_s=3.0,
         identify=((0, "start"), (0, "stretched")),
-        arm_joints=(3,),
+        arm_joints=(4,),  # A5, the wrist: identified, designed on its motor's Jc
     )
     summary = run_arm_demo(config)
     return out, json.loads(json.dumps(summary))  # JSON-ready
@@ -78,6 +78,32 @@ def test_a1_identified_at_two_poses_follows_the_mass_matrix(demo) -> None:
         assert 0.65 < row["ratio"] < 0.95
         assert 0.7 < row["ratio_to_expected"] < 0.9
         assert row["Jl_others_free"] < row["Jl_identified"]
+
+
+def _a5_rows(summary) -> dict:
+    (a5,) = summary["arm_identification"]["joints"]
+    assert a5["joint"] == "A5" and a5["completed"]
+    return {r["parameter"]: r for r in a5["rows"]}
+
+
+def test_a5_identified_at_its_pose_and_the_design_uses_it(demo) -> None:
+    _, s = demo
+    rows = _a5_rows(s)
+    # the wrist at its chosen pose, every non-ideality: Jc -1.9, Jl +3.7, bl -6.1, K +5.7 %
+    for name in ("Jc", "Jl", "bl", "K"):
+        assert abs(rows[name]["error"]) <= 0.10, rows[name]
+    assert rows["Jl"]["true"] == pytest.approx(0.1109, rel=0.01)  # M_55 at the pose, tool on
+    assert s["arm_identification"]["joints"][0]["decoupling"] > 0.999
+    assert s["designed_on"] == "identified A2-A7"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the wrist's bc from the refinement: -28 % on A5 (docs/arm.md)",
+)
+def test_a5_bc_within_ten_percent(demo) -> None:
+    _, s = demo
+    assert abs(_a5_rows(s)["bc"]["error"]) <= 0.10
 
 
 def test_acceleration_feedforward_lowers_the_model_based_flange_error() -> None:

@@ -86,3 +86,24 @@ def test_parameter_rows_and_table() -> None:
     table = format_parameter_table(rows)
     assert "| A1 | bl | 20 | 26 | +30.0 % | 10 % (missed) |" in table
     assert not ParameterRow(1, "K", 1.0, float("nan")).ok
+
+
+def test_fit_with_inertia_prior_holds_jl_and_finds_the_drive() -> None:
+    from lbrtrack.identification.arm import fit_with_inertia_prior
+    from lbrtrack.identification.arm_pose import identification_bins
+    from lbrtrack.identification.response import zoh_response
+    from lbrtrack.identification.spectra import FrequencyResponse, ResponseSet
+
+    true = ARM_PARAMS[3].scaled(Jl=2.0)  # A4 with a 2.8 kg m^2 link
+    f = identification_bins()
+    H = zoh_response(true, f, 1e-3, "free", 1)
+    parts = [FrequencyResponse(o, f, H[i], np.ones_like(f), 1, np.array([])) for i, o in
+             enumerate(("theta_m", "tau_J"))]  # fmt: skip
+    rs = ResponseSet(parts[0], parts[1], 1e-3, (0.5, 50.0), "tau_exc", "model", "boxcar", "free")
+    start = true.scaled(Jc=1.3, bc=0.7, bl=1.5, K=0.8)
+    fit = fit_with_inertia_prior(rs, start, true.Jl)
+    assert fit.params.Jl == true.Jl and not fit.estimates["Jl"].fitted
+    for name in ("Jc", "bc", "bl", "K"):
+        assert getattr(fit.params, name) == pytest.approx(getattr(true, name), rel=1e-3), name
+    with pytest.raises(ParameterError, match="M_jj must be > 0"):
+        fit_with_inertia_prior(rs, start, 0.0)

@@ -32,6 +32,7 @@ __all__ = [
     "ArmIdentification",
     "JointIdentification",
     "at_pose",
+    "design_params",
     "drive_guess",
     "identification_hold",
     "identification_link",
@@ -186,12 +187,19 @@ def identify_joint_log(
     friction as damping: +100-240 %). Returns the parameters and what was chosen."""
     from lbrtrack.identification.pipeline import identify_logs
 
+    failed = None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # low coherence at the chirp's edges
-        result = identify_logs(log, band_hz=band_hz, start=start, greybox=greybox)
+        try:
+            result = identify_logs(log, band_hz=band_hz, start=start, greybox=greybox)
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            # a refinement that cannot succeed: the frequency-domain fit, and why
+            failed = f"time-domain refinement failed: {type(exc).__name__}: {exc}"
+            result = identify_logs(log, band_hz=band_hz, start=start, greybox=False)
     linear = result.linear.params if result.linear is not None else result.params
     if result.greybox is None:
-        return linear, {"drive": "frequency-domain fit", "bl": "frequency-domain fit"}
+        choice = {"drive": "frequency-domain fit", "bl": "frequency-domain fit"}
+        return linear, choice if failed is None else {**choice, "refinement": failed}
     refined = result.greybox.params
     e = result.greybox.estimates
     drive_nl = sum(abs(e[n].value) for n in ("motor_coulomb", "motor_stribeck", "ripple_amplitude"))
@@ -211,12 +219,18 @@ def identify_joint_log(
 
 
 def identify_joint(
-    joint: int, robot_model: str = "iiwa14", *, quick: bool = False, ideal: bool = False
+    joint: int,
+    robot_model: str = "iiwa14",
+    *,
+    quick: bool = False,
+    ideal: bool = False,
+    repeats: int = CHIRP_REPEATS,
 ) -> JointIdentification:
     """Chirp ``joint`` (1..6: A2-A7) at its chosen pose through FRI on the coupled emulated arm
     (module doc) and fit it. ``robot_model``: the arm; ``quick``: the chirp's shorter period
     (:func:`~lbrtrack.identification.arm.arm_chirp`); ``ideal``: the emulated joints without
-    their non-idealities (the frequency-domain fit alone, the truth's ``bl`` the linear one)."""
+    their non-idealities (the frequency-domain fit alone, the truth's ``bl`` the linear one);
+    ``repeats``: chirp periods (8 s each)."""
     from lbrtrack.harness.emulated import default_emulator
     from lbrtrack.identification.arm import (
         ARM_IDENTIFICATION_POSES,
@@ -245,7 +259,7 @@ def identify_joint(
     chirp_args = arm_chirp(joint, start.Jc, m_jj, slew, quick=quick)
     f0, f1, amplitude, rate, period = chirp_args
     chirp = ChirpSpec(
-        f0_hz=f0, f1_hz=f1, duration=period, repeats=CHIRP_REPEATS, amplitude=amplitude,
+        f0_hz=f0, f1_hz=f1, duration=period, repeats=repeats, amplitude=amplitude,
         max_rate=rate,
     )  # fmt: skip
     log = run_excitation_session(
@@ -276,6 +290,33 @@ def at_pose(identified: JointIdentification, mass_matrix: Any) -> JointParams:
     return replace(identified.params, Jl=identified.params.Jl * m_jj / identified.m_jj)
 
 
+def design_params(params: JointParams, controllers: tuple[str, ...] = ("fsf",)) -> JointParams:
+    """``params`` (identified, ``Jl`` at the tracking pose) as a joint's controllers are
+    designed on them: a link at least as heavy as its motor as it is (the live schedule places
+    the gains on ``M(q)`` then); a lighter one (the wrist) on ``Jl = Jc``, its own motor's
+    inertia from the data, raised by 25 % steps until every one of ``controllers`` can be
+    designed there. Placing the poles on a link lighter than its motor needs positive torque
+    feedback (``1 + Ct < 0``), which an inertia error destabilises (docs/arm.md, the wrist's
+    design); the emulator's preset kept the wrist on a heavier ``Jl`` (0.34, 0.22, 0.056 kg m^2)
+    for the same reason, scaled from A1 rather than from the joint's data."""
+    from lbrtrack.control.runtime import make_controller
+    from lbrtrack.errors import DesignError, ParameterError
+
+    if params.Jl >= params.Jc:
+        return params
+    jl = params.Jc
+    for _ in range(12):
+        candidate = replace(params, Jl=jl, name=f"{params.name}@Jc")
+        try:
+            for c in controllers:
+                make_controller(c, candidate)
+        except (DesignError, ParameterError):
+            jl *= 1.25
+            continue
+        return candidate
+    return replace(params, Jl=jl, name=f"{params.name}@Jc")
+
+
 @dataclass(frozen=True)
 class ArmIdentification:
     """A2-A7 identified (:func:`identify_arm`)."""
@@ -295,9 +336,9 @@ class ArmIdentification:
         return max((abs(r.error) for r in self.rows), default=math.nan)
 
     def params_at(self, mass_matrix: Any) -> tuple[JointParams, ...]:
-        """The identified joints at the pose of ``mass_matrix`` (:func:`at_pose`), for the
-        tracking sessions' designs."""
-        return tuple(at_pose(j, mass_matrix) for j in self.joints)
+        """The identified joints at the pose of ``mass_matrix`` (:func:`at_pose`) as the
+        tracking sessions' designs take them (:func:`design_params`)."""
+        return tuple(design_params(at_pose(j, mass_matrix)) for j in self.joints)
 
     def as_dict(self) -> dict[str, Any]:
         return {

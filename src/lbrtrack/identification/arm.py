@@ -205,7 +205,8 @@ def arm_chirp(
     """``(f0_hz, f1_hz, amplitude N m, rate taper N m/s, period s)`` of ``joint``'s chirp, for a
     motor ``jc`` and a link ``m_jj`` (kg m^2).
 
-    A2-A4 1.5-50 Hz (their antiresonances ``sqrt(K / M_jj)`` at 8-20 Hz), 15 N m per kg m^2 of
+    A2-A4 1.5-100 Hz (their antiresonances ``sqrt(K / M_jj)`` at 8-20 Hz, the torque loop's
+    zero ``K / bc`` at 52 Hz: a band to 50 Hz left A3's ``bc`` 21 % off), 15 N m per kg m^2 of
     ``Jc + M_jj`` (at most 30 N m); the wrist (A5-A7) 3-150 Hz (antiresonances at 35-120 Hz),
     20 N m per kg m^2. Either way the motor's speed at the lowest frequency is about 1.6 and
     1.1 rad/s (the safety bound is 2) and its travel 0.17 and 0.06 rad, and the chirp is as
@@ -214,12 +215,13 @@ def arm_chirp(
     clips acts otherwise than its logged command (A4, slew 1100 N m/s, a 1500 N m/s taper:
     ``Jc`` +17 %). The chirp starts above the link's viscous pole ``bl / Jl`` (0.5-1 Hz):
     ``bl`` is the time-domain refinement's, from the link's velocity, not from the low bins.
-    ``quick``: half the period (4 s instead of 8)."""
-    period = 4.0 if quick else 8.0
+    ``quick`` keeps the same chirp: the refinement costs the same on a shorter log (its
+    segments are what it simulates), and shorter ones were not shown to identify as well."""
+    period = 8.0
     rate = min(1500.0, 0.9 * slew_rate)
     if joint >= 4:
         return 3.0, 150.0, 20.0 * (jc + m_jj), rate, period
-    return 1.5, 50.0, min(15.0 * (jc + m_jj), 30.0), rate, period
+    return 1.5, 100.0, min(15.0 * (jc + m_jj), 30.0), rate, period
 
 
 def fit_with_inertia_prior(free: Any, start: JointParams, m_jj: float) -> Any:
