@@ -89,21 +89,24 @@ def _a5_rows(summary) -> dict:
 def test_a5_identified_at_its_pose_and_the_design_uses_it(demo) -> None:
     _, s = demo
     rows = _a5_rows(s)
-    # the wrist at its chosen pose, every non-ideality: Jc -1.9, Jl +3.7, bl -6.1, K +5.7 %
-    for name in ("Jc", "Jl", "bl", "K"):
+    # the wrist at its chosen pose on its bias-velocity carrier, every non-ideality, lockstep:
+    # Jc -4.3, bc -8.8, Jl +1.0, K +0.6 %
+    for name in ("Jc", "bc", "Jl", "K"):
         assert abs(rows[name]["error"]) <= 0.10, rows[name]
     assert rows["Jl"]["true"] == pytest.approx(0.1109, rel=0.01)  # M_55 at the pose, tool on
-    assert s["arm_identification"]["joints"][0]["decoupling"] > 0.999
+    (a5,) = s["arm_identification"]["joints"]
+    assert a5["decoupling"] > 0.999
+    assert a5["fit"]["carrier"] and a5["fit"]["drive"] == "frequency-domain fit"
     assert s["designed_on"] == "identified A2-A7"
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the wrist's bc from the refinement: -28 % on A5 (docs/arm.md)",
+    reason="the wrist's link viscous slope from the refinement: +10.6 % on A5 (docs/arm.md)",
 )
-def test_a5_bc_within_ten_percent(demo) -> None:
+def test_a5_bl_within_ten_percent(demo) -> None:
     _, s = demo
-    assert abs(_a5_rows(s)["bc"]["error"]) <= 0.10
+    assert abs(_a5_rows(s)["bl"]["error"]) <= 0.10
 
 
 def test_acceleration_feedforward_lowers_the_model_based_flange_error() -> None:

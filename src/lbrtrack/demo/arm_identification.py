@@ -84,6 +84,12 @@ PARAMETERS = ("Jc", "bc", "Jl", "bl", "K")
 #: Periods of each joint's chirp (40 s with 8 s periods: the refinement's 20 one-second
 #: segments then do not overlap; with 16 s A4's linear Jc was 8-17 % off, with 40 s 3.6 %).
 CHIRP_REPEATS = 5
+#: The wrist's bias-velocity carrier (:class:`~lbrtrack.identification.excitation.
+#: WeakPositionLoop`): speed rad/s, range rad (a 4 s triangle, two per chirp period), velocity
+#: gain per kg m^2 of ``Jc + M_jj`` (N m s/rad per kg m^2: A1's 60 on its 6.6 kg m^2). It keeps
+#: the wrist motor at 0.3 rad/s, far above its friction compensation's deadzone (0.01 rad/s),
+#: where the chirp alone moves it at 0.016 rad/s at the torque loop's zero.
+WRIST_CARRIER = (0.3, 0.3, 9.0)
 #: A2-A7, 0-based.
 ARM_JOINTS = (1, 2, 3, 4, 5, 6)
 
@@ -170,6 +176,7 @@ def identify_joint_log(
     chirp: tuple[float, float, float, float, float],
     *,
     greybox: bool = True,
+    carrier: bool = False,
 ) -> tuple[JointParams, dict[str, Any]]:
     """Identify one joint's chirp ``log`` at its chosen pose: the frequency-domain Table I fit
     from ``start`` (the rigid model's ``M_jj`` its link inertia) on ``band_hz``, then the
@@ -184,7 +191,10 @@ def identify_joint_log(
     ``bc`` wanders by 10-15 % between logs while the linear fit's stays within 4 %); else the
     refined one (the wrist, whose chirp its slew limit holds to 1-2 N m there). ``bl`` is the
     refinement's link viscous slope either way (the linear ``bl`` carries the link's Coulomb
-    friction as damping: +100-240 %). Returns the parameters and what was chosen."""
+    friction as damping: +100-240 %). ``carrier``: the log rides on a bias-velocity carrier
+    (the wrist, :data:`WRIST_CARRIER`), which keeps the motor out of its friction's deadzone:
+    the drive is then the frequency-domain fit's (A6: ``K`` -0.9 % against -39 % refined
+    without the carrier). Returns the parameters and what was chosen."""
     from lbrtrack.identification.pipeline import identify_logs
 
     failed = None
@@ -207,9 +217,10 @@ def identify_joint_log(
     w_anti = math.sqrt(linear.K / linear.Jl)
     at_anti = min(amplitude, rate / w_anti)
     share = drive_nl / at_anti
-    drive = linear if share < NONLINEAR_SHARE else refined
+    drive = linear if share < NONLINEAR_SHARE or carrier else refined
     choice = {
         "drive": "frequency-domain fit" if drive is linear else "time-domain refinement",
+        "carrier": carrier,
         "bl": "time-domain refinement",
         "drive_nonlinear_Nm": drive_nl,
         "chirp_at_antiresonance_Nm": at_anti,
@@ -262,17 +273,27 @@ def identify_joint(
         f0_hz=f0, f1_hz=f1, duration=period, repeats=repeats, amplitude=amplitude,
         max_rate=rate,
     )  # fmt: skip
+    carrier = joint >= 4
+    if carrier:
+        speed, travel, gain = WRIST_CARRIER
+        loop = WeakPositionLoop(
+            bias_velocity=speed, bias_range=travel, bias_gain=gain * (start.Jc + m_jj)
+        )
+    else:
+        loop = WeakPositionLoop()
     log = run_excitation_session(
         chirp.signal(1e-3),
         link=identification_link(template),
         bounds=SafetyBounds(),
-        loop=WeakPositionLoop(),
+        loop=loop,
         joint=joint,
         handle_sigint=False,
         hold=identification_hold(robot_model).pair(),
     )
     completed = log.metadata.get("completed") == "yes"
-    params, choice = identify_joint_log(log, start, (f0, f1), chirp_args, greybox=not ideal)
+    params, choice = identify_joint_log(
+        log, start, (f0, f1), chirp_args, greybox=not ideal, carrier=carrier
+    )
     return JointIdentification(
         joint, pose, m_jj, decoupling(M, joint), chirp_args, completed,
         replace(params, name=f"identified-A{joint + 1}"), true_params(joint, m_jj, ideal),
@@ -290,15 +311,18 @@ def at_pose(identified: JointIdentification, mass_matrix: Any) -> JointParams:
     return replace(identified.params, Jl=identified.params.Jl * m_jj / identified.m_jj)
 
 
-def design_params(params: JointParams, controllers: tuple[str, ...] = ("fsf",)) -> JointParams:
+def design_params(
+    params: JointParams, controllers: tuple[str, ...] = ("fsf", "model-based")
+) -> JointParams:
     """``params`` (identified, ``Jl`` at the tracking pose) as a joint's controllers are
     designed on them: a link at least as heavy as its motor as it is (the live schedule places
     the gains on ``M(q)`` then); a lighter one (the wrist) on ``Jl = Jc``, its own motor's
     inertia from the data, raised by 25 % steps until every one of ``controllers`` can be
-    designed there. Placing the poles on a link lighter than its motor needs positive torque
-    feedback (``1 + Ct < 0``), which an inertia error destabilises (docs/arm.md, the wrist's
-    design); the emulator's preset kept the wrist on a heavier ``Jl`` (0.34, 0.22, 0.056 kg m^2)
-    for the same reason, scaled from A1 rather than from the joint's data."""
+    designed there (by its default design and by the live schedule's, ``filter-aware``).
+    Placing the poles on a link lighter than its motor needs positive torque feedback
+    (``1 + Ct < 0``), which an inertia error destabilises (docs/arm.md, the wrist's design);
+    the emulator's preset kept the wrist on a heavier ``Jl`` (0.34, 0.22, 0.056 kg m^2) for
+    the same reason, scaled from A1 rather than from the joint's data."""
     from lbrtrack.control.runtime import make_controller
     from lbrtrack.errors import DesignError, ParameterError
 
@@ -308,8 +332,9 @@ def design_params(params: JointParams, controllers: tuple[str, ...] = ("fsf",)) 
     for _ in range(12):
         candidate = replace(params, Jl=jl, name=f"{params.name}@Jc")
         try:
-            for c in controllers:
+            for c in controllers:  # the default design and the live schedule's
                 make_controller(c, candidate)
+                make_controller(c, candidate, design_method="filter-aware")
         except (DesignError, ParameterError):
             jl *= 1.25
             continue

@@ -186,7 +186,8 @@ def choose_pose(
 
 
 #: The chosen pose of each of A2-A7 (0-based joint -> seven positions, rad) for the iiwa 14
-#: with :data:`IDENTIFICATION_TOOL`: :func:`choose_pose` (seed 0), rounded to mrad
+#: with :data:`IDENTIFICATION_TOOL`: :func:`choose_pose` (seed 0, with the emulated joints'
+#: ``Jc``), rounded to mrad
 #: (``tests/identification/test_arm.py`` checks each is decoupled, light on gravity and
 #: inside the range).
 ARM_IDENTIFICATION_POSES: dict[int, tuple[float, ...]] = {
@@ -213,14 +214,16 @@ def arm_chirp(
     large against the joint's friction and ripple as the drive allows. The rate taper is 90 %
     of the drive's slew limit ``slew_rate`` N m/s (at most 1500): a chirp whose rate the drive
     clips acts otherwise than its logged command (A4, slew 1100 N m/s, a 1500 N m/s taper:
-    ``Jc`` +17 %). The chirp starts above the link's viscous pole ``bl / Jl`` (0.5-1 Hz):
+    ``Jc`` +17 %). The wrist's is 75 %: it rides on a bias-velocity carrier whose velocity loop
+    adds its own rate (at 90 % its ``bc`` came out 12-14 % low, at 75 % 8-11 %). The chirp
+    starts above the link's viscous pole ``bl / Jl`` (0.5-1 Hz):
     ``bl`` is the time-domain refinement's, from the link's velocity, not from the low bins.
     ``quick`` keeps the same chirp: the refinement costs the same on a shorter log (its
     segments are what it simulates), and shorter ones were not shown to identify as well."""
     period = 8.0
     rate = min(1500.0, 0.9 * slew_rate)
     if joint >= 4:
-        return 3.0, 150.0, 20.0 * (jc + m_jj), rate, period
+        return 3.0, 150.0, 20.0 * (jc + m_jj), 0.75 * slew_rate, period
     return 1.5, 100.0, min(15.0 * (jc + m_jj), 30.0), rate, period
 
 
