@@ -30,13 +30,14 @@ def main(argv: list[str]) -> int:
         f" = {base_ratio:.2f} ({time.perf_counter() - t0:.0f} s)"
     )
     head = f"{'joint':<6}{'param':<7}{'true':>11}{'identified':>12}{'error':>9}{'goal':>7}"
-    print(head + "  drive fit")
+    print(head + "  from")
     missed = 0
     for j in joints:
         row = identify_joint(j)
-        fit = (row.choice or {}).get("drive", "-")
+        choice = row.choice or {}
         for r in row.rows:
             missed += not r.ok
+            fit = choice.get("bl" if r.name == "bl" else "drive", "-")
             cells = f"A{j + 1:<5}{r.name:<7}{r.true:>11.4g}{r.identified:>12.4g}"
             print(f"{cells}{100 * r.error:>+8.1f}%{100 * r.goal:>6.0f}%  {fit}")
         missed += not row.completed

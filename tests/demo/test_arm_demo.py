@@ -136,3 +136,14 @@ def test_acceleration_feedforward_auto_is_on_for_fsf_and_model_based_only() -> N
     assert not arm_conditioning("fsf", "off").acceleration_feedforward
     with pytest.raises(ParameterError, match="acceleration feedforward: expected one of"):
         arm_conditioning("fsf", "sometimes")
+
+
+def test_the_printed_summary_has_the_identified_table(demo, capsys) -> None:
+    from lbrtrack.cli.demo import _print_arm_summary
+
+    _, s = demo
+    _print_arm_summary(s)
+    out = capsys.readouterr().out
+    lines = [line for line in out.splitlines() if line.startswith("A5")]
+    assert [line.split()[1] for line in lines] == ["Jc", "bc", "Jl", "bl", "K"]
+    assert "missed" in lines[3] and "missed" not in lines[0]

@@ -1,6 +1,6 @@
 """A2-A7 identified at their chosen poses on the coupled emulated arm (lockstep, FRI).
 
-The heavy ones (a 40 s chirp through FRI plus the time-domain refinement: 40-100 s each) are
+The heavy ones (a 16-40 s chirp through FRI and the fits: 30-180 s each on a loaded machine) are
 marked ``heavy``; they run in the suite. The wrist (A5, through ``demo --arm``) is checked in
 ``test_arm_demo.py``.
 """

@@ -259,7 +259,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--arm",
         action="store_true",
-        help="the whole arm: seven joints on the coupled emulated arm follow a 3D hand with the"
+        help="the whole arm: A2-A7 identified at their chosen poses (the table against the"
+        " emulator's parameters), then seven joints designed on them follow a 3D hand with the"
         " flange (report OUT/arm/index.html; --quick: lockstep targets)",
     )
     p.add_argument("-o", "--output", default="lbrtrack-report", help="report folder")

@@ -10,6 +10,10 @@ hand really took), from the emulator's ground truth of the seven link positions.
 pole spread of A1, A2, A4 over a grid of poses with and without gain scheduling
 (:func:`lbrtrack.control.scheduling.arm_pole_spread`).
 
+First A2-A7 are identified, each at its chosen pose (:mod:`lbrtrack.demo.arm_identification`:
+the rigid model's ``M(q)`` the prior of the link inertia), against the emulator's own
+parameters, and the tracking sessions design A2-A7 on the identified ones.
+
 Writes ``OUT/arm/index.html`` (3D paths of hand and flange, flange error over time per
 controller, the tables) and returns the JSON-ready summary.
 """
