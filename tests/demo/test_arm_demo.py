@@ -24,6 +24,7 @@ def demo(tmp_path_factory):
         controllers=("fsf", "position-mode"),
         hand_s=3.0,
         identify=((0, "start"), (0, "stretched")),
+        arm_joints=(4,),  # A5, the wrist: identified, designed on its motor's Jc
     )
     summary = run_arm_demo(config)
     return out, json.loads(json.dumps(summary))  # JSON-ready
@@ -79,6 +80,35 @@ def test_a1_identified_at_two_poses_follows_the_mass_matrix(demo) -> None:
         assert row["Jl_others_free"] < row["Jl_identified"]
 
 
+def _a5_rows(summary) -> dict:
+    (a5,) = summary["arm_identification"]["joints"]
+    assert a5["joint"] == "A5" and a5["completed"]
+    return {r["parameter"]: r for r in a5["rows"]}
+
+
+def test_a5_identified_at_its_pose_and_the_design_uses_it(demo) -> None:
+    _, s = demo
+    rows = _a5_rows(s)
+    # the wrist at its chosen pose on its bias-velocity carrier, every non-ideality, lockstep:
+    # Jc -4.3, bc -8.8, Jl +1.0, K +0.6 %
+    for name in ("Jc", "bc", "Jl", "K"):
+        assert abs(rows[name]["error"]) <= 0.10, rows[name]
+    assert rows["Jl"]["true"] == pytest.approx(0.1109, rel=0.01)  # M_55 at the pose, tool on
+    (a5,) = s["arm_identification"]["joints"]
+    assert a5["decoupling"] > 0.999
+    assert a5["fit"]["carrier"] and a5["fit"]["drive"] == "frequency-domain fit"
+    assert s["designed_on"] == "identified A2-A7"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the wrist's link viscous slope from the refinement: +10.6 % on A5 (docs/arm.md)",
+)
+def test_a5_bl_within_ten_percent(demo) -> None:
+    _, s = demo
+    assert abs(_a5_rows(s)["bl"]["error"]) <= 0.10
+
+
 def test_acceleration_feedforward_lowers_the_model_based_flange_error() -> None:
     # lockstep, 3 s of the hand: max / RMS 10.6 / 3.87 mm without, 9.08 / 3.39 mm with
     from lbrtrack.demo.arm import _session
@@ -106,3 +136,14 @@ def test_acceleration_feedforward_auto_is_on_for_fsf_and_model_based_only() -> N
     assert not arm_conditioning("fsf", "off").acceleration_feedforward
     with pytest.raises(ParameterError, match="acceleration feedforward: expected one of"):
         arm_conditioning("fsf", "sometimes")
+
+
+def test_the_printed_summary_has_the_identified_table(demo, capsys) -> None:
+    from lbrtrack.cli.demo import _print_arm_summary
+
+    _, s = demo
+    _print_arm_summary(s)
+    out = capsys.readouterr().out
+    lines = [line for line in out.splitlines() if line.startswith("A5")]
+    assert [line.split()[1] for line in lines] == ["Jc", "bc", "Jl", "bl", "K"]
+    assert "missed" in lines[3] and "missed" not in lines[0]

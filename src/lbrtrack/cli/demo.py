@@ -147,6 +147,11 @@ def _run_arm(args: argparse.Namespace) -> int:
         for name, f in summary["controllers"].items()
         if EndReason.of(f["ended"]) is not EndReason.DONE
     ]
+    failures += [
+        f"{j['joint']} identification: did not complete"
+        for j in summary.get("arm_identification", {}).get("joints", [])
+        if not j["completed"]
+    ]
     return finish("demo", summary, failures, as_json=args.json, printer=_print_arm_summary)
 
 
@@ -169,6 +174,16 @@ def _print_arm_summary(summary: dict) -> None:
             f"pole spread {row['joint']}: fixed {100 * row['max_fixed']:.1f} %,"
             f" scheduled {100 * row['max_scheduled']:.3f} %"
         )
+    arm_id = summary.get("arm_identification")
+    if arm_id:
+        print(f"{'joint':<6}{'param':<6}{'true':>12}{'identified':>12}{'error':>9}{'goal':>7}")
+        for j in arm_id["joints"]:
+            for r in j["rows"]:
+                print(
+                    f"{r['joint']:<6}{r['parameter']:<6}{r['true']:>12.4g}{r['identified']:>12.4g}"
+                    f"{100 * r['error']:>+8.1f}%{100 * r['goal']:>6.0f}%"
+                    + ("" if r["ok"] else " missed")
+                )
     print(f"best: {summary['best']}; report: {summary.get('report')}")
 
 
@@ -245,7 +260,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--arm",
         action="store_true",
-        help="the whole arm: seven joints on the coupled emulated arm follow a 3D hand with the"
+        help="the whole arm: A2-A7 identified at their chosen poses (the table against the"
+        " emulator's parameters), then seven joints designed on them follow a 3D hand with the"
         " flange (report OUT/arm/index.html; --quick: lockstep targets)",
     )
     p.add_argument("-o", "--output", default="lbrtrack-report", help="report folder")
