@@ -145,13 +145,6 @@ def test_synthetic_hand_conditioned_in_simulated_time_is_tracked_within_a_centim
     assert 2.0 * RADIUS * math.sin(0.5 * e) < 0.01
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the start join of a hand that moves while commanding starts (its velocity term a "
-    "quintic Hermite offset over T = 3.94 |v| / start_acceleration) assumes the hand keeps its "
-    "speed: when the hand stops the desired motion swings 0.11 rad the other way and has not "
-    "reached the held target 1.2 s after the tracker lost it (docs/live.md)",
-)
 def test_nan_target_holds_and_the_status_says_why() -> None:
     t_nan = 1.4
     source = PathSource(ReachThenNaN(t_nan), rate_hz=120.0, latency=0.012)

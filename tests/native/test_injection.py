@@ -145,7 +145,7 @@ def test_the_log_records_the_command_as_sent_beside_the_laws_output():
     act = cols["active"] > 0
     sent, law = cols["tau_sent"][act], cols["tau_d"][act]
     assert np.abs(sent).max() == 8.0
-    assert 8.0 < np.abs(law).max() < 10.0
+    assert 8.0 < np.abs(law).max() <= 10.0  # the join follower reaches the 2 N m bound
     small = np.abs(law) < 7.0  # where the guard had nothing to do, they agree (slew aside)
     assert np.mean(np.abs(sent[small] - law[small]) < 1e-9) > 0.9
 

@@ -15,6 +15,7 @@
 
 #include "lbrtrack/codec.hpp"
 #include "lbrtrack/controller.hpp"
+#include "lbrtrack/follower.hpp"
 #include "lbrtrack/rigid.hpp"
 #include "lbrtrack/schedule.hpp"
 #include "lbrtrack/watchdog.hpp"
@@ -114,15 +115,29 @@ class LogRing {
 // ReanchorBlend (lbrtrack.live.desired): a quintic offset decaying to zero after a resync, in
 // position and (quintic Hermite terms) in velocity and acceleration.
 struct Blend {
-  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0, start_acceleration = 0.5;
+  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0, start_acceleration = 0.3;
   bool active = false, joining = false;
   double p0 = 0.0, v0 = 0.0, a0 = 0.0, t0 = 0.0, duration = 0.3;
+  JoinFollower follower;
 
-  // join: commanding starts on a moving desired motion (velocity term within start_acceleration)
-  void start(double t, double offset, double velocity, double acceleration, bool join = false) {
+  // join: commanding starts on a moving desired motion: the JoinFollower from the arm's state
+  // within the joint's limits (lim_v, lim_a, lim_j), no offset
+  void start(double t, double offset, double velocity, double acceleration, bool join = false,
+             double lim_v = std::numeric_limits<double>::infinity(),
+             double lim_a = std::numeric_limits<double>::infinity(),
+             double lim_j = std::numeric_limits<double>::infinity()) {
+    active = offset != 0.0 || velocity != 0.0 || acceleration != 0.0;
+    if (join) {
+      joining = true;
+      follower.max_velocity = max_velocity;
+      follower.start_acceleration = start_acceleration;
+      follower.start(t, offset, velocity, acceleration, lim_v, lim_a, lim_j);
+      follower.active = active;
+      return;
+    }
     double a = std::fabs(offset);
-    double a_vel = join ? start_acceleration : max_acceleration;
-    joining = join;
+    double a_vel = max_acceleration;
+    joining = false;
     p0 = offset;
     v0 = velocity;
     a0 = acceleration;
@@ -130,10 +145,14 @@ struct Blend {
     duration = std::max({min_time, 1.875 * a / max_velocity,
                          std::sqrt(10.0 / std::sqrt(3.0) * a / max_acceleration),
                          3.94 * std::fabs(velocity) / a_vel});
-    active = offset != 0.0 || velocity != 0.0 || acceleration != 0.0;
   }
   void apply(double t, Reference& ref) {
     if (!active) return;
+    if (joining) {
+      follower.apply(t, ref);
+      active = follower.active;
+      return;
+    }
     double T = duration;
     double s = (t - t0) / T;
     if (s >= 1.0) {
@@ -630,7 +649,8 @@ struct TrackingCycle {
       theta_l = ref.pos;
     }
     bool join = !started || (blend.active && blend.joining);  // a start, or during one
-    blend.start(t, theta_l + carried - ref.pos, omega_l - ref.vel, bridge ? 0.0 : -ref.acc, join);
+    blend.start(t, theta_l + carried - ref.pos, omega_l - ref.vel, bridge ? 0.0 : -ref.acc, join,
+                ctrl[0].lim_velocity, ctrl[0].lim_acceleration, ctrl[0].lim_jerk);
     awaiting_target = !desired.published();
     anchored(t);
   }
@@ -703,7 +723,8 @@ struct TrackingCycle {
     desired.sample(t, local, ref);
     if (awaiting_target && desired.published()) {  // TrackingClient._join_target
       awaiting_target = false;
-      blend.start(t, prev_pos - ref.pos, prev_vel - ref.vel, prev_acc - ref.acc, true);
+      blend.start(t, prev_pos - ref.pos, prev_vel - ref.vel, prev_acc - ref.acc, true,
+                  ctrl[0].lim_velocity, ctrl[0].lim_acceleration, ctrl[0].lim_jerk);
     }
     double base = ref.pos;
     blend.apply(t, ref);

@@ -379,7 +379,12 @@ class TrackingClient(LBRClient):
         blend = self.blend
         join = not started or (blend.active and blend.joining)  # a start, or during one
         blend.start(
-            t, theta_l + carried - ref.pos, omega_l - ref.vel, 0.0 if bridge else -ref.acc, join
+            t,
+            theta_l + carried - ref.pos,
+            omega_l - ref.vel,
+            0.0 if bridge else -ref.acc,
+            join,
+            self._join_limits(),
         )
         self._awaiting_target = not _published(desired)
         if self.t_active is None:
@@ -457,7 +462,16 @@ class TrackingClient(LBRClient):
                 self._prev_vel - ref.vel,
                 self._prev_acc - ref.acc,
                 True,
+                self._join_limits(),
             )
+
+    def _join_limits(self) -> tuple[float, float, float]:
+        """A1's speed, acceleration and jerk limits (rad/s, rad/s^2, rad/s^3) for the join
+        follower (unbounded without controllers)."""
+        lim = self.controllers[0].limits if self.controllers else None
+        if lim is None:
+            return (math.inf, math.inf, math.inf)
+        return (lim.velocity, lim.acceleration, lim.jerk)
 
     def _command(self, st: RobotState, tau: list[float]) -> None:
         if self._need_anchor:

@@ -25,8 +25,9 @@ and ``max_acceleration`` (peak ``5.774 |p0| / T^2``, and ``3.94 |v0| / T`` for t
 term). The desired motion is then continuous in position at every resync, and
 rejoins the original trajectory (or the live target) after ``T``. When commanding starts on a
 desired motion that already moves (a trajectory whose start has a velocity, a hand already
-moving), the same blend joins it from the arm at rest, its velocity term's acceleration within
-``start_acceleration``.
+moving), no offset is added to it: :class:`JoinFollower`, a jerk-limited tracking filter,
+starts at the arm's state and follows the target itself until it has converged onto it
+(position, velocity and acceleration), then hands over to the target exactly.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from lbrtrack.trajectories import Trajectory
 
 __all__ = [
     "AnchoredTrajectory",
+    "JoinFollower",
     "LiveTarget",
     "ReanchorBlend",
 ]
@@ -54,6 +56,198 @@ _PEAK_ACC = 10.0 / math.sqrt(3.0)
 _PEAK_ACC_PER_VEL = 3.94
 
 
+#: The join follower's jerk bound beyond the target's own largest jerk, rad/s^3.
+JOIN_JERK = 20.0
+#: The join follower's position gain near the target, 1/s (its velocity loop 4x, its
+#: acceleration loop 16x as fast: 80 and 320 1/s, a cascade that settles without overshoot).
+JOIN_GAIN = 20.0
+#: The fraction of the follower's acceleration bound its approach curve brakes with (the rest
+#: is margin for the jerk-limited inner loops: no overshoot of a target at rest).
+JOIN_BRAKE = 0.7
+#: The fraction of the jerk-limited stopping speed ``(d sqrt(J))^(2/3)`` the approach asks.
+JOIN_JERK_CURVE = 0.6
+#: The follower has converged (and hands over to the target exactly) when it is within these
+#: of the target: rad, rad/s, rad/s^2.
+JOIN_DONE = (1e-6, 1e-5, 1e-3)
+
+
+def _clamp_to(x: float, bound: float) -> float:
+    """``x`` within ``+-bound`` (the same comparisons as the native core's)."""
+    if x > bound:
+        return bound
+    if x < -bound:
+        return -bound
+    return x
+
+
+class JoinFollower:
+    """A jerk-limited tracking filter from the arm's state onto a moving target.
+
+    Run state of one join. The follower's own position, velocity and acceleration ``(p, v, a)``
+    start at the arm's and follow the target ``r`` (position, velocity ``r1``, acceleration
+    ``r2``, jerk ``r3``) sampled each cycle, by a cascade of rate-limited loops with the
+    target's derivatives fed forward (as a third-order rate-limited filter does):
+
+    - velocity asked ``v* = r1 + sign(e) min(sqrt(2 b A |e|), k |e|)``, ``e = r - p``: the
+      approach curve along which the follower can still brake with ``b A`` (``b`` =
+      :data:`JOIN_BRAKE`) before it reaches the target, linear near it (``k`` =
+      :data:`JOIN_GAIN`), within ``+-V``;
+    - acceleration asked ``a* = r2 + 4 k (v* - v)`` within ``+-A``;
+    - jerk ``j = r3 + 16 k (a* - a)`` within ``+-J``; ``a``, ``v``, ``p`` integrated over the
+      cycle (trapezoidal), ``a`` within ``+-A`` and ``v`` within ``+-V``.
+
+    The bounds: ``V = min(max_velocity + |r1|, joint's speed)``, ``A = min(start_acceleration
+    + max |r2|, joint's acceleration)``, ``J = min(JOIN_JERK + max |r3|, joint's jerk)``, the
+    maxima over the join so far: the follower asks no more than the target itself does plus
+    a margin. It tracks the target itself, not an offset on it: when the target stops, the
+    follower brakes onto where it stopped (no swing back, no overshoot beyond it). Once within
+    :data:`JOIN_DONE` of the target it is done and the target is passed on exactly.
+    """
+
+    __slots__ = (
+        "acc",
+        "active",
+        "fresh",
+        "limit_acceleration",
+        "limit_jerk",
+        "limit_velocity",
+        "max_acc_seen",
+        "max_jerk_seen",
+        "max_vel_seen",
+        "max_velocity",
+        "pos",
+        "start_acceleration",
+        "t_last",
+        "vel",
+    )
+
+    def __init__(self, max_velocity: float, start_acceleration: float) -> None:
+        self.max_velocity = max_velocity
+        self.start_acceleration = start_acceleration
+        self.limit_velocity = math.inf
+        self.limit_acceleration = math.inf
+        self.limit_jerk = math.inf
+        self.active = False
+        self.fresh = False
+        self.pos = 0.0
+        self.vel = 0.0
+        self.acc = 0.0
+        self.t_last = 0.0
+        self.max_acc_seen = 0.0
+        self.max_jerk_seen = 0.0
+        self.max_vel_seen = 0.0
+
+    def start(
+        self,
+        t: float,
+        offset: float,
+        velocity: float,
+        acceleration: float,
+        limits: tuple[float, float, float],
+    ) -> None:
+        """Begin at time ``t`` (s) from the arm's state, given as offsets from the target's
+        (rad, rad/s, rad/s^2; the state is fixed at the first :meth:`apply`), with the joint's
+        ``limits`` (speed rad/s, acceleration rad/s^2, jerk rad/s^3)."""
+        self.pos = offset
+        self.vel = velocity
+        self.acc = acceleration
+        self.t_last = t
+        self.limit_velocity, self.limit_acceleration, self.limit_jerk = limits
+        self.max_acc_seen = 0.0
+        self.max_jerk_seen = 0.0
+        self.max_vel_seen = 0.0
+        self.fresh = True
+        self.active = True
+
+    def apply(self, t: float, ref: Reference) -> None:
+        """Replace the target sample ``ref`` (at ``t``, s) by the follower's motion, in place
+        (the target passes unchanged once the follower is done)."""
+        if not self.active:
+            return
+        if self.fresh:  # the arm's state, as offsets from the target at the start
+            self.fresh = False
+            self.pos += ref.pos
+            self.vel += ref.vel
+            self.acc += ref.acc
+            self.t_last = t
+        else:
+            dt = t - self.t_last
+            if dt > 0.0:
+                self.t_last = t
+                self._advance(dt, ref)
+        done_p, done_v, done_a = JOIN_DONE
+        if (
+            abs(ref.pos - self.pos) < done_p
+            and abs(ref.vel - self.vel) < done_v
+            and abs(ref.acc - self.acc) < done_a
+        ):
+            self.active = False
+            return
+        ref.pos = self.pos
+        ref.vel = self.vel
+        ref.acc = self.acc
+        ref.snap = 0.0
+
+    def _advance(self, dt: float, ref: Reference) -> None:
+        """One cycle of ``dt`` s of the cascade towards the target ``ref``; ``ref.jerk`` gets
+        the follower's jerk."""
+        ra = abs(ref.acc)
+        if ra > self.max_acc_seen:
+            self.max_acc_seen = ra
+        rj = abs(ref.jerk)
+        if rj > self.max_jerk_seen:
+            self.max_jerk_seen = rj
+        vmax = self.max_velocity + abs(ref.vel)
+        if vmax > self.limit_velocity:
+            vmax = self.limit_velocity
+        amax = self.start_acceleration + self.max_acc_seen
+        if amax > self.limit_acceleration:
+            amax = self.limit_acceleration
+        jmax = JOIN_JERK + self.max_jerk_seen
+        if jmax > self.limit_jerk:
+            jmax = self.limit_jerk
+        p = self.pos
+        v = self.vel
+        a = self.acc
+        v_at = v + a * dt  # the state carried to the target's time, before this cycle's jerk
+        e = ref.pos - (p + (v + 0.5 * a * dt) * dt)
+        d = abs(e)
+        # what is left to brake with: the bound less the target's own acceleration, and while
+        # the target moves less the deceleration it may still ask (its largest so far, in
+        # proportion to its speed against its fastest so far)
+        rv = abs(ref.vel)
+        if rv > self.max_vel_seen:
+            self.max_vel_seen = rv
+        reserve = self.max_acc_seen - ra
+        if rv < self.max_vel_seen:
+            reserve = reserve * rv / self.max_vel_seen
+        room = amax - ra - reserve
+        if room < 0.0:  # the joint's acceleration limit below the target's own
+            room = 0.0
+        w = math.sqrt(2.0 * JOIN_BRAKE * room * d)
+        lin = JOIN_GAIN * d
+        if lin < w:
+            w = lin
+        # and along which the jerk bound can still build that braking up: a stop with a
+        # triangular acceleration covers v^1.5 / sqrt(J), so v within (d sqrt(J))^(2/3)
+        cur = JOIN_JERK_CURVE * (d * math.sqrt(jmax)) ** (2.0 / 3.0)
+        if cur < w:
+            w = cur
+        v_ask = _clamp_to(ref.vel + w if e > 0.0 else ref.vel - w, vmax)
+        # the velocity reached once the acceleration (relative to the target's) is brought to
+        # zero at the jerk bound: what the velocity loop compares with (no jerk-late overshoot)
+        rel = a - ref.acc
+        v_end = v_at + 0.5 * rel * abs(rel) / jmax
+        a_ask = _clamp_to(ref.acc + 4.0 * JOIN_GAIN * (v_ask - v_end), amax)
+        jerk = _clamp_to(ref.jerk + 16.0 * JOIN_GAIN * (a_ask - a), jmax)
+        a_new = _clamp_to(a + jerk * dt, amax)
+        v_new = _clamp_to(v + 0.5 * (a + a_new) * dt, vmax)
+        self.pos = p + 0.5 * (v + v_new) * dt
+        self.vel = v_new
+        self.acc = a_new
+        ref.jerk = (a_new - a) / dt
+
+
 class ReanchorBlend:
     """A decaying position offset added to the desired motion after a resync (module doc).
 
@@ -61,18 +255,18 @@ class ReanchorBlend:
         min_time: shortest blend, s.
         max_velocity: bound on the blend's own velocity, rad/s.
         max_acceleration: bound on the blend's own acceleration, rad/s^2.
-        start_acceleration: bound on the acceleration of the velocity term when commanding
-            starts on a desired motion that already moves (a join, ``start(..., join=True)``),
-            rad/s^2: the arm at rest is brought up to the motion's speed this gently, so the
-            start asks no more torque than the tracking itself (0.5 rad/s^2: the start's peak
-            command is 0.93x the steady tracking peak on the 0.2 rad / 0.25 Hz sinusoid, FSF
-            on the paper's A1 in the emulator, against 5.2x for a start at full speed).
+        start_acceleration: when commanding starts on a desired motion that already moves
+            (a join, ``start(..., join=True)``), the acceleration the :class:`JoinFollower`
+            may use beyond the target's own largest, rad/s^2 (its speed beyond the target's
+            within ``max_velocity``): the arm at rest is brought onto the motion this gently,
+            so the start asks little more torque than the tracking itself (docs/live.md).
     """
 
     __slots__ = (
         "a0",
         "active",
         "duration",
+        "follower",
         "joining",
         "max_acceleration",
         "max_velocity",
@@ -88,7 +282,7 @@ class ReanchorBlend:
         min_time: float = 0.3,
         max_velocity: float = 0.3,
         max_acceleration: float = 2.0,
-        start_acceleration: float = 0.5,
+        start_acceleration: float = 0.3,
     ) -> None:
         for name, value in (
             ("min_time", min_time),
@@ -109,6 +303,7 @@ class ReanchorBlend:
         self.a0 = 0.0
         self.t0 = 0.0
         self.duration = self.min_time
+        self.follower = JoinFollower(self.max_velocity, self.start_acceleration)
 
     def start(
         self,
@@ -117,18 +312,26 @@ class ReanchorBlend:
         velocity: float = 0.0,
         acceleration: float = 0.0,
         join: bool = False,
+        limits: tuple[float, float, float] = (math.inf, math.inf, math.inf),
     ) -> None:
         """Begin a blend at time ``t`` (s) of ``offset`` rad (measured minus base desired), and
         of the velocity and acceleration offsets (rad/s, rad/s^2) the desired motion must start
         with so that it starts at the arm's state: the offset ``p(s) = p0 H0(s) + v0 T H1(s) +
         a0 T^2 H2(s)`` (quintic Hermite, zero value, velocity and acceleration at ``s = 1``).
         ``join``: commanding starts on a moving desired motion, or a re-anchor comes while such
-        a join is still under way (:attr:`joining`): the velocity term's acceleration then within
-        ``start_acceleration`` (the position offset's stays within ``max_acceleration``, as for
-        any re-anchor, so a hand far from the arm at the start is reached as fast as before)."""
+        a join is still under way (:attr:`joining`): no offset then, the :class:`JoinFollower`
+        starts at the arm's state (the target's plus these offsets) and follows the target,
+        within the joint's ``limits`` (speed rad/s, acceleration rad/s^2, jerk rad/s^3)."""
+        self.active = offset != 0.0 or velocity != 0.0 or acceleration != 0.0
+        if join:
+            self.joining = True
+            self.follower.max_velocity = self.max_velocity
+            self.follower.start_acceleration = self.start_acceleration
+            self.follower.start(t, offset, velocity, acceleration, limits)
+            self.follower.active = self.active
+            return
         a = abs(offset)
-        a_vel = self.start_acceleration if join else self.max_acceleration
-        self.joining = join
+        self.joining = False
         self.p0 = offset
         self.v0 = velocity
         self.a0 = acceleration
@@ -137,13 +340,16 @@ class ReanchorBlend:
             self.min_time,
             _PEAK_VEL * a / self.max_velocity,
             math.sqrt(_PEAK_ACC * a / self.max_acceleration),
-            _PEAK_ACC_PER_VEL * abs(velocity) / a_vel,
+            _PEAK_ACC_PER_VEL * abs(velocity) / self.max_acceleration,
         )
-        self.active = offset != 0.0 or velocity != 0.0 or acceleration != 0.0
 
     def apply(self, t: float, ref: Reference) -> None:
         """Add the blend's offset and its derivatives at ``t`` to ``ref`` (in place)."""
         if not self.active:
+            return
+        if self.joining:
+            self.follower.apply(t, ref)
+            self.active = self.follower.active
             return
         T = self.duration
         s = (t - self.t0) / T
