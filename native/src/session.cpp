@@ -285,6 +285,7 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
       check.reset();  // the arm may be anywhere: start the plausibility afresh
     } else if (int64_t(raw) - 1 > cfg_.max_missed) {
       gap = true;
+      check.jumped();  // confirmed only by samples from the jump on
     }
     if (double(t_recv - last_accept_ns_) > cfg_.gap_timeout_s * 1e9) gap = true;
     if (raw < (1u << 31)) stats.missed += raw - 1;

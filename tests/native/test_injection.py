@@ -35,6 +35,13 @@ def unforged() -> ProbeResult:
     return r
 
 
+@pytest.fixture(scope="module")
+def unforged_4s() -> ProbeResult:
+    r = run_probe(None, duration_s=4.0)
+    assert r.mismatches == 0
+    return r
+
+
 def _same_logs(r: ProbeResult) -> None:
     assert set(r.py_log) == set(r.nat_log)
     for name, values in r.py_log.items():
@@ -84,22 +91,35 @@ def test_a_forged_commanded_torque_does_not_move_the_applied_torque(unforged, re
 
 
 @pytest.mark.parametrize("at_s", [2.0, 2.5, 3.5, 3.9])
-def test_a_forged_commanded_torque_late_in_the_run_does_not_move_the_applied_torque(unforged, at_s):
+def test_a_forged_commanded_torque_late_in_the_run_does_not_move_the_applied_torque(
+    unforged, unforged_4s, at_s
+):
     """The same forged ``commandedTorque`` (150 N m, counter +4) once the start join is over,
     A1 moving at 0.22-0.31 rad/s: the forged copy repeats the last measurement 4 ms later, so
     the gap's mean rate reads 0; the re-anchor takes the arm's velocity within
     ``acceleration * 4 ms`` of the rate before the gap. Before: 33, 25, 32 and 25 N m peaks
-    (the blend started 0.2-0.3 rad/s below the desired velocity); now at most 18.4 N m."""
+    (the blend started 0.2-0.3 rad/s below the desired velocity), then at most 18.4 N m;
+    since a jump is confirmed only by samples after it and the rates skip the stale copy,
+    10.8-12.1 N m (unforged 10.8; at 1.5/2.0/2.5/3.5/3.9 s before 12.2/12.0/10.8/15.6/18.4)
+    and the error within 0.8 mrad of the unforged run's."""
     r = run_probe(Injection("commanded", 150.0, at_s=at_s), duration_s=4.0)
     _judge(r, unforged)
     assert r.ended is None
-    assert r.peak_torque[0] <= unforged.peak_torque[0] + 10.0
+    assert r.peak_torque[0] <= unforged_4s.peak_torque[0] + 1.5  # 10.8 N m unforged
+    assert r.max_error <= unforged_4s.max_error + 1e-3
     (gap,) = np.nonzero(np.diff(r.py_log["t"]) > 2e-3)  # the forged copy, 4 ms on
     assert len(gap) == 1
     w = r.py_log["omega_l_des"]
-    # the desired velocity at the re-anchor within 15 rad/s^2 * 4 ms of the cycle before's
-    # (+ the sinusoid's own change over 4 ms, below 2e-3 rad/s, and the rate's noise)
-    assert abs(w[gap[0] + 1] - w[gap[0]]) <= 15.0 * 4e-3 + 3e-3
+    # the forged sample and the next are held (a counter jump is confirmed only by samples
+    # after it: logged with theta_l_des = theta_l_est), the re-anchor comes at the second real
+    # sample, its rates over the last period (the stale copy and the jump's robot time kept
+    # out): the desired velocity there within 15 rad/s^2 * 6 ms of the cycle before the
+    # gap's (+ the sinusoid's own change, below 3e-3 rad/s, and the rate's noise)
+    held = gap[0] + np.arange(1, 3)  # the jump's sample and the next, held unconfirmed
+    np.testing.assert_array_equal(r.py_log["theta_l_des"][held], r.py_log["theta_l_est"][held])
+    anchor = gap[0] + 3
+    assert r.py_log["theta_l_des"][anchor] != r.py_log["theta_l_est"][anchor]
+    assert abs(w[anchor] - w[gap[0]]) <= 15.0 * 6e-3 + 3e-3
 
 
 def test_fuzzed_datagrams_at_the_client_stay_within_the_bounds(unforged):

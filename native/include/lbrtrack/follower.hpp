@@ -18,7 +18,7 @@ constexpr double kJoinJerk = 20.0;   // rad/s^3 beyond the target's largest (JOI
 constexpr double kJoinGain = 20.0;   // 1/s, position loop (velocity 4x, acceleration 16x)
 constexpr double kJoinBrake = 0.7;   // fraction of the room left that the approach brakes with
 constexpr double kJoinJerkCurve = 0.6;  // of the jerk-limited stopping speed (JOIN_JERK_CURVE)
-constexpr double kJoinDonePos = 1e-6, kJoinDoneVel = 1e-5, kJoinDoneAcc = 1e-3;
+constexpr double kJoinDonePos = 1e-5, kJoinDoneVel = 1e-4, kJoinDoneAcc = 1e-2;
 
 inline double join_clamp(double x, double bound) {
   if (x > bound) return bound;
@@ -27,7 +27,7 @@ inline double join_clamp(double x, double bound) {
 }
 
 struct JoinFollower {
-  double max_velocity = 0.3, start_acceleration = 0.3;
+  double max_velocity = 0.3, start_acceleration = 0.1, base_acceleration = 0.1;
   double limit_velocity = std::numeric_limits<double>::infinity();
   double limit_acceleration = std::numeric_limits<double>::infinity();
   double limit_jerk = std::numeric_limits<double>::infinity();
@@ -36,7 +36,8 @@ struct JoinFollower {
   double max_acc_seen = 0.0, max_jerk_seen = 0.0, max_vel_seen = 0.0;
 
   void start(double t, double offset, double velocity, double acceleration, double lim_v,
-             double lim_a, double lim_j) {
+             double lim_a, double lim_j, double offset_acceleration) {
+    base_acceleration = start_acceleration + offset_acceleration;
     pos = offset;
     vel = velocity;
     acc = acceleration;
@@ -47,6 +48,16 @@ struct JoinFollower {
     max_acc_seen = 0.0;
     max_jerk_seen = 0.0;
     max_vel_seen = 0.0;
+    fresh = true;
+    active = true;
+  }
+
+  // A re-anchor while the join is under way: restart from the arm's state, the same bounds.
+  void reseat(double t, double offset, double velocity, double acceleration) {
+    pos = offset;
+    vel = velocity;
+    acc = acceleration;
+    t_last = t;
     fresh = true;
     active = true;
   }
@@ -74,7 +85,6 @@ struct JoinFollower {
     ref.pos = pos;
     ref.vel = vel;
     ref.acc = acc;
-    ref.snap = 0.0;
   }
 
   void advance(double dt, Reference& ref) {
@@ -84,7 +94,7 @@ struct JoinFollower {
     if (rj > max_jerk_seen) max_jerk_seen = rj;
     double vmax = max_velocity + std::fabs(ref.vel);
     if (vmax > limit_velocity) vmax = limit_velocity;
-    double amax = start_acceleration + max_acc_seen;
+    double amax = base_acceleration + max_acc_seen;
     if (amax > limit_acceleration) amax = limit_acceleration;
     double jmax = kJoinJerk + max_jerk_seen;
     if (jmax > limit_jerk) jmax = limit_jerk;

@@ -160,6 +160,15 @@ struct MeasurementCheck {
   bool has_last = false, has_v = false;
   long held = 0, implausible_run = 0, plausible_run = 0;
   int worst_joint = -1;
+  int no_rate = 0;
+
+  // A counter jump before the next sample: confirm afresh from it, no velocity across it or
+  // from it (MeasurementCheck.jumped).
+  void jumped() {
+    plausible_run = -1;  // the jump's own sample does not count
+    has_v = false;
+    no_rate = 2;
+  }
 
   void reset() {
     has_last = false;
@@ -190,7 +199,10 @@ struct MeasurementCheck {
           return false;
         }
       }
-      if (dt > 0.0) {
+      if (no_rate > 0) {
+        no_rate -= 1;
+        has_v = false;
+      } else if (dt > 0.0) {
         for (int i = 0; i < kJoints; ++i) v[i] = (qn[i] - q[i]) / dt;
         has_v = true;
       }

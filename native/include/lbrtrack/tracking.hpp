@@ -115,7 +115,7 @@ class LogRing {
 // ReanchorBlend (lbrtrack.live.desired): a quintic offset decaying to zero after a resync, in
 // position and (quintic Hermite terms) in velocity and acceleration.
 struct Blend {
-  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0, start_acceleration = 0.3;
+  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0, start_acceleration = 0.1;
   bool active = false, joining = false;
   double p0 = 0.0, v0 = 0.0, a0 = 0.0, t0 = 0.0, duration = 0.3;
   JoinFollower follower;
@@ -126,12 +126,22 @@ struct Blend {
              double lim_v = std::numeric_limits<double>::infinity(),
              double lim_a = std::numeric_limits<double>::infinity(),
              double lim_j = std::numeric_limits<double>::infinity()) {
+    bool under_way = active && joining;
     active = offset != 0.0 || velocity != 0.0 || acceleration != 0.0;
+    if (join && under_way) {  // a re-anchor during the join: from the arm, the same bounds
+      follower.reseat(t, offset, velocity, acceleration);
+      follower.active = active;
+      return;
+    }
     if (join) {
       joining = true;
       follower.max_velocity = max_velocity;
       follower.start_acceleration = start_acceleration;
-      follower.start(t, offset, velocity, acceleration, lim_v, lim_a, lim_j);
+      double a = std::fabs(offset);
+      double T = std::max({min_time, 1.875 * a / max_velocity,
+                           std::sqrt(10.0 / std::sqrt(3.0) * a / max_acceleration)});
+      follower.start(t, offset, velocity, acceleration, lim_v, lim_a, lim_j,
+                     2.0 * a / (T * T));
       follower.active = active;
       return;
     }
@@ -405,6 +415,9 @@ struct TrackingCycle {
   bool need_anchor = true;
   double last_t = -1.0, last_q[kJoints] = {}, last_tau_J[kJoints] = {};
   double prev_t = -1.0, prev_q[kJoints] = {};  // the sample before the last (gap_rate)
+  // the last sample held unconfirmed (not remembered: a stale copy stays out of the rates)
+  // and, at a re-anchor one period after it, the span the rates are taken over (else 0)
+  double held_t = -1.0, held_q[kJoints] = {}, held_tau_J[kJoints] = {}, held_span = 0.0;
   double last_error = 0.0, q_last = 0.0;
   long anchors = 0, active_cycles = 0;
   double t_active = kNaN;  // NaN until the first COMMANDING_ACTIVE cycle
@@ -473,6 +486,8 @@ struct TrackingCycle {
     prev_t = -1.0;
     std::fill(prev_q, prev_q + kJoints, 0.0);
     std::fill(last_tau_J, last_tau_J + kJoints, 0.0);
+    held_t = -1.0;
+    held_span = 0.0;
     last_error = q_last = 0.0;
     tau_sent = 0.0;
     pending_row = awaiting_target = false;
@@ -498,6 +513,8 @@ struct TrackingCycle {
   double elapsed() const { return std::isnan(t_active) ? 0.0 : snap_t - t_active; }
 
   void remember(const CycleInput& in) {
+    held_t = -1.0;
+    held_span = 0.0;
     prev_t = last_t;
     std::copy(last_q, last_q + kJoints, prev_q);
     last_t = in.t;
@@ -610,6 +627,8 @@ struct TrackingCycle {
     double span = t - last_t;
     double dt = in.send_period_s;
     bool bridge = last_t >= 0.0 && 0.0 < span && span <= kMaxBridge;
+    double hs = held_t >= 0.0 ? t - held_t : 0.0;
+    held_span = hs > 0.0 && hs <= 1.5 * dt ? hs : 0.0;  // TrackingClient._anchor
     for (int i = 0; i < kJoints; ++i) {
       ControllerState& s = st[i];
       s.reset();
@@ -618,7 +637,9 @@ struct TrackingCycle {
       s.tau_d = applied > m ? m : (applied < -m ? -m : applied);
       if (bridge) {
         double omega = gap_rate(i, q[i], span, dt);
-        double rate = clamp_rate((tj[i] - last_tau_J[i]) / span, ctrl[i].lim_torque_rate);
+        double rate = held_span > 0.0 ? (tj[i] - held_tau_J[i]) / held_span
+                                      : (tj[i] - last_tau_J[i]) / span;
+        rate = clamp_rate(rate, ctrl[i].lim_torque_rate);
         s.primed = true;
         s.omega_m = omega;
         s.tau_J_dot = rate;
@@ -661,7 +682,7 @@ struct TrackingCycle {
   // before the gap (a stale sample at the gap's end is no instant stop)
   // (TrackingClient.gap_rate).
   double gap_rate(int i, double q, double span, double dt) const {
-    double omega = (q - last_q[i]) / span;
+    double omega = held_span > 0.0 ? (q - held_q[i]) / held_span : (q - last_q[i]) / span;
     double period = last_t - prev_t;
     if (span > 1.5 * dt && prev_t >= 0.0 && period > 0.0) {
       double before = (last_q[i] - prev_q[i]) / period;
@@ -683,7 +704,9 @@ struct TrackingCycle {
   // (TrackingClient._hold_unconfirmed; the arm keeps its joints' last estimates and targets).
   void hold_unconfirmed(const CycleInput& in, const CycleInput& raw, double local, double* tau) {
     for (int i = 0; i < kJoints; ++i) tau[i] = st[i].tau_d;
-    remember(in);
+    held_t = in.t;  // not remembered (TrackingClient._hold_unconfirmed)
+    std::copy(in.theta_m, in.theta_m + kJoints, held_q);
+    std::copy(in.tau_J, in.tau_J + kJoints, held_tau_J);
     double est = in.theta_m[0] - in.tau_J[0] * inv_K[0];
     snapshot(in, tau[0], est, est, st[0].fault);
     double row[kLogColumns] = {in.t,  tau[0], raw.theta_m[0], raw.tau_J[0], est, est, 0.0,

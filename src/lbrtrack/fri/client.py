@@ -504,6 +504,7 @@ class FriSession:
                 check.reset()  # the arm may be anywhere: start the plausibility afresh
             elif raw - 1 > cfg.max_missed:
                 gap = True
+                check.jumped()  # confirmed only by samples from the jump on
             if t_recv - self._last_accept_ns > cfg.gap_timeout_s * 1e9:
                 gap = True
             if raw < 1 << 31:

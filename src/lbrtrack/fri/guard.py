@@ -316,6 +316,13 @@ class MeasurementCheck:
     such samples in a row. :attr:`plausible_run` counts accepted samples in a row since the
     last held one or :meth:`reset` (a confirmed restart of the robot: the next sample starts
     afresh); a state is *confirmed* when it is at least the session's ``confirm``.
+
+    After a counter jump (:meth:`jumped`: more messages missed than the session tolerates) the
+    sample that jumped is not confirmed by what came before it nor does it count itself: the
+    state is confirmed only by ``confirm`` plausible samples after the jump's (a forged
+    datagram with the counter ahead, carrying a stale copy of the last measurement, is never
+    acted on), and no velocity is taken across the jump or from the jump's sample (the next
+    acceleration checks do not rest on a stale position).
     """
 
     def __init__(self, limits: GuardLimits) -> None:
@@ -330,6 +337,14 @@ class MeasurementCheck:
         self.implausible_run = 0
         self.plausible_run = 0
         self.worst_joint = -1
+        self.no_rate = 0
+
+    def jumped(self) -> None:
+        """A counter jump before the next sample: confirm afresh after it, no velocity across
+        it or from it (class doc)."""
+        self.plausible_run = -1
+        self.has_v = False
+        self.no_rate = 2
 
     def reset(self) -> None:
         """Forget the last sample (the next one is taken as it is, unconfirmed)."""
@@ -367,7 +382,10 @@ class MeasurementCheck:
                     self.plausible_run = 0
                     self.worst_joint = i
                     return False
-            if dt > 0.0:
+            if self.no_rate > 0:
+                self.no_rate -= 1
+                self.has_v = False
+            elif dt > 0.0:
                 for i in range(NUMBER_OF_JOINTS):
                     vs[i] = (q[i] - qs[i]) / dt
                 self.has_v = True

@@ -274,7 +274,7 @@ class ArmTrackingClient(_ArmMixin, TrackingClient):
         estimates and targets kept)."""
         for i in range(N_JOINTS):
             tau[i] = self.states[i].tau_d
-        self._remember(st)
+        self._hold_sample(st)
         raw = self._raw
         est = st.theta_m[0] - st.tau_J[0] * self._inv_K[0]
         status = self.desired_all[0].status

@@ -239,6 +239,12 @@ class TrackingClient(LBRClient):
         self._prev_t = -1.0
         self._prev_q = [0.0] * N_JOINTS
         self._last_tau_J = [0.0] * N_JOINTS
+        # the last sample held unconfirmed (not remembered) and the span the re-anchor's
+        # rates are taken over when it comes one period after it (else 0)
+        self._held_t = -1.0
+        self._held_q = [0.0] * N_JOINTS
+        self._held_tau_J = [0.0] * N_JOINTS
+        self._held_span = 0.0
         self._last_error = 0.0
         self._tau_sent = 0.0
         self._row_open = False
@@ -339,6 +345,11 @@ class TrackingClient(LBRClient):
         span = t - self._last_t
         dt = st.send_period_s
         bridge = self._last_t >= 0.0 and 0.0 < span <= MAX_BRIDGE_S
+        # after samples held unconfirmed (a counter jump is confirmed only by the samples
+        # after it) the rates come from the last held sample and the confirmed one, so that
+        # neither the jump's sample (possibly a stale copy) nor its robot time enters them
+        hs = t - self._held_t if self._held_t >= 0.0 else 0.0
+        self._held_span = hs if 0.0 < hs <= 1.5 * dt else 0.0
         ctrls = self.controllers
         for i in range(N_JOINTS):
             s = self.states[i]
@@ -349,9 +360,11 @@ class TrackingClient(LBRClient):
             s.tau_d = m if x > m else (-m if x < -m else x)  # the guard's anchor, clamped
             if bridge:  # prime the rate filters with the mean rates across the gap
                 omega = self.gap_rate(i, q[i], span, dt)
-                rate = _clamp(
-                    (tj[i] - self._last_tau_J[i]) / span, lim.torque_rate if lim else math.inf
-                )
+                if self._held_span > 0.0:
+                    rate = (tj[i] - self._held_tau_J[i]) / self._held_span
+                else:
+                    rate = (tj[i] - self._last_tau_J[i]) / span
+                rate = _clamp(rate, lim.torque_rate if lim else math.inf)
                 s.primed = True
                 s.omega_m = omega
                 s.tau_J_dot = rate
@@ -400,7 +413,10 @@ class TrackingClient(LBRClient):
         (no arm changes its speed faster: a stale sample at the gap's end, e.g. a forged copy
         of the last one, would otherwise read as the arm stopping at once)."""
         lim = self.controllers[i].limits if self.controllers else None
-        omega = (q - self._last_q[i]) / span
+        if self._held_span > 0.0:  # the rate over the last period (see _anchor)
+            omega = (q - self._held_q[i]) / self._held_span
+        else:
+            omega = (q - self._last_q[i]) / span
         period = self._last_t - self._prev_t
         if lim is not None and span > 1.5 * dt and self._prev_t >= 0.0 and period > 0.0:
             before = (self._last_q[i] - self._prev_q[i]) / period
@@ -411,11 +427,19 @@ class TrackingClient(LBRClient):
         return _clamp(omega, lim.velocity if lim is not None else math.inf)
 
     def _remember(self, st: RobotState) -> None:
+        self._held_t = -1.0
+        self._held_span = 0.0
         self._prev_t = self._last_t
         self._prev_q[:] = self._last_q
         self._last_t = st.t
         self._last_q[:] = st.theta_m
         self._last_tau_J[:] = st.tau_J
+
+    def _hold_sample(self, st: RobotState) -> None:
+        """Keep the unconfirmed sample ``st`` as the last held one (not in the rate history)."""
+        self._held_t = st.t
+        self._held_q[:] = st.theta_m
+        self._held_tau_J[:] = st.tau_J
 
     def _opened_row(self) -> None:
         """The row just recorded gets the last torque sent until :meth:`sent` amends it."""
@@ -424,10 +448,11 @@ class TrackingClient(LBRClient):
 
     def _hold_unconfirmed(self, st: RobotState, tau: list[float]) -> None:
         """A re-anchor is due but the measured state is not confirmed yet: hold the last
-        commands (each controller's last output) and log the cycle."""
+        commands (each controller's last output) and log the cycle. The sample is not
+        remembered, only kept as the last held one (the re-anchor's rates, :meth:`_anchor`)."""
         for i in range(N_JOINTS):
             tau[i] = self.states[i].tau_d
-        self._remember(st)
+        self._hold_sample(st)
         est = st.theta_m[0] - st.tau_J[0] * self._inv_K[0]
         status = self.desired.status
         self._snapshot(st, tau[0], est, est, self.states[0].fault, status)

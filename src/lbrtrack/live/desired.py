@@ -68,7 +68,7 @@ JOIN_BRAKE = 0.7
 JOIN_JERK_CURVE = 0.6
 #: The follower has converged (and hands over to the target exactly) when it is within these
 #: of the target: rad, rad/s, rad/s^2.
-JOIN_DONE = (1e-6, 1e-5, 1e-3)
+JOIN_DONE = (1e-5, 1e-4, 1e-2)
 
 
 def _clamp_to(x: float, bound: float) -> float:
@@ -107,6 +107,7 @@ class JoinFollower:
     __slots__ = (
         "acc",
         "active",
+        "base_acceleration",
         "fresh",
         "limit_acceleration",
         "limit_jerk",
@@ -124,6 +125,7 @@ class JoinFollower:
     def __init__(self, max_velocity: float, start_acceleration: float) -> None:
         self.max_velocity = max_velocity
         self.start_acceleration = start_acceleration
+        self.base_acceleration = start_acceleration
         self.limit_velocity = math.inf
         self.limit_acceleration = math.inf
         self.limit_jerk = math.inf
@@ -144,10 +146,14 @@ class JoinFollower:
         velocity: float,
         acceleration: float,
         limits: tuple[float, float, float],
+        offset_acceleration: float = 0.0,
     ) -> None:
         """Begin at time ``t`` (s) from the arm's state, given as offsets from the target's
         (rad, rad/s, rad/s^2; the state is fixed at the first :meth:`apply`), with the joint's
-        ``limits`` (speed rad/s, acceleration rad/s^2, jerk rad/s^3)."""
+        ``limits`` (speed rad/s, acceleration rad/s^2, jerk rad/s^3); ``offset_acceleration``
+        (rad/s^2) widens the acceleration bound for a start away from the target (what the
+        re-anchoring quintic would ask to move the position offset)."""
+        self.base_acceleration = self.start_acceleration + offset_acceleration
         self.pos = offset
         self.vel = velocity
         self.acc = acceleration
@@ -156,6 +162,16 @@ class JoinFollower:
         self.max_acc_seen = 0.0
         self.max_jerk_seen = 0.0
         self.max_vel_seen = 0.0
+        self.fresh = True
+        self.active = True
+
+    def reseat(self, t: float, offset: float, velocity: float, acceleration: float) -> None:
+        """A re-anchor while the join is under way: the follower restarts from the arm's state
+        (offsets from the target's, as for :meth:`start`) with the bounds it has."""
+        self.pos = offset
+        self.vel = velocity
+        self.acc = acceleration
+        self.t_last = t
         self.fresh = True
         self.active = True
 
@@ -186,7 +202,6 @@ class JoinFollower:
         ref.pos = self.pos
         ref.vel = self.vel
         ref.acc = self.acc
-        ref.snap = 0.0
 
     def _advance(self, dt: float, ref: Reference) -> None:
         """One cycle of ``dt`` s of the cascade towards the target ``ref``; ``ref.jerk`` gets
@@ -200,7 +215,7 @@ class JoinFollower:
         vmax = self.max_velocity + abs(ref.vel)
         if vmax > self.limit_velocity:
             vmax = self.limit_velocity
-        amax = self.start_acceleration + self.max_acc_seen
+        amax = self.base_acceleration + self.max_acc_seen
         if amax > self.limit_acceleration:
             amax = self.limit_acceleration
         jmax = JOIN_JERK + self.max_jerk_seen
@@ -282,7 +297,7 @@ class ReanchorBlend:
         min_time: float = 0.3,
         max_velocity: float = 0.3,
         max_acceleration: float = 2.0,
-        start_acceleration: float = 0.3,
+        start_acceleration: float = 0.1,
     ) -> None:
         for name, value in (
             ("min_time", min_time),
@@ -322,12 +337,27 @@ class ReanchorBlend:
         a join is still under way (:attr:`joining`): no offset then, the :class:`JoinFollower`
         starts at the arm's state (the target's plus these offsets) and follows the target,
         within the joint's ``limits`` (speed rad/s, acceleration rad/s^2, jerk rad/s^3)."""
+        under_way = self.active and self.joining
         self.active = offset != 0.0 or velocity != 0.0 or acceleration != 0.0
+        if join and under_way:  # a re-anchor during the join: from the arm, the same bounds
+            self.follower.reseat(t, offset, velocity, acceleration)
+            self.follower.active = self.active
+            return
         if join:
             self.joining = True
             self.follower.max_velocity = self.max_velocity
             self.follower.start_acceleration = self.start_acceleration
-            self.follower.start(t, offset, velocity, acceleration, limits)
+            a = abs(offset)
+            T = max(
+                self.min_time,
+                _PEAK_VEL * a / self.max_velocity,
+                math.sqrt(_PEAK_ACC * a / self.max_acceleration),
+            )
+            # half the rest-to-rest constant acceleration over the quintic's time (4 p / T^2):
+            # the follower rides its bound where the quintic only peaks (a far target reached
+            # in about 1.3 T, the start no harder than the join of the velocity)
+            a_pos = 2.0 * a / (T * T)
+            self.follower.start(t, offset, velocity, acceleration, limits, a_pos)
             self.follower.active = self.active
             return
         a = abs(offset)
