@@ -45,19 +45,19 @@ def _join(run, t0: float):
     return run.t[k0:], out, run.theta[k0:], blend
 
 
-@pytest.mark.parametrize(("t0", "overshoot", "settled"), [(0.3, 0.025, 5e-3), (0.42, 7e-3, 1e-4)])
+@pytest.mark.parametrize(("t0", "overshoot", "settled"), [(0.3, 0.02, 1e-3), (0.42, 7e-3, 1e-4)])
 def test_a_moving_hand_is_joined_from_rest_and_held_where_it_stopped(t0, overshoot, settled):
     run = _conditioned()
     t, out, target, blend = _join(run, t0)
     pos, vel, acc = out.T
     assert vel[0] == 0.0 and pos[0] == 0.0  # starts at the arm's state
     end = target[-1]  # where the hand came to rest (the watchdog holds it)
-    # the follower lands on where the hand stopped within its overshoot (measured 17.6 mrad for
+    # the follower lands on where the hand stopped within its overshoot (measured 15.5 mrad for
     # a start at the hand's peak acceleration, 5.1 mrad at 0.42 s; the Hermite join it
     # replaces swung 0.11 rad back and was 0.39 rad off when the hand stopped)
     assert pos.max() - end < overshoot
-    # converged onto the held target 0.6 s after the hand stopped (within 3.2 mrad for the
-    # start at 0.3 s, 31 urad at 0.42 s, as the paced test asks), then exactly on it
+    # converged onto the held target 0.6 s after the hand stopped (within 0.66 mrad for the
+    # start at 0.3 s, 28 urad at 0.42 s, as the paced test asks), then exactly on it
     late = t > 1.6
     assert np.ptp(pos[late]) < settled
     assert not blend.active
@@ -72,8 +72,8 @@ def test_a_moving_hand_is_joined_from_rest_and_held_where_it_stopped(t0, oversho
 @pytest.mark.parametrize(("x", "quintic_s"), [(0.1, 0.625), (0.5, 3.125)])
 def test_a_target_at_rest_away_from_the_arm_is_reached_as_fast_as_the_quintic(x, quintic_s):
     # a target at rest x rad away (a hand first published far from the anchor): the follower
-    # brakes onto it without overshoot, about as fast as the re-anchoring quintic's T (0.99 s
-    # and 3.45 s measured, against 0.63 and 3.13 s) and hands over within its tolerances
+    # brakes onto it without overshoot, about as fast as the re-anchoring quintic's T (0.98 s
+    # and 3.11 s measured, against 0.63 and 3.13 s) and hands over within its tolerances
     blend = ReanchorBlend()
     ref = Reference()
     ref.set(x)

@@ -27,7 +27,7 @@ inline double join_clamp(double x, double bound) {
 }
 
 struct JoinFollower {
-  double max_velocity = 0.3, start_acceleration = 0.1, base_acceleration = 0.1;
+  double max_velocity = 0.3, start_acceleration = 0.15, base_acceleration = 0.15;
   double limit_velocity = std::numeric_limits<double>::infinity();
   double limit_acceleration = std::numeric_limits<double>::infinity();
   double limit_jerk = std::numeric_limits<double>::infinity();

@@ -115,7 +115,7 @@ class LogRing {
 // ReanchorBlend (lbrtrack.live.desired): a quintic offset decaying to zero after a resync, in
 // position and (quintic Hermite terms) in velocity and acceleration.
 struct Blend {
-  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0, start_acceleration = 0.1;
+  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0, start_acceleration = 0.15;
   bool active = false, joining = false;
   double p0 = 0.0, v0 = 0.0, a0 = 0.0, t0 = 0.0, duration = 0.3;
   JoinFollower follower;

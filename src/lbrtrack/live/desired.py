@@ -297,7 +297,7 @@ class ReanchorBlend:
         min_time: float = 0.3,
         max_velocity: float = 0.3,
         max_acceleration: float = 2.0,
-        start_acceleration: float = 0.1,
+        start_acceleration: float = 0.15,
     ) -> None:
         for name, value in (
             ("min_time", min_time),
