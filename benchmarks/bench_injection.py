@@ -57,6 +57,13 @@ def main() -> None:
     ]
     for name, inj in probes:
         print(_row(name, run_probe(inj), base))
+    # the forged commandedTorque at later phases of the sinusoid (A1 moving at 0.22-0.31
+    # rad/s), against an unforged 4 s run: the re-anchor after the counter jump
+    base4 = run_probe(None, duration_s=4.0)
+    print(_row("unforged, 4 s (baseline of the rows below)", base4, base4))
+    for at in (2.0, 2.5, 3.5, 3.9):
+        r = run_probe(Injection("commanded", 150.0, at_s=at), duration_s=4.0)
+        print(_row(f"commandedTorque 150 N m, counter +4, at {at:g} s", r, base4))
     total = 0
     for seed in range(1, args.runs + 1):
         r = run_probe(Injection("fuzz", at_s=0.2, rate=1.0, seed=seed))

@@ -138,9 +138,18 @@ def test_reanchoring_after_a_gap_does_not_jump() -> None:
     missed = round((t[k] - t[k - 1]) / 1e-3) - 1
     assert missed >= 3
     des, est = log.column("theta_l_des"), log.column("theta_l_est")
+    # a counter jump is confirmed only by the samples after it: the jump's sample and the
+    # next are held (the last command repeated, logged with theta_l_des = theta_l_est)
+    pre = k - 1  # the last row before the gap
+    held = 0
+    while des[k] == est[k] and held < 2:
+        assert log.tau_d[k] == log.tau_d[k - 1]
+        k += 1
+        held += 1
+    assert held == 2
     # the desired position is re-anchored at the measured link estimate plus the tracking
     # error the controller was correcting before the gap (its Cp term continues) ...
-    e_prev = des[k - 1] - est[k - 1]
+    e_prev = des[pre] - est[pre]
     assert des[k] - est[k] == pytest.approx(e_prev, abs=1e-12)
     assert abs(log.column("blend")[k]) > 0.0
     # ... and the blend back onto the trajectory has decayed 0.6 s later (up to a later gap a

@@ -100,12 +100,15 @@ def test_a_forged_commanded_torque_late_in_the_run_does_not_move_the_applied_tor
     ``acceleration * 4 ms`` of the rate before the gap. Before: 33, 25, 32 and 25 N m peaks
     (the blend started 0.2-0.3 rad/s below the desired velocity), then at most 18.4 N m;
     since a jump is confirmed only by samples after it and the rates skip the stale copy,
-    10.8-12.1 N m (unforged 10.8; at 1.5/2.0/2.5/3.5/3.9 s before 12.2/12.0/10.8/15.6/18.4)
+    at most the unforged run's 11.3 N m (its start join; from the forgery on 11.0-11.4 N m,
+    before 12.0-18.4)
     and the error within 0.8 mrad of the unforged run's."""
     r = run_probe(Injection("commanded", 150.0, at_s=at_s), duration_s=4.0)
     _judge(r, unforged)
     assert r.ended is None
-    assert r.peak_torque[0] <= unforged_4s.peak_torque[0] + 1.5  # 10.8 N m unforged
+    t = r.py_log["t"]
+    after = np.abs(r.py_log["tau_sent"][t - t[0] > at_s - 0.01]).max()
+    assert after <= unforged_4s.peak_torque[0] + 0.5  # 11.3 N m unforged
     assert r.max_error <= unforged_4s.max_error + 1e-3
     (gap,) = np.nonzero(np.diff(r.py_log["t"]) > 2e-3)  # the forged copy, 4 ms on
     assert len(gap) == 1
@@ -181,6 +184,6 @@ def test_a_start_on_a_moving_trajectory_is_joined_without_a_jump():
     t = cols["t"][act] - cols["t"][act][0]
     tau = np.abs(cols["tau_sent"][act])
     assert abs(cols["omega_l_des"][act][0]) < 1e-3
-    joining = tau[t < 3.0].max()  # the join lasts 3.94 * 0.31 / 0.5 = 2.5 s
+    joining = tau[t < 3.0].max()  # the join follower hands over after 2.0 s
     steady = tau[t > 4.0].max()
     assert joining <= 1.2 * steady, (joining, steady)

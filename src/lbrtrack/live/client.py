@@ -43,7 +43,9 @@ The controllers' torque and slew limits are tightened to the FRI guard's
 Measurements: the session hands on only plausible samples (a refused one is replaced by the
 last accepted one, :class:`lbrtrack.fri.guard.MeasurementCheck`). A re-anchor waits until the
 session has *confirmed* the state (``confirm`` plausible samples in a row,
-:attr:`lbrtrack.fri.client.RobotState.confirmed`); until then the last commands are held.
+:attr:`lbrtrack.fri.client.RobotState.confirmed`; after a counter jump by samples after the
+jump's); until then the last commands are held and the held samples are not remembered: a
+re-anchor one period after a held sample takes its rates over that period.
 At the re-anchor the controllers' slew limiters start from the guard's torque anchor (the last
 command sent, moved towards a reported ``commandedTorque`` only as far as the measured torque
 confirms), never from the report; the mean rates across the gap and the blend's starting
@@ -51,7 +53,8 @@ velocity are clamped to the joint's speed limit (and, when cycles were missed, t
 ``acceleration * gap`` of the rate before the gap, :meth:`TrackingClient.gap_rate`) and the
 measured torque's rate to the slew limit. A trajectory that already moves at its start, and
 a live target first published while commanding (it held the anchor until then), is joined
-from the arm's state by the blend, as at a re-entry: no velocity step at the start.
+from the arm's state by the jerk-limited
+:class:`~lbrtrack.live.desired.JoinFollower`: no velocity step at the start.
 
 Real-time path: no allocation beyond CPython floats, no I/O, never raises (an internal error
 is counted, the last command repeated and the next cycle re-anchors).

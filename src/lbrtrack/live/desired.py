@@ -88,19 +88,24 @@ class JoinFollower:
     ``r2``, jerk ``r3``) sampled each cycle, by a cascade of rate-limited loops with the
     target's derivatives fed forward (as a third-order rate-limited filter does):
 
-    - velocity asked ``v* = r1 + sign(e) min(sqrt(2 b A |e|), k |e|)``, ``e = r - p``: the
-      approach curve along which the follower can still brake with ``b A`` (``b`` =
-      :data:`JOIN_BRAKE`) before it reaches the target, linear near it (``k`` =
-      :data:`JOIN_GAIN`), within ``+-V``;
-    - acceleration asked ``a* = r2 + 4 k (v* - v)`` within ``+-A``;
+    - velocity asked ``v* = r1 + sign(e) min(sqrt(2 b R |e|), c (|e| sqrt(J))^(2/3), k |e|)``,
+      ``e = r - p`` (the follower's state carried over the cycle): the approach curve along
+      which the follower can still brake with ``b R`` (``b`` = :data:`JOIN_BRAKE`, ``R`` the
+      room the bound leaves beside the target's acceleration and, while the target moves, the
+      deceleration it may still ask: its largest so far in proportion to its speed against
+      its fastest), and along which the jerk bound can still build that braking up (``c`` =
+      :data:`JOIN_JERK_CURVE`), linear near it (``k`` = :data:`JOIN_GAIN`), within ``+-V``;
+    - acceleration asked ``a* = r2 + 4 k (v* - v_end)`` within ``+-A``, ``v_end`` the
+      velocity reached once the acceleration relative to the target's is brought to zero at
+      the jerk bound;
     - jerk ``j = r3 + 16 k (a* - a)`` within ``+-J``; ``a``, ``v``, ``p`` integrated over the
       cycle (trapezoidal), ``a`` within ``+-A`` and ``v`` within ``+-V``.
 
     The bounds: ``V = min(max_velocity + |r1|, joint's speed)``, ``A = min(start_acceleration
-    + max |r2|, joint's acceleration)``, ``J = min(JOIN_JERK + max |r3|, joint's jerk)``, the
-    maxima over the join so far: the follower asks no more than the target itself does plus
-    a margin. It tracks the target itself, not an offset on it: when the target stops, the
-    follower brakes onto where it stopped (no swing back, no overshoot beyond it). Once within
+    + offset_acceleration + max |r2|, joint's acceleration)``, ``J = min(JOIN_JERK + max |r3|,
+    joint's jerk)``, the maxima over the join so far: the follower asks no more than the
+    target itself does plus a margin. It tracks the target itself, not an offset on it: when
+    the target stops, the follower brakes onto where it stopped (no swing back). Once within
     :data:`JOIN_DONE` of the target it is done and the target is passed on exactly.
     """
 
