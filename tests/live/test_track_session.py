@@ -147,10 +147,11 @@ def test_synthetic_hand_conditioned_in_simulated_time_is_tracked_within_a_centim
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the start join of a hand that moves while commanding starts (its velocity term a "
-    "quintic Hermite offset over T = 3.94 |v| / start_acceleration) assumes the hand keeps its "
-    "speed: when the hand stops the desired motion swings 0.11 rad the other way and has not "
-    "reached the held target 1.2 s after the tracker lost it (docs/live.md)",
+    reason="paced (the target pump on the wall clock) the conditioned hand rings after it "
+    "stops (+-0.06 rad/s) while the join follower arrives at speed: it swings 37 mrad below "
+    "the hand and settles only 1.65-1.7 s into the hand's path, ptp 5e-4 rad over the held "
+    "window instead of < 1e-4 (measured at 7-12 ms pace lag; in simulated time the same join "
+    "settles within 28 urad: tests/live/test_join_follower.py; docs/live.md)",
 )
 def test_nan_target_holds_and_the_status_says_why() -> None:
     t_nan = 1.4

@@ -52,6 +52,9 @@ struct CycleBase {
   bool need_anchor = true;
   double last_t = -1.0, last_q[kJoints] = {}, last_tau_J[kJoints] = {};
   double prev_t = -1.0, prev_q[kJoints] = {};  // the sample before the last (gap_rate)
+  // the last sample held unconfirmed (not remembered: a stale copy stays out of the rates)
+  // and, at a re-anchor one period after it, the span the rates are taken over (else 0)
+  double held_t = -1.0, held_q[kJoints] = {}, held_tau_J[kJoints] = {}, held_span = 0.0;
   double last_error = 0.0;
   long anchors = 0, active_cycles = 0;
   double t_active = kNaN;  // NaN until the first COMMANDING_ACTIVE cycle
@@ -76,6 +79,8 @@ struct CycleBase {
   double elapsed() const { return std::isnan(t_active) ? 0.0 : snap_t - t_active; }
 
   void remember(const CycleInput& in) {
+    held_t = -1.0;
+    held_span = 0.0;
     prev_t = last_t;
     std::copy(last_q, last_q + kJoints, prev_q);
     last_t = in.t;
@@ -141,7 +146,7 @@ struct CycleBase {
   // before the gap (a stale sample at the gap's end is no instant stop)
   // (TrackingClient.gap_rate).
   double gap_rate(int i, double q, double span, double dt) const {
-    double omega = (q - last_q[i]) / span;
+    double omega = held_span > 0.0 ? (q - held_q[i]) / held_span : (q - last_q[i]) / span;
     double period = last_t - prev_t;
     if (span > 1.5 * dt && prev_t >= 0.0 && period > 0.0) {
       double before = (last_q[i] - prev_q[i]) / period;
@@ -169,6 +174,8 @@ struct CycleBase {
     span = in.t - last_t;
     double dt = in.send_period_s;
     bool bridge = last_t >= 0.0 && 0.0 < span && span <= kMaxBridge;
+    double hs = held_t >= 0.0 ? in.t - held_t : 0.0;
+    held_span = hs > 0.0 && hs <= 1.5 * dt ? hs : 0.0;  // TrackingClient._anchor
     for (int i = 0; i < kJoints; ++i) {
       ControllerState& s = st[i];
       s.reset();
@@ -177,7 +184,9 @@ struct CycleBase {
       s.tau_d = applied > m ? m : (applied < -m ? -m : applied);
       if (bridge) {
         double omega = gap_rate(i, q[i], span, dt);
-        double rate = clamp_rate((tj[i] - last_tau_J[i]) / span, ctrl[i].lim_torque_rate);
+        double rate = held_span > 0.0 ? (tj[i] - held_tau_J[i]) / held_span
+                                      : (tj[i] - last_tau_J[i]) / span;
+        rate = clamp_rate(rate, ctrl[i].lim_torque_rate);
         s.primed = true;
         s.omega_m = omega;
         s.tau_J_dot = rate;
@@ -195,7 +204,9 @@ struct CycleBase {
   void hold_unconfirmed(const CycleInput& in, const CycleInput& raw, double local, double* tau,
                         double* row) {
     for (int i = 0; i < kJoints; ++i) tau[i] = st[i].tau_d;
-    remember(in);
+    held_t = in.t;  // not remembered (TrackingClient._hold_unconfirmed)
+    std::copy(in.theta_m, in.theta_m + kJoints, held_q);
+    std::copy(in.tau_J, in.tau_J + kJoints, held_tau_J);
     double est = in.theta_m[0] - in.tau_J[0] * inv_K[0];
     snapshot(in, tau[0], est, est, st[0].fault);
     double r[kLogColumns] = {in.t,  tau[0], raw.theta_m[0], raw.tau_J[0], est, est, 0.0,
@@ -252,7 +263,8 @@ struct A1Torque : CycleBase {
       theta_l = ref.pos;
     }
     bool join = !started || (blend.active && blend.joining);  // a start, or during one
-    blend.start(t, theta_l + carried - ref.pos, omega_l - ref.vel, bridge ? 0.0 : -ref.acc, join);
+    blend.start(t, theta_l + carried - ref.pos, omega_l - ref.vel, bridge ? 0.0 : -ref.acc, join,
+                ctrl[0].lim_velocity, ctrl[0].lim_acceleration, ctrl[0].lim_jerk);
     awaiting_target = !desired.published();
     anchored(t);
   }
@@ -273,7 +285,8 @@ struct A1Torque : CycleBase {
     desired.sample(t, local, ref);
     if (awaiting_target && desired.published()) {  // TrackingClient._join_target
       awaiting_target = false;
-      blend.start(t, prev_pos - ref.pos, prev_vel - ref.vel, prev_acc - ref.acc, true);
+      blend.start(t, prev_pos - ref.pos, prev_vel - ref.vel, prev_acc - ref.acc, true,
+                  ctrl[0].lim_velocity, ctrl[0].lim_acceleration, ctrl[0].lim_jerk);
     }
     double base = ref.pos;
     blend.apply(t, ref);

@@ -16,6 +16,7 @@
 
 #include "lbrtrack/codec.hpp"
 #include "lbrtrack/controller.hpp"
+#include "lbrtrack/follower.hpp"
 #include "lbrtrack/rigid.hpp"
 #include "lbrtrack/schedule.hpp"
 #include "lbrtrack/watchdog.hpp"
@@ -115,15 +116,39 @@ class LogRing {
 // ReanchorBlend (lbrtrack.live.desired): a quintic offset decaying to zero after a resync, in
 // position and (quintic Hermite terms) in velocity and acceleration.
 struct Blend {
-  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0, start_acceleration = 0.5;
+  double min_time = 0.3, max_velocity = 0.3, max_acceleration = 2.0, start_acceleration = 0.15;
   bool active = false, joining = false;
   double p0 = 0.0, v0 = 0.0, a0 = 0.0, t0 = 0.0, duration = 0.3;
+  JoinFollower follower;
 
-  // join: commanding starts on a moving desired motion (velocity term within start_acceleration)
-  void start(double t, double offset, double velocity, double acceleration, bool join = false) {
+  // join: commanding starts on a moving desired motion: the JoinFollower from the arm's state
+  // within the joint's limits (lim_v, lim_a, lim_j), no offset
+  void start(double t, double offset, double velocity, double acceleration, bool join = false,
+             double lim_v = std::numeric_limits<double>::infinity(),
+             double lim_a = std::numeric_limits<double>::infinity(),
+             double lim_j = std::numeric_limits<double>::infinity()) {
+    bool under_way = active && joining;
+    active = offset != 0.0 || velocity != 0.0 || acceleration != 0.0;
+    if (join && under_way) {  // a re-anchor during the join: from the arm, the same bounds
+      follower.reseat(t, offset, velocity, acceleration);
+      follower.active = active;
+      return;
+    }
+    if (join) {
+      joining = true;
+      follower.max_velocity = max_velocity;
+      follower.start_acceleration = start_acceleration;
+      double a = std::fabs(offset);
+      double T = std::max({min_time, 1.875 * a / max_velocity,
+                           std::sqrt(10.0 / std::sqrt(3.0) * a / max_acceleration)});
+      follower.start(t, offset, velocity, acceleration, lim_v, lim_a, lim_j,
+                     2.0 * a / (T * T));
+      follower.active = active;
+      return;
+    }
     double a = std::fabs(offset);
-    double a_vel = join ? start_acceleration : max_acceleration;
-    joining = join;
+    double a_vel = max_acceleration;
+    joining = false;
     p0 = offset;
     v0 = velocity;
     a0 = acceleration;
@@ -131,10 +156,14 @@ struct Blend {
     duration = std::max({min_time, 1.875 * a / max_velocity,
                          std::sqrt(10.0 / std::sqrt(3.0) * a / max_acceleration),
                          3.94 * std::fabs(velocity) / a_vel});
-    active = offset != 0.0 || velocity != 0.0 || acceleration != 0.0;
   }
   void apply(double t, Reference& ref) {
     if (!active) return;
+    if (joining) {
+      follower.apply(t, ref);
+      active = follower.active;
+      return;
+    }
     double T = duration;
     double s = (t - t0) / T;
     if (s >= 1.0) {

@@ -43,7 +43,9 @@ The controllers' torque and slew limits are tightened to the FRI guard's
 Measurements: the session hands on only plausible samples (a refused one is replaced by the
 last accepted one, :class:`lbrtrack.fri.guard.MeasurementCheck`). A re-anchor waits until the
 session has *confirmed* the state (``confirm`` plausible samples in a row,
-:attr:`lbrtrack.fri.client.RobotState.confirmed`); until then the last commands are held.
+:attr:`lbrtrack.fri.client.RobotState.confirmed`; after a counter jump by samples after the
+jump's); until then the last commands are held and the held samples are not remembered: a
+re-anchor one period after a held sample takes its rates over that period.
 At the re-anchor the controllers' slew limiters start from the guard's torque anchor (the last
 command sent, moved towards a reported ``commandedTorque`` only as far as the measured torque
 confirms), never from the report; the mean rates across the gap and the blend's starting
@@ -51,7 +53,8 @@ velocity are clamped to the joint's speed limit (and, when cycles were missed, t
 ``acceleration * gap`` of the rate before the gap, :meth:`TrackingClient.gap_rate`) and the
 measured torque's rate to the slew limit. A trajectory that already moves at its start, and
 a live target first published while commanding (it held the anchor until then), is joined
-from the arm's state by the blend, as at a re-entry: no velocity step at the start.
+from the arm's state by the jerk-limited
+:class:`~lbrtrack.live.desired.JoinFollower`: no velocity step at the start.
 
 Real-time path: no allocation beyond CPython floats, no I/O, never raises (an internal error
 is counted, the last command repeated and the next cycle re-anchors).
@@ -284,6 +287,12 @@ class TrackingClient(LBRClient):
         self._prev_t = -1.0
         self._prev_q = [0.0] * N_JOINTS
         self._last_tau_J = [0.0] * N_JOINTS
+        # the last sample held unconfirmed (not remembered) and the span the re-anchor's
+        # rates are taken over when it comes one period after it (else 0)
+        self._held_t = -1.0
+        self._held_q = [0.0] * N_JOINTS
+        self._held_tau_J = [0.0] * N_JOINTS
+        self._held_span = 0.0
         self._last_error = 0.0
         self._tau_sent = 0.0
         self._row_open = False
@@ -384,6 +393,11 @@ class TrackingClient(LBRClient):
         span = t - self._last_t
         dt = st.send_period_s
         bridge = self._last_t >= 0.0 and 0.0 < span <= MAX_BRIDGE_S
+        # after samples held unconfirmed (a counter jump is confirmed only by the samples
+        # after it) the rates come from the last held sample and the confirmed one, so that
+        # neither the jump's sample (possibly a stale copy) nor its robot time enters them
+        hs = t - self._held_t if self._held_t >= 0.0 else 0.0
+        self._held_span = hs if 0.0 < hs <= 1.5 * dt else 0.0
         ctrls = self.controllers
         for i in range(N_JOINTS):
             s = self.states[i]
@@ -394,9 +408,11 @@ class TrackingClient(LBRClient):
             s.tau_d = m if x > m else (-m if x < -m else x)  # the guard's anchor, clamped
             if bridge:  # prime the rate filters with the mean rates across the gap
                 omega = self.gap_rate(i, q[i], span, dt)
-                rate = _clamp(
-                    (tj[i] - self._last_tau_J[i]) / span, lim.torque_rate if lim else math.inf
-                )
+                if self._held_span > 0.0:
+                    rate = (tj[i] - self._held_tau_J[i]) / self._held_span
+                else:
+                    rate = (tj[i] - self._last_tau_J[i]) / span
+                rate = _clamp(rate, lim.torque_rate if lim else math.inf)
                 s.primed = True
                 s.omega_m = omega
                 s.tau_J_dot = rate
@@ -424,7 +440,12 @@ class TrackingClient(LBRClient):
         blend = self.blend
         join = not started or (blend.active and blend.joining)  # a start, or during one
         blend.start(
-            t, theta_l + carried - ref.pos, omega_l - ref.vel, 0.0 if bridge else -ref.acc, join
+            t,
+            theta_l + carried - ref.pos,
+            omega_l - ref.vel,
+            0.0 if bridge else -ref.acc,
+            join,
+            self._join_limits(),
         )
         self._awaiting_target = not _published(desired)
         if self.t_active is None:
@@ -440,7 +461,10 @@ class TrackingClient(LBRClient):
         (no arm changes its speed faster: a stale sample at the gap's end, e.g. a forged copy
         of the last one, would otherwise read as the arm stopping at once)."""
         lim = self.controllers[i].limits if self.controllers else None
-        omega = (q - self._last_q[i]) / span
+        if self._held_span > 0.0:  # the rate over the last period (see _anchor)
+            omega = (q - self._held_q[i]) / self._held_span
+        else:
+            omega = (q - self._last_q[i]) / span
         period = self._last_t - self._prev_t
         if lim is not None and span > 1.5 * dt and self._prev_t >= 0.0 and period > 0.0:
             before = (self._last_q[i] - self._prev_q[i]) / period
@@ -451,11 +475,19 @@ class TrackingClient(LBRClient):
         return _clamp(omega, lim.velocity if lim is not None else math.inf)
 
     def _remember(self, st: RobotState) -> None:
+        self._held_t = -1.0
+        self._held_span = 0.0
         self._prev_t = self._last_t
         self._prev_q[:] = self._last_q
         self._last_t = st.t
         self._last_q[:] = st.theta_m
         self._last_tau_J[:] = st.tau_J
+
+    def _hold_sample(self, st: RobotState) -> None:
+        """Keep the unconfirmed sample ``st`` as the last held one (not in the rate history)."""
+        self._held_t = st.t
+        self._held_q[:] = st.theta_m
+        self._held_tau_J[:] = st.tau_J
 
     def _opened_row(self) -> None:
         """The row just recorded gets the last torque sent until :meth:`sent` amends it."""
@@ -464,10 +496,11 @@ class TrackingClient(LBRClient):
 
     def _hold_unconfirmed(self, st: RobotState, tau: list[float]) -> None:
         """A re-anchor is due but the measured state is not confirmed yet: hold the last
-        commands (each controller's last output) and log the cycle."""
+        commands (each controller's last output) and log the cycle. The sample is not
+        remembered, only kept as the last held one (the re-anchor's rates, :meth:`_anchor`)."""
         for i in range(N_JOINTS):
             tau[i] = self.states[i].tau_d
-        self._remember(st)
+        self._hold_sample(st)
         est = st.theta_m[0] - st.tau_J[0] * self._inv_K[0]
         status = self.desired.status
         fault = self.states[0].fault
@@ -488,7 +521,16 @@ class TrackingClient(LBRClient):
                 self._prev_vel - ref.vel,
                 self._prev_acc - ref.acc,
                 True,
+                self._join_limits(),
             )
+
+    def _join_limits(self) -> tuple[float, float, float]:
+        """A1's speed, acceleration and jerk limits (rad/s, rad/s^2, rad/s^3) for the join
+        follower (unbounded without controllers)."""
+        lim = self.controllers[0].limits if self.controllers else None
+        if lim is None:
+            return (math.inf, math.inf, math.inf)
+        return (lim.velocity, lim.acceleration, lim.jerk)
 
     def _command(self, st: RobotState, tau: list[float]) -> None:
         if self._need_anchor:
