@@ -7,6 +7,7 @@ Every error a user can cause (a bad file, a bad key, an impossible request) is a
 __all__ = [
     "DesignError",
     "FieldError",
+    "FitError",
     "LbrtrackError",
     "LogError",
     "ParameterError",
@@ -27,6 +28,14 @@ class DesignError(LbrtrackError, ValueError):
 
 class LogError(LbrtrackError, ValueError):
     """A recorded log (CSV) is malformed or unusable for the requested analysis."""
+
+
+class FitError(LbrtrackError):
+    """A fit that cannot succeed on the data it was given (the log's content is not what the
+    model describes: parameters outside physics, a diverging fit). The command line exits with
+    :attr:`exit_status` 1 (it ran, and did not do its job), not the 2 of a bad input."""
+
+    exit_status = 1
 
 
 class FieldError(ParameterError):

@@ -210,11 +210,30 @@ def _print_refinement(result) -> None:
     state = "applied" if result.refined else "kept the linear fit (nonlinear torques negligible)"
     print(f"time-domain refinement: {state}; {gb.segments} segments")
     e = gb.estimates
+    models = {"motor": gb.motor_model.value, "link": gb.link_model.value}
     for side, label in (("motor", "motor (referred to tau_d)"), ("link", "link")):
-        c, x = e[f"{side}_coulomb"], e[f"{side}_stribeck"]
+        c, x, v = e[f"{side}_coulomb"], e[f"{side}_stribeck"], e[f"{side}_stribeck_velocity"]
+        line = f"friction {label}: {models[side]}"
+        if c.fitted:
+            line += f"; Coulomb {c.value:.3g} [{c.low:.3g}, {c.high:.3g}] N m"
+        if x.fitted:
+            line += (
+                f", Stribeck excess {x.value:.3g} [{x.low:.3g}, {x.high:.3g}] N m"
+                f" at {v.value:.3g} [{v.low:.3g}, {v.high:.3g}] rad/s"
+            )
+        print(line)
+    sel = gb.selection
+    if sel is not None:
+        runner = sel.runner_up
+        tail = (
+            ""
+            if runner is None
+            else f"; runner-up motor {runner.motor.value}, link {runner.link.value}:"
+            f" BIC {runner.bic:.1f} (+{runner.bic - sel.chosen.bic:.1f})"
+        )
         print(
-            f"friction {label}: Coulomb {c.value:.3g} [{c.low:.3g}, {c.high:.3g}] N m,"
-            f" Stribeck excess {x.value:.3g} [{x.low:.3g}, {x.high:.3g}] N m"
+            f"friction models chosen by BIC on {sel.segments} held-back segments:"
+            f" BIC {sel.chosen.bic:.1f}{tail}"
         )
     if gb.ripple is not None:
         a, p, ph = e["ripple_amplitude"], e["ripple_period"], e["ripple_phase"]
@@ -222,6 +241,13 @@ def _print_refinement(result) -> None:
             f"ripple: {a.value:.3g} [{a.low:.3g}, {a.high:.3g}] N m, period {p.value:.5g}"
             f" [{p.low:.5g}, {p.high:.5g}] rad, phase {ph.value:+.3f} rad"
         )
+        others = [c for c in gb.ripple_candidates[1:]]
+        if others:
+            listed = ", ".join(
+                f"{c.period:.5g} [{c.period_ci95[0]:.5g}, {c.period_ci95[1]:.5g}] rad"
+                for c in others
+            )
+            print(f"ripple: other spectral candidates (not chosen): {listed}")
 
 
 def register(sub: argparse._SubParsersAction) -> None:

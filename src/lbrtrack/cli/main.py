@@ -163,7 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except LbrtrackError as exc:
-        return _fail(args.command, str(exc), as_json)
+        return _fail(args.command, str(exc), as_json, getattr(exc, "exit_status", 2))
     except OSError as exc:
         # a file or socket the user named (unwritable path, address in use): one line, not a
         # traceback; the readers and writers name their file themselves where they can

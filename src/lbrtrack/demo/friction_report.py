@@ -76,7 +76,8 @@ def friction_section(identification: Any, sim_config: Any) -> Section | None:
         "Friction and ripple: emulated vs identified",
         ["quantity", "unit", "emulated", "identified", "95% low", "95% high", "err %"],
         rows,
-        "Stribeck velocities are fixed, not fitted; the emulator's motor friction sticks"
-        " (a Karnopp model) where the fitted one is smooth.",
+        f"Friction models chosen on held-back segments: motor {gb.motor_model.value}, link"
+        f" {gb.link_model.value} (Stribeck velocities fitted when chosen); the emulator's motor"
+        " friction sticks (a Karnopp model) where the fitted one is smooth.",
     )
     return Section("Friction and ripple (time-domain refinement)", text, [table])

@@ -58,17 +58,29 @@ from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.signal import savgol_filter
 
-from lbrtrack.errors import LogError
+from lbrtrack.errors import FitError, LbrtrackError, LogError
 from lbrtrack.identification.fit import Estimate
+from lbrtrack.identification.ripple import PeriodCandidate, ripple_period_candidates
+from lbrtrack.identification.selection import (
+    CandidateScore,
+    FrictionModel,
+    ModelSelection,
+    autocorrelation_time,
+    information_criterion,
+)
 from lbrtrack.model import JointParams
 from lbrtrack.model.friction import LinkFriction
+from lbrtrack.model.params import PLAUSIBLE_RANGES
 from lbrtrack.model.ripple import RippleModel
 from lbrtrack.recording import Log
 
 __all__ = [
     "DEFAULT_SMOOTHING",
+    "FitError",
+    "FrictionModel",
     "GreyBoxFit",
     "GreyBoxOptions",
+    "check_plausible_fit",
     "fit_greybox",
     "simulate_greybox",
 ]
@@ -77,6 +89,8 @@ __all__ = [
 DEFAULT_SMOOTHING = 0.005
 _Z95 = 1.959963984540054
 _ROBUST = 1.4826
+#: Sharpest sign smoothing of the fitted model, rad/s (see :func:`_simulate`).
+_MIN_SMOOTHING = 2e-4
 #: Highest temporal ripple frequency the period scan's smoothed derivatives resolve, Hz.
 _SCAN_BAND_HZ = 30.0
 
@@ -89,14 +103,25 @@ NAMES: tuple[str, ...] = (
     "K",
     "motor_coulomb",
     "motor_stribeck",
+    "motor_stribeck_velocity",
     "link_coulomb",
     "link_stribeck",
+    "link_stribeck_velocity",
     "ripple_amplitude",
     "ripple_phase",
     "ripple_period",
     "torque_offset",
 )
-_LOG = frozenset({"Jc", "bc", "Jl", "K"})
+_I = {name: i for i, name in enumerate(NAMES)}
+#: Entries explored in log coordinates (positive; their bounds are ratios).
+_LOG = frozenset({"Jc", "bc", "Jl", "bl", "K", "motor_stribeck_velocity", "link_stribeck_velocity"})
+#: How far the refinement may move ``Jc, bc, Jl, K`` from the frequency-domain fit (ratio); a
+#: fit that ends on this bound did not succeed (:class:`FitError`).
+START_RATIO = 20.0
+#: Bounds of a fitted Stribeck velocity, rad/s.
+STRIBECK_VELOCITY_RANGE = (1e-3, 2.0)
+_BASE = ("Jc", "bc", "Jl", "bl", "K", "torque_offset")
+_RIPPLE = ("ripple_amplitude", "ripple_phase", "ripple_period")
 
 
 @dataclass(frozen=True)
@@ -106,12 +131,20 @@ class GreyBoxOptions:
     Attributes:
         segment: length of a simulated segment, s.
         burn: unscored start of each segment, s.
-        motor_stribeck_velocity: ``vs`` of the motor-side Stribeck excess, rad/s (fixed).
-        link_stribeck_velocity: ``vs`` of the link-side Stribeck excess, rad/s (fixed).
+        motor_stribeck_velocity: start of the motor-side Stribeck velocity ``vs``, rad/s (fitted).
+        link_stribeck_velocity: start of the link-side ``vs``, rad/s (fitted).
         smoothing: ``eps`` of the smoothed sign, rad/s.
         ripple: fit a ripple (else none).
-        period_range: spatial periods scanned for the ripple's start, rad of motor position.
-        stribeck: fit the Stribeck excesses (else zero).
+        period_range: spatial periods searched for the ripple, rad of motor position (the
+            upper end is capped at half the log's motor travel).
+        stribeck: let the Stribeck model compete (else the candidates stop at Coulomb).
+        select: choose each side's friction model on held-back segments (else ``motor_model``
+            and ``link_model`` are fitted as given).
+        motor_model, link_model: the models fitted when ``select`` is False (or the log has
+            too few segments to hold any back).
+        ripple_candidates: spectral peaks tried as the ripple's period at most.
+        selection_segments: training segments the candidates are fitted on (the chosen one
+            is then refitted on all of them).
         max_nfev: iteration limit of the optimiser.
         max_segments: segments used at most, spread evenly over the log (the fit's cost grows
             with them; 20 one-second segments recover the bench joints within their goals).
@@ -125,6 +158,11 @@ class GreyBoxOptions:
     ripple: bool = True
     period_range: tuple[float, float] = (2.0 * math.pi / 1000.0, 2.0 * math.pi / 20.0)
     stribeck: bool = True
+    select: bool = True
+    motor_model: FrictionModel = FrictionModel.COULOMB
+    link_model: FrictionModel = FrictionModel.COULOMB
+    ripple_candidates: int = 3
+    selection_segments: int = 10
     max_nfev: int = 25
     max_segments: int = 20
 
@@ -145,7 +183,10 @@ class GreyBoxFit:
         rms_start: RMS ``(theta_m rad, tau_J N m)`` residual of the start (linear) model.
         rms_final: the same for the refined model.
         nfev: model evaluations.
-        segments: segments used.
+        segments: segments fitted (training).
+        selection: the friction models chosen on held-back segments with every candidate's
+            score, or None (``select`` off or too short a log: the options' models).
+        ripple_candidates: the periods the residual's spectrum offered (best first).
     """
 
     params: JointParams
@@ -162,17 +203,36 @@ class GreyBoxFit:
     success: bool = True
     message: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+    motor_model: FrictionModel = FrictionModel.STRIBECK
+    link_model: FrictionModel = FrictionModel.STRIBECK
+    selection: ModelSelection | None = None
+    ripple_candidates: tuple[PeriodCandidate, ...] = ()
+
+    def selection_dict(self) -> dict[str, Any]:
+        """JSON ``model_selection``: the chosen models, the criterion, the runner-up's score."""
+        if self.selection is not None:
+            return self.selection.as_dict()
+        return {
+            "criterion": None,
+            "motor": self.motor_model.value,
+            "link": self.link_model.value,
+            "runner_up": None,
+            "candidates": [],
+        }
 
     def friction_dict(self) -> dict[str, Any]:
         """JSON ``friction``: motor and link Coulomb, viscous, Stribeck, with intervals."""
         e = self.estimates
 
         def side(curve: LinkFriction, prefix: str, viscous: str | None) -> dict[str, Any]:
+            model = self.motor_model if prefix == "motor" else self.link_model
             out = {
+                "model": model.value,
                 "coulomb": e[f"{prefix}_coulomb"].as_dict(),
                 "static": curve.static,
                 "stribeck_excess": e[f"{prefix}_stribeck"].as_dict(),
                 "stribeck_velocity": curve.stribeck_velocity,
+                "stribeck_velocity_fit": e[f"{prefix}_stribeck_velocity"].as_dict(),
                 "smoothing": curve.smoothing,
             }
             out["viscous"] = (
@@ -197,6 +257,7 @@ class GreyBoxFit:
             "amplitude": e["ripple_amplitude"].as_dict(),
             "period": e["ripple_period"].as_dict(),
             "phase": e["ripple_phase"].as_dict(),
+            "candidates": [c.as_dict() for c in self.ripple_candidates],
         }
 
     def ripple_table(self) -> dict[str, Any] | None:
@@ -204,7 +265,7 @@ class GreyBoxFit:
         if self.ripple is None:
             return None
         e = self.estimates
-        half = {k: 0.5 * (e[k].high - e[k].low) for k in NAMES if k.startswith("ripple")}
+        half = {k: 0.5 * (e[k].high - e[k].low) for k in _RIPPLE}
         return {
             **self.ripple.as_dict(),
             "amplitude_interval": [half["ripple_amplitude"]],
@@ -252,8 +313,26 @@ class _Data:
     def segments(self) -> int:
         return self.tau_d.shape[1]
 
+    def subset(self, count: int) -> _Data:
+        """At most ``count`` of the segments, spread evenly."""
+        if self.segments <= count:
+            return self
+        pick = np.unique(np.round(np.linspace(0, self.segments - 1, count)).astype(int))
+        return replace(
+            self,
+            tau_d=self.tau_d[:, pick],
+            theta=self.theta[:, pick],
+            tau=self.tau[:, pick],
+            dtheta0=self.dtheta0[pick],
+            dtau0=self.dtau0[pick],
+            tau_prev=self.tau_prev[pick],
+        )
 
-def _segments(log: Log, delay: int, options: GreyBoxOptions) -> _Data:
+
+def _segments(log: Log, delay: int, options: GreyBoxOptions, part: str = "train") -> _Data:
+    """The log's one-second segments: ``part`` ``"train"`` (the even ones when there are at
+    least four, else all), ``"held"`` (the odd ones, held back for the model selection), or
+    ``"all"``; at most ``options.max_segments``, spread evenly."""
     dt = log.dt
     n = len(log)
     length = max(round(options.segment / dt), 50)
@@ -285,6 +364,10 @@ def _segments(log: Log, delay: int, options: GreyBoxOptions) -> _Data:
         ]
         if sum(one_way) >= 2:
             starts = starts[np.array(one_way)]
+    if part != "all" and len(starts) >= 4:
+        starts = starts[0::2] if part == "train" else starts[1::2]
+    elif part == "held":
+        raise LogError(f"{log.source}: too few segments to hold any back")
     if len(starts) > options.max_segments:
         pick = np.round(np.linspace(0, len(starts) - 1, options.max_segments)).astype(int)
         starts = starts[np.unique(pick)]
@@ -329,13 +412,20 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
 
     jc, bc, _, _, k = (col(X[:, i]) for i in range(5))
     cm = bc / k
-    fcm, fxm, fcl, fxl = (col(X[:, i]) for i in range(5, 9))
-    amp, phase, period = (col(X[:, i]) for i in range(9, 12))
-    offset = col(X[:, 12])
+    fcm, fxm, fcl, fxl = (
+        col(X[:, _I[n]])
+        for n in ("motor_coulomb", "motor_stribeck", "link_coulomb", "link_stribeck")
+    )
+    amp, phase, period = (col(X[:, _I[n]]) for n in _RIPPLE)
+    offset = col(X[:, _I["torque_offset"]])
     kr = 2.0 * math.pi / period
-    ie = 1.0 / options.smoothing
-    ivm = 1.0 / options.motor_stribeck_velocity
-    ivl = 1.0 / options.link_stribeck_velocity
+    # the sign's smoothing: as sharp as one sample allows (a velocity below eps is stopped
+    # within a sample, as sticking does), never wider than options.smoothing
+    dt, top = data.dt, options.smoothing
+    iem = 1.0 / np.clip(dt * (fcm + fxm) / jc, _MIN_SMOOTHING, top)
+    iel = 1.0 / np.clip(dt * (fcl + fxl) / col(X[:, 2]), _MIN_SMOOTHING, top)
+    ivm = 1.0 / np.maximum(col(X[:, _I["motor_stribeck_velocity"]]), 1e-9)
+    ivl = 1.0 / np.maximum(col(X[:, _I["link_stribeck_velocity"]]), 1e-9)
     # initial state (theta_m, p, theta_l, w_l) from the measurement, rows (B, S, 4)
     x = np.empty((nb, ns, 4))
     tj = data.tau[0][None, :] - offset
@@ -358,9 +448,9 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
         wm = (x[:, :, 1] + cm * (cmd - tj)) / jc
         u[:, :, 0] = cmd
         u[:, :, 1] = amp * sin(kr * tm + phase) - (fcm + fxm * exp(-((wm * ivm) ** 2))) * tanh(
-            wm * ie
+            wm * iem
         )
-        u[:, :, 2] = -(fcl + fxl * exp(-((wl * ivl) ** 2))) * tanh(wl * ie)
+        u[:, :, 2] = -(fcl + fxl * exp(-((wl * ivl) ** 2))) * tanh(wl * iel)
         x = matmul(x, adt) + matmul(u, bdt)
     return out_t, out_j + offset[:, :, None]
 
@@ -378,18 +468,19 @@ class _Problem:
         self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def expand(self, z: np.ndarray) -> np.ndarray:
+        """The full parameter vector of the fit coordinates ``z`` (log ones exponentiated;
+        ``z`` is bounded, so they stay finite)."""
         x = self.full.copy()
-        vals = z.copy()
-        for i, idx in enumerate(self.free):
-            if NAMES[idx] in _LOG:
-                vals[i] = math.exp(z[i])
-        x[self.free] = vals
+        islog = np.array([NAMES[idx] in _LOG for idx in self.free])
+        with np.errstate(over="ignore"):
+            x[self.free] = np.where(islog, np.exp(np.where(islog, z, 0.0)), z)
         return x
 
     def raw_residuals(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(B, L', S) residuals of theta_m (detrended) and tau_J, unscaled."""
         self.nfev += X.shape[0]
-        th, tj = _simulate(self.data, X, self.options)
+        with np.errstate(all="ignore"):
+            th, tj = _simulate(self.data, X, self.options)
         b = self.data.burn
         rt = self.data.theta[None, b:] - th[:, b:]
         q = self.data.detrend
@@ -434,54 +525,69 @@ class _Problem:
 
 
 # ---------------------------------------------------------------------------- ripple start
-def _period_scan(
-    log: Log, params: JointParams, delay: int, options: GreyBoxOptions
-) -> tuple[float, float, float]:
-    """``(period, amplitude, phase)`` of the strongest motor-position-periodic equation error.
+def _motor_residual(
+    log: Log, x: np.ndarray, delay: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(theta_m, residual, speed)``: the motor equation's error of the model ``x`` on the log.
 
-    The start model's motor equation ``Jc w_m' + (bc/K)(tau_J - tau_d)' + tau_J - tau_d``
-    (smoothed derivatives) is regressed on ``sin, cos(2 pi theta_m / P)`` for spatial
-    frequencies ``1/P`` on a grid as fine as the motor's travel resolves.
+    ``Jc w_m' - (tau_d - tau_J) - (bc/K)(tau_d - tau_J)' + f_m(w_m)`` from smoothed
+    (Savitzky-Golay, 15 samples) derivatives of the measurement: what the model's ripple
+    ``tau_r(theta_m)`` has to explain (N m, referred to ``tau_d``).
     """
     dt = log.dt
     n = len(log) - delay
     theta = np.asarray(log.theta_m, dtype=float)[delay:]
-    tau = np.asarray(log.tau_J, dtype=float)[delay:]
+    tau = np.asarray(log.tau_J, dtype=float)[delay:] - x[_I["torque_offset"]]
     cmd = np.asarray(log.tau_d, dtype=float)[:n]
     win = 15
     acc = savgol_filter(theta, win, 3, deriv=2, delta=dt)
+    speed = savgol_filter(theta, win, 3, deriv=1, delta=dt)
     err_d = savgol_filter(tau - cmd, win, 3, deriv=1, delta=dt)
     smooth = savgol_filter(tau - cmd, win, 3)
-    c = params.bc / params.K
-    # the command is applied over [t_k, t_k+dt): its average effect sits half a sample later
-    e = params.Jc * acc + c * err_d + smooth
-    e -= np.mean(e)
-    travel = float(np.ptp(theta))
-    if travel <= 0.0:
-        return options.period_range[1], 0.0, 0.0
-    speed = np.abs(savgol_filter(theta, win, 3, deriv=1, delta=dt))
-    lo, hi = 1.0 / options.period_range[1], 1.0 / options.period_range[0]
-    step = 0.25 / travel
-    nu = np.arange(lo, hi, step)
-    stride = max(1, len(theta) // 20000)
-    th = theta[::stride]
-    ee = e[::stride]
-    sp = speed[::stride]
-    best = (0.0, lo, 0.0, 0.0)
-    for chunk in np.array_split(nu, max(1, len(nu) // 100)):
-        # only samples where the ripple's temporal frequency stays within the derivatives' band
-        keep = sp[None, :] * chunk[:, None] < _SCAN_BAND_HZ
-        weight = keep / np.maximum(keep.sum(axis=1, keepdims=True), 1)
-        ph = 2.0 * math.pi * np.outer(chunk, th)
-        s = np.sum(np.sin(ph) * weight * ee, axis=1)
-        co = np.sum(np.cos(ph) * weight * ee, axis=1)
-        power = (s * s + co * co) * keep.sum(axis=1)
-        i = int(np.argmax(power))
-        if power[i] > best[0]:
-            best = (float(power[i]), float(chunk[i]), float(s[i]), float(co[i]))
-    _, nu_best, s, co = best
-    amp = 2.0 * math.hypot(s, co)
-    return 1.0 / nu_best, amp, math.atan2(co, s)
+    vs = max(x[_I["motor_stribeck_velocity"]], 1e-9)
+    friction = (
+        x[_I["motor_coulomb"]] + x[_I["motor_stribeck"]] * np.exp(-((speed / vs) ** 2))
+    ) * np.tanh(speed / DEFAULT_SMOOTHING)
+    e = x[0] * acc + (x[1] / x[4]) * err_d + smooth + friction
+    return theta, e - np.mean(e), speed
+
+
+def _ripple_seed(
+    problem: _Problem, x: np.ndarray, candidates: tuple[PeriodCandidate, ...]
+) -> tuple[float, float, float, PeriodCandidate] | None:
+    """``(period, amplitude, phase, candidate)`` of the candidate that best explains the output
+    residual of ``x`` (no ripple), or None when none explains any of it.
+
+    For each candidate period the outputs' sensitivities to a unit ``sin`` and ``cos`` ripple
+    are simulated (one batch) and the residual is regressed on them: the ripple enters nearly
+    linearly, so this is the output-error cost minimised over amplitude and phase there.
+    """
+    base = x.copy()
+    base[_I["ripple_amplitude"]] = 0.0
+    rows = [base]
+    for cand in candidates:
+        for phase in (0.0, 0.5 * math.pi):
+            row = base.copy()
+            row[[_I[n] for n in _RIPPLE]] = [1.0, phase, cand.period]
+            rows.append(row)
+    r = problem._stack(*problem.raw_residuals(np.stack(rows)))
+    r0 = r[0]
+    best = None
+    for i, cand in enumerate(candidates):
+        sens = (r0[None, :] - r[1 + 2 * i : 3 + 2 * i]).T  # d sim / d(A, B)
+        coef, *_ = np.linalg.lstsq(sens, r0, rcond=None)
+        gain = float(r0 @ r0 - np.sum((r0 - sens @ coef) ** 2))
+        if gain > 0.0 and (best is None or gain > best[0]):
+            best = (
+                gain,
+                cand.period,
+                math.hypot(coef[0], coef[1]),
+                math.atan2(coef[1], coef[0]),
+                cand,
+            )
+    if best is None:
+        return None
+    return best[1], best[2], best[3], best[4]
 
 
 # ---------------------------------------------------------------------------- the fit
@@ -506,84 +612,287 @@ def fit_greybox(
     Returns
     -------
     GreyBoxFit
+
+    Raises
+    ------
+    LogError
+        The log is too short.
+    FitError
+        The fit cannot succeed on this log: the start is outside physics (a log whose content
+        is not a joint's response), the optimiser diverged or ended on a bound of
+        ``Jc, bc, Jl, K`` (``START_RATIO`` from the start).
     """
     options = options or GreyBoxOptions()
-    data = _segments(log, delay, options)
+    check_plausible_fit(start, log)
+    try:
+        with np.errstate(all="ignore"):
+            return _fit(log, start, delay, options)
+    except LbrtrackError:
+        raise
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+        raise FitError(
+            f"{log.source}: the grey-box refinement cannot succeed on this log"
+            f" ({type(exc).__name__}: {exc}); its content does not fit the joint model"
+        ) from None
+
+
+def check_plausible_fit(start: JointParams, log: Log) -> None:
+    """Raise :class:`FitError` unless the frequency-domain fit of ``log`` is physically
+    plausible (``PLAUSIBLE_RANGES``): an implausible one means the log's content is not a
+    joint's response, and nothing fitted from it can succeed."""
+    for key in ("Jc", "bc", "Jl", "bl", "K"):
+        value = float(getattr(start, key))
+        lo, hi = PLAUSIBLE_RANGES[key]
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise FitError(
+                f"{log.source}: the frequency-domain fit gave {key} = {value:.4g}, outside the"
+                f" plausible {lo:g}..{hi:g}: the log's theta_m, tau_J and tau_d are not a"
+                " joint's response to its command (wrong columns, units or scaling?);"
+                " nothing refined"
+            )
+
+
+def _limits(start: JointParams, log: Log) -> dict[str, tuple[float, float]]:
+    """Bounds of every fitted entry, natural units (log-coordinate entries: positive)."""
+    tmax = float(np.max(np.abs(log.tau_d)) + np.max(np.abs(log.tau_J))) + 1.0
+    out: dict[str, tuple[float, float]] = {}
+    for key in ("Jc", "bc", "Jl", "K"):
+        v = float(getattr(start, key))
+        lo, hi = PLAUSIBLE_RANGES[key]
+        out[key] = (max(v / START_RATIO, lo, 1e-12), min(v * START_RATIO, hi))
+    bl = max(float(start.bl), 1e-3)
+    out["bl"] = (bl * 1e-3, min(bl * START_RATIO, PLAUSIBLE_RANGES["bl"][1]))
+    for side in ("motor", "link"):
+        out[f"{side}_coulomb"] = (0.0, tmax)
+        out[f"{side}_stribeck"] = (0.0, tmax)
+        out[f"{side}_stribeck_velocity"] = STRIBECK_VELOCITY_RANGE
+    out["ripple_amplitude"] = (0.0, tmax)
+    out["ripple_phase"] = (-4.0 * math.pi, 4.0 * math.pi)
+    out["torque_offset"] = (-tmax, tmax)
+    return out
+
+
+def _terms(models: tuple[FrictionModel, FrictionModel]) -> list[str]:
+    return [*models[0].terms("motor"), *models[1].terms("link")]
+
+
+def _prepared(x: np.ndarray, models: tuple[FrictionModel, FrictionModel]) -> np.ndarray:
+    """``x`` with the terms ``models`` lack zeroed and those they add seeded."""
+    x = x.copy()
+    for side, model in zip(("motor", "link"), models, strict=True):
+        c, e = _I[f"{side}_coulomb"], _I[f"{side}_stribeck"]
+        if model is FrictionModel.VISCOUS:
+            x[c] = x[e] = 0.0
+        elif model is FrictionModel.COULOMB:
+            x[e] = 0.0
+        else:
+            x[c] = max(x[c], 0.05)
+            x[e] = max(x[e], 0.25 * x[c], 0.05)
+    return x
+
+
+@dataclass
+class _Candidate:
+    models: tuple[FrictionModel, FrictionModel]
+    problem: _Problem
+    sol: Any
+    x: np.ndarray
+
+    @property
+    def parameters(self) -> int:
+        return len(self.problem.free)
+
+
+def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> GreyBoxFit:
+    train = _segments(log, delay, options, "train")
+    held = None
+    if options.select:
+        try:
+            held = _segments(log, delay, options, "held")
+        except LogError:
+            held = None
+    limits = _limits(start, log)
     x0 = np.zeros(len(NAMES))
-    x0[:5] = [start.Jc, start.bc, start.Jl, start.bl, start.K]
-    x0[5:9] = 0.0
-    x0[11] = options.period_range[1]
-    x0[12] = float(np.median(np.asarray(log.tau_J) - _linear_tau(log, start, delay)))
-    period = options.period_range[1]
-    if options.ripple:
-        scan = _period_scan(log, start, delay, options)
-        period = scan[0]
-        x0[11] = period
-    lin = _Problem(data, options, np.array([NAMES.index("torque_offset")]), x0)
+    x0[:5] = [start.Jc, start.bc, start.Jl, max(start.bl, 1e-3), start.K]
+    x0[_I["motor_stribeck_velocity"]] = options.motor_stribeck_velocity
+    x0[_I["link_stribeck_velocity"]] = options.link_stribeck_velocity
+    x0[_I["ripple_period"]] = options.period_range[1]
+    x0[_I["torque_offset"]] = float(
+        np.median(np.asarray(log.tau_J) - _linear_tau(log, start, delay))
+    )
+    lin = _Problem(train, options, np.array([_I["torque_offset"]]), x0)
     rt, rj = lin.raw_residuals(x0[None, :])
-    rms_linear = (float(np.sqrt(np.mean(rt**2))), float(np.sqrt(np.mean(rj**2))))
-    base_names = [*NAMES[:5], "motor_coulomb", "link_coulomb"]
-    if options.stribeck:
-        base_names += ["motor_stribeck", "link_stribeck"]
-    base_names.append("torque_offset")
-    problem, sol = _solve(data, options, base_names, x0, None, passes=1, max_nfev=10)
-    x0 = problem.expand(sol.x)
-    free_names = list(base_names)
-    bounds: dict[str, tuple[float, float]] = {}
-    if options.ripple:
-        found = _period_search(problem, x0, period)
-        if found is not None:
-            period, amp, phase = found
-            bounds["ripple_period"] = (0.985 * period, 1.015 * period)
-        else:  # no interior optimum: start from the scan, wider bounds
-            period, amp, phase = scan
-            bounds["ripple_period"] = (0.96 * period, 1.04 * period)
-        x0[9:12] = [amp, phase, period]
-        free_names += ["ripple_amplitude", "ripple_phase", "ripple_period"]
-    problem, sol = _solve(data, options, free_names, x0, bounds, passes=2)
-    rt, rj = problem.raw_residuals(problem.expand(sol.x)[None, :])
-    rms_start = rms_linear
-    assert sol is not None
+    rms_start = (float(np.sqrt(np.mean(rt**2))), float(np.sqrt(np.mean(rj**2))))
+    # a first fit without ripple, Coulomb on both sides: the residual the ripple search reads
+    names_a = [*_BASE, "motor_coulomb", "link_coulomb"]
+    problem, sol = _solve(train, options, names_a, x0, limits, passes=1, max_nfev=10)
     x = problem.expand(sol.x)
+    candidates: tuple[PeriodCandidate, ...] = ()
+    ripple_names: list[str] = []
+    if options.ripple:
+        candidates = tuple(
+            ripple_period_candidates(
+                *_motor_residual(log, x, delay),
+                options.period_range,
+                band_hz=_SCAN_BAND_HZ,
+                max_candidates=options.ripple_candidates,
+            )
+        )
+        seed = _ripple_seed(problem, x, candidates) if candidates else None
+        if seed is not None:
+            period, amp, phase, cand = seed
+            sd = (cand.period_ci95[1] - cand.period_ci95[0]) / (2.0 * _Z95)
+            half = min(max(4.0 * sd, 0.015 * period), 0.05 * period)
+            limits["ripple_period"] = (period - half, period + half)
+            x[[_I[n] for n in _RIPPLE]] = [amp, phase, period]
+            ripple_names = list(_RIPPLE)
+            # the chosen candidate first
+            candidates = (cand, *[c for c in candidates if c is not cand])
+    fits: dict[tuple[FrictionModel, FrictionModel], _Candidate] = {}
+    spent = [0]
+
+    def run(models, xs, passes, nfev, data) -> _Candidate:
+        names = [*_BASE, *_terms(models), *ripple_names]
+        p, s = _solve(data, options, names, _prepared(xs, models), limits, passes, nfev)
+        spent[0] += p.nfev
+        return _Candidate(models, p, s, p.expand(s.x))
+
+    C, V, S = FrictionModel.COULOMB, FrictionModel.VISCOUS, FrictionModel.STRIBECK
+    selection = None
+    if held is None:
+        chosen = run((options.motor_model, options.link_model), x, 2, options.max_nfev, train)
+    else:
+        sub = train.subset(options.selection_segments)
+        fits[(C, C)] = mid = run((C, C), x, 1, options.max_nfev, sub)
+        others = (V, S) if options.stribeck else (V,)
+        small = max(8, options.max_nfev // 3)
+        for model in others:
+            fits[(model, C)] = run((model, C), mid.x, 1, small, sub)
+            fits[(C, model)] = run((C, model), mid.x, 1, small, sub)
+        scorer = _Scorer(held, options, mid)
+        scores = scorer.score(fits)
+        motor = min((m for m in fits if m[1] is C), key=lambda m: scores[m].bic)[0]
+        link = min((m for m in fits if m[0] is C), key=lambda m: scores[m].bic)[1]
+        if (motor, link) not in fits:
+            xs = fits[(motor, C)].x.copy()
+            for name in ("coulomb", "stribeck", "stribeck_velocity"):
+                xs[_I[f"link_{name}"]] = fits[(C, link)].x[_I[f"link_{name}"]]
+            fits[(motor, link)] = run((motor, link), xs, 1, small, sub)
+            scores.update(scorer.score({(motor, link): fits[(motor, link)]}))
+        best = min(scores, key=lambda m: scores[m].bic)
+        # the chosen candidate refitted on every training segment
+        chosen = run(best, fits[best].x, 1, options.max_nfev, train)
+        ranked = tuple(sorted(scores.values(), key=lambda s: s.bic))
+        selection = ModelSelection(
+            motor=best[0],
+            link=best[1],
+            scores=ranked,
+            n=scorer.n,
+            n_eff=scorer.n_eff,
+            segments=held.segments,
+        )
+    problem, sol, x = chosen.problem, chosen.sol, chosen.x
+    rt, rj = problem.raw_residuals(x[None, :])
     rms_final = (float(np.sqrt(np.mean(rt**2))), float(np.sqrt(np.mean(rj**2))))
+    _check_result(log, start, problem, sol, x, limits, rms_final)
     sigma = _sandwich_sigma(problem, sol.x)
     estimates = _estimates(problem, sol.x, x, sigma)
     ph = estimates["ripple_phase"]
     turn = 2.0 * math.pi * math.floor((ph.value + math.pi) / (2.0 * math.pi))
     estimates["ripple_phase"] = Estimate(ph.value - turn, ph.low - turn, ph.high - turn, ph.fitted)
     params = replace(start, Jc=x[0], bc=x[1], Jl=x[2], bl=x[3], K=x[4], name="identified")
-    motor = LinkFriction(
-        coulomb=x[5],
-        static=x[5] + x[6],
-        stribeck_velocity=options.motor_stribeck_velocity,
-        viscous=0.0,
-        smoothing=options.smoothing,
-    )
-    link = LinkFriction(
-        coulomb=x[7],
-        static=x[7] + x[8],
-        stribeck_velocity=options.link_stribeck_velocity,
-        viscous=x[3],
-        smoothing=options.smoothing,
-    )
+
+    def curve(side: str, viscous: float) -> LinkFriction:
+        return LinkFriction(
+            coulomb=float(x[_I[f"{side}_coulomb"]]),
+            static=float(x[_I[f"{side}_coulomb"]] + x[_I[f"{side}_stribeck"]]),
+            stribeck_velocity=float(x[_I[f"{side}_stribeck_velocity"]]),
+            viscous=viscous,
+            smoothing=options.smoothing,
+        )
+
     ripple = None
-    if options.ripple:
-        ripple = RippleModel.single(float(x[9]), float(x[11]), estimates["ripple_phase"].value)
+    if ripple_names:
+        ripple = RippleModel.single(
+            float(x[_I["ripple_amplitude"]]),
+            float(x[_I["ripple_period"]]),
+            estimates["ripple_phase"].value,
+        )
     return GreyBoxFit(
         params=params,
-        motor_friction=motor,
-        link_friction=link,
+        motor_friction=curve("motor", 0.0),
+        link_friction=curve("link", float(x[3])),
         ripple=ripple,
         estimates=estimates,
-        torque_offset=float(x[12]),
+        torque_offset=float(x[_I["torque_offset"]]),
         delay=delay,
         rms_start=rms_start,
         rms_final=rms_final,
-        nfev=problem.nfev,
-        segments=data.segments,
+        nfev=spent[0],
+        segments=train.segments,
         success=bool(sol.status > 0),
         message=str(sol.message),
+        motor_model=chosen.models[0],
+        link_model=chosen.models[1],
+        selection=selection,
+        ripple_candidates=candidates,
     )
+
+
+class _Scorer:
+    """Held-back residuals of candidates, scaled as the middle candidate's fit scaled them."""
+
+    def __init__(self, held: _Data, options: GreyBoxOptions, reference: _Candidate):
+        self.problem = _Problem(held, options, np.array([], dtype=int), reference.x)
+        self.problem.scale = reference.problem.scale.copy()
+        rt, rj = self.problem.raw_residuals(reference.x[None, :])
+        nt, nj = rt[0].size, rj[0].size
+        self.n = nt + nj
+        self.n_eff = nt / autocorrelation_time(rt[0]) + nj / autocorrelation_time(rj[0])
+
+    def score(self, fits: dict) -> dict:
+        keys = list(fits)
+        X = np.stack([fits[k].x for k in keys])
+        rt, rj = self.problem.raw_residuals(X)
+        st, sj = self.problem.scale
+        out = {}
+        for i, key in enumerate(keys):
+            rss = float(np.sum((rt[i] / st) ** 2) + np.sum((rj[i] / sj) ** 2))
+            k = fits[key].parameters
+            out[key] = CandidateScore(
+                motor=key[0],
+                link=key[1],
+                bic=information_criterion(rss, self.n, k, self.n_eff),
+                rms=math.sqrt(rss / self.n) if math.isfinite(rss) else math.inf,
+                parameters=k,
+            )
+        return out
+
+
+def _check_result(
+    log: Log,
+    start: JointParams,
+    problem: _Problem,
+    sol: Any,
+    x: np.ndarray,
+    limits: dict[str, tuple[float, float]],
+    rms: tuple[float, float],
+) -> None:
+    """FitError when the refinement did not succeed: non-finite, or on a bound of the joint."""
+    if not (np.all(np.isfinite(x)) and all(math.isfinite(r) for r in rms)):
+        raise FitError(
+            f"{log.source}: the grey-box refinement diverged (non-finite parameters or"
+            " residuals): the log's content does not fit the joint model"
+        )
+    for key in ("Jc", "bc", "Jl", "K"):
+        lo, hi = limits[key]
+        v = float(x[_I[key]])
+        if v <= lo * (1.0 + 1e-3) or v >= hi * (1.0 - 1e-3):
+            raise FitError(
+                f"{log.source}: the grey-box refinement ran into its bound on {key}"
+                f" ({v:.4g} against the frequency-domain fit's {getattr(start, key):.4g};"
+                f" allowed {lo:.4g}..{hi:.4g}): the log's content does not fit the joint model"
+            )
 
 
 def _solve(
@@ -591,31 +900,30 @@ def _solve(
     options: GreyBoxOptions,
     names: list[str],
     x0: np.ndarray,
-    bounds: dict[str, tuple[float, float]] | None,
+    limits: dict[str, tuple[float, float]],
     passes: int,
     max_nfev: int | None = None,
 ):
-    """Robust least squares over ``names`` from ``x0``; each pass re-scales the residuals."""
-    free = np.array([NAMES.index(nm) for nm in names])
+    """Robust least squares over ``names`` from ``x0`` in bounded coordinates (logarithmic for
+    :data:`_LOG`, whose bounds are then ratios); each pass re-scales the residuals."""
+    free = np.array([_I[nm] for nm in names])
     problem = _Problem(data, options, free, x0)
-    z = np.array([math.log(x0[i]) if NAMES[i] in _LOG else x0[i] for i in free])
-    lower = np.full(len(free), -np.inf)
-    upper = np.full(len(free), np.inf)
+    lower = np.empty(len(free))
+    upper = np.empty(len(free))
     for i, idx in enumerate(free):
-        name = NAMES[idx]
-        if name == "bl" or name.endswith(("coulomb", "stribeck")) or name == "ripple_amplitude":
-            lower[i] = 0.0
-        if bounds and name in bounds:
-            lower[i], upper[i] = bounds[name]
+        lo, hi = limits[NAMES[idx]]
+        if NAMES[idx] in _LOG:
+            lo, hi = math.log(lo), math.log(hi)
+        lower[i], upper[i] = lo, hi
+    z = np.array([math.log(max(x0[i], 1e-300)) if NAMES[i] in _LOG else x0[i] for i in free])
     z = np.clip(z, lower, upper)
     sol = None
-    for _ in range(passes + 1):
+    for k in range(passes + 1):
         rt, rj = problem.raw_residuals(problem.expand(z)[None, :])
-        problem.scale = np.array(
-            [max(_ROBUST * float(np.median(np.abs(r))), 1e-12) for r in (rt[0], rj[0])]
-        )
+        scale = [_ROBUST * float(np.median(np.abs(r))) for r in (rt[0], rj[0])]
+        problem.scale = np.array([s if math.isfinite(s) and s > 1e-12 else 1e-12 for s in scale])
         problem._cache = None
-        if sol is not None and _ == passes:
+        if sol is not None and k == passes:
             break
         sol = least_squares(
             problem.fun,
@@ -633,44 +941,6 @@ def _solve(
         z = sol.x
     problem._cache = None
     return problem, sol
-
-
-def _period_search(
-    problem: _Problem, x: np.ndarray, center: float, span: float = 0.04, count: int = 41
-) -> tuple[float, float, float] | None:
-    """``(period, amplitude, phase)`` of the ripple that best explains the output residual.
-
-    None when the best candidate lies at the edge of the searched range (no interior
-    optimum: the linearised sensitivities do not resolve the period; the scan's start is used).
-
-    For each candidate period around ``center`` the outputs' sensitivities to a unit
-    ``sin`` and ``cos`` ripple are simulated (one batch) and the residual of ``x`` (no ripple)
-    is regressed on them; the ripple enters nearly linearly, so this is the output-error cost
-    minimised over amplitude and phase at that period.
-    """
-    periods = center * np.linspace(1.0 - span, 1.0 + span, count)
-    base = x.copy()
-    base[9] = 0.0
-    rows = [base]
-    for period in periods:
-        for phase in (0.0, 0.5 * math.pi):
-            row = base.copy()
-            row[9:12] = [1.0, phase, period]
-            rows.append(row)
-    rt, rj = problem.raw_residuals(np.stack(rows))
-    r = problem._stack(rt, rj)
-    r0 = r[0]
-    best = (-math.inf, center, 0.0, 0.0, 0)
-    for i, period in enumerate(periods):
-        sens = (r0[None, :] - r[1 + 2 * i : 3 + 2 * i]).T  # d sim / d(A, B)
-        coef, *_ = np.linalg.lstsq(sens, r0, rcond=None)
-        gain = float(r0 @ r0 - np.sum((r0 - sens @ coef) ** 2))
-        if gain > best[0]:
-            best = (gain, float(period), float(coef[0]), float(coef[1]), i)
-    _, period, a, b, i = best
-    if i < 2 or i > count - 3:
-        return None
-    return period, math.hypot(a, b), math.atan2(b, a)
 
 
 def _linear_tau(log: Log, params: JointParams, delay: int) -> np.ndarray:
@@ -716,7 +986,7 @@ def _estimates(
             out[name] = Estimate(value, value * math.exp(-_Z95 * sd), value * math.exp(_Z95 * sd))
         else:
             lo = value - _Z95 * sd
-            if name in ("bl", "ripple_amplitude") or name.endswith(("coulomb", "stribeck")):
+            if name == "ripple_amplitude" or name.endswith(("coulomb", "stribeck")):
                 lo = max(lo, 0.0)
             out[name] = Estimate(value, lo, value + _Z95 * sd)
     return out
@@ -731,8 +1001,9 @@ def linear_vector(params: JointParams, torque_offset: float) -> np.ndarray:
     """The parameter vector of the linear joint ``params`` (no friction, no ripple)."""
     x = np.zeros(len(NAMES))
     x[:5] = [params.Jc, params.bc, params.Jl, params.bl, params.K]
-    x[11] = 1.0
-    x[12] = torque_offset
+    x[_I["motor_stribeck_velocity"]] = x[_I["link_stribeck_velocity"]] = 1.0
+    x[_I["ripple_period"]] = 1.0
+    x[_I["torque_offset"]] = torque_offset
     return x
 
 

@@ -41,6 +41,7 @@ from lbrtrack.identification.friction import FrictionFit, fit_friction, steady_s
 from lbrtrack.identification.greybox import (
     GreyBoxFit,
     GreyBoxOptions,
+    check_plausible_fit,
     fit_greybox,
     linear_vector,
     vector,
@@ -121,6 +122,7 @@ class Identification:
                 "rms_start": {"theta_m": gb.rms_start[0], "tau_J": gb.rms_start[1]},
                 "rms_final": {"theta_m": gb.rms_final[0], "tau_J": gb.rms_final[1]},
                 "converged": gb.success,
+                "model_selection": gb.selection_dict(),
             }
         if friction:
             out["friction"] = friction
@@ -159,6 +161,7 @@ def identify_logs(
     start = start or PAPER_A1
     free = estimate_responses(free_log, band_hz, min_coherence=min_coherence)
     fit = fit_free(free, start)
+    check_plausible_fit(fit.params, free_log)
     linear = fit
     refinement = None
     report = None
@@ -287,6 +290,8 @@ def save_identified(result: Identification, path: str | Path) -> None:
             "applied": result.refined,
             "ci95": {k: [e.low, e.high] for k, e in gb.estimates.items() if e.fitted},
             "rms_final_tau_J": gb.rms_final[1],
+            "motor_friction_model": gb.motor_model.value,
+            "link_friction_model": gb.link_model.value,
         }
     save_params(params, path, extra=extra)
 

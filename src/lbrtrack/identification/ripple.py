@@ -51,9 +51,11 @@ from lbrtrack.recording import Log
 
 __all__ = [
     "GEARING_PERIOD",
+    "PeriodCandidate",
     "RippleFit",
     "RippleValidation",
     "identify_ripple",
+    "ripple_period_candidates",
     "ripple_residual",
     "validate_ripple",
 ]
@@ -548,3 +550,194 @@ def validate_ripple(
         else None
     )
     return RippleValidation(reduction=tuple(reductions), model=validated)
+
+
+# ------------------------------------------------------------- period candidates by a spectrum
+@dataclass(frozen=True)
+class PeriodCandidate:
+    """A spatial period the motor-equation residual has a peak at.
+
+    Attributes:
+        period: rad of motor position (refined by nonlinear least squares).
+        amplitude: N m (of the residual it was found in), ``phase`` rad (``a sin(2 pi th/P + ph)``).
+        period_ci95: 95 % interval of ``period`` (Jacobian with the residual variance), rad.
+        share: share of the position-binned residual's variance the sinusoid explains.
+    """
+
+    period: float
+    amplitude: float
+    phase: float
+    period_ci95: tuple[float, float]
+    share: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "period": self.period,
+            "period_ci95": list(self.period_ci95),
+            "amplitude": self.amplitude,
+            "phase": self.phase,
+            "share": self.share,
+        }
+
+
+def _binned(
+    theta: np.ndarray, y: np.ndarray, width: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bin centres, mean ``y`` and (capped) counts of ``y`` resampled uniformly in ``theta``."""
+    lo = float(np.min(theta))
+    idx = np.floor((theta - lo) / width).astype(np.int64)
+    nb = int(idx.max()) + 1
+    count = np.bincount(idx, minlength=nb).astype(float)
+    total = np.bincount(idx, weights=y, minlength=nb)
+    keep = count > 0
+    centres = lo + (np.arange(nb) + 0.5) * width
+    mean = np.where(keep, total / np.maximum(count, 1.0), 0.0)
+    cap = float(np.percentile(count[keep], 90)) if keep.any() else 1.0
+    return centres[keep], mean[keep], np.minimum(count[keep], cap)
+
+
+def _sinusoid_share(
+    x: np.ndarray, y: np.ndarray, w: np.ndarray, nu: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Weighted LS of ``y`` on ``1, sin, cos(2 pi nu x)`` per ``nu``: (share, a_sin, b_cos)."""
+    ym = np.sum(w * y) / np.sum(w)
+    yc = y - ym
+    total = float(np.sum(w * yc * yc))
+    share = np.zeros(len(nu))
+    a = np.zeros(len(nu))
+    b = np.zeros(len(nu))
+    if total <= 0.0:
+        return share, a, b
+    for chunk in np.array_split(np.arange(len(nu)), max(1, len(nu) // 200)):
+        ph = 2.0 * math.pi * np.outer(nu[chunk], x)
+        s, c = np.sin(ph), np.cos(ph)
+        sw = np.sum(w * s, axis=1) / np.sum(w)
+        cw = np.sum(w * c, axis=1) / np.sum(w)
+        s = s - sw[:, None]
+        c = c - cw[:, None]
+        ss = np.sum(w * s * s, axis=1)
+        cc = np.sum(w * c * c, axis=1)
+        sc = np.sum(w * s * c, axis=1)
+        sy = np.sum(w * s * yc, axis=1)
+        cy = np.sum(w * c * yc, axis=1)
+        det = np.maximum(ss * cc - sc * sc, 1e-300)
+        aa = (cc * sy - sc * cy) / det
+        bb = (ss * cy - sc * sy) / det
+        share[chunk] = (aa * sy + bb * cy) / total
+        a[chunk], b[chunk] = aa, bb
+    return share, a, b
+
+
+def _refine_candidate(
+    x: np.ndarray, y: np.ndarray, w: np.ndarray, nu0: float, a0: float, b0: float
+) -> tuple[float, float, float, float, float]:
+    """``(nu, a, b, sd_nu, share)``: nonlinear LS of ``c + a sin + b cos(2 pi nu x)`` on bins."""
+    from scipy.optimize import least_squares
+
+    sw = np.sqrt(w)
+    ym = float(np.sum(w * y) / np.sum(w))
+    span = float(np.ptp(x))
+
+    def fun(p: np.ndarray) -> np.ndarray:
+        ph = 2.0 * math.pi * p[0] * x
+        return sw * (y - p[3] - p[1] * np.sin(ph) - p[2] * np.cos(ph))
+
+    width = 1.0 / max(span, 1e-12)
+    sol = least_squares(
+        fun,
+        np.array([nu0, a0, b0, ym]),
+        bounds=([nu0 - width, -np.inf, -np.inf, -np.inf], [nu0 + width, np.inf, np.inf, np.inf]),
+        x_scale=np.array([width, 1.0, 1.0, 1.0]) * max(math.hypot(a0, b0), 1e-12),
+        method="trf",
+    )
+    nu, a, b, _ = sol.x
+    r = sol.fun
+    dof = max(len(r) - 4, 1)
+    # bins are weighted by counts: the variance per unit weight, summed weights as sample count
+    s2 = float(r @ r) / dof
+    try:
+        cov = np.linalg.pinv(sol.jac.T @ sol.jac) * s2
+        sd = float(math.sqrt(max(cov[0, 0], 0.0)))
+    except np.linalg.LinAlgError:
+        sd = math.inf
+    yc = y - ym
+    total = float(np.sum(w * yc * yc))
+    share = 1.0 - float(r @ r) / total if total > 0 else 0.0
+    return float(nu), float(a), float(b), sd, share
+
+
+def ripple_period_candidates(
+    theta: np.ndarray,
+    residual: np.ndarray,
+    speed: np.ndarray,
+    period_range: tuple[float, float],
+    *,
+    band_hz: float = 30.0,
+    max_candidates: int = 3,
+    relative: float = 0.1,
+) -> list[PeriodCandidate]:
+    """Spatial periods at which ``residual`` (N m) is periodic in ``theta`` (rad), best first.
+
+    The residual (the motor equation's, eq. 6, of the start model) is resampled uniformly in
+    motor position (bins as narrow as an eighth of the shortest period of each band, their
+    means: what depends on velocity rather than position averages out) and a periodogram (the
+    weighted least-squares share of a sinusoid, Lomb-Scargle) is taken over spatial
+    frequencies ``1/period_range[1] .. 1/period_range[0]``, oversampled 8x against the
+    travel's resolution. Samples whose ripple frequency ``speed / P`` would exceed ``band_hz``
+    (the band of the derivatives behind the residual) are left out per band of periods. Peaks
+    holding at least ``relative`` of the highest share and standing out of the spectrum's median
+    by 4x are refined by nonlinear least squares on the bins (period, amplitude, phase) with a
+    95 % interval from the Jacobian and the residual variance; peaks closer than two
+    resolution widths to a better one are its side lobes and dropped.
+    """
+    theta = np.asarray(theta, dtype=float)
+    residual = np.array(residual, dtype=float)
+    speed = np.abs(np.asarray(speed, dtype=float))
+    travel = float(np.ptp(theta))
+    p_lo, p_hi = period_range
+    p_hi = min(p_hi, travel / 2.0)
+    if travel <= 0.0 or p_hi <= p_lo:
+        return []
+    edges = np.geomspace(1.0 / p_hi, 1.0 / p_lo, 5)
+    step = 1.0 / (8.0 * travel)
+    out: list[PeriodCandidate] = []
+    first = None
+    for _ in range(max_candidates):
+        spectra = []
+        for k in range(len(edges) - 1):
+            lo, hi = edges[k], edges[k + 1]
+            mask = speed * hi < band_hz
+            if np.count_nonzero(mask) < 100:
+                continue
+            x, y, w = _binned(theta[mask], residual[mask], 1.0 / (8.0 * hi))
+            if len(x) < 16:
+                continue
+            nu = np.arange(lo, hi + step, step)
+            spectra.append((nu, *_sinusoid_share(x, y, w, nu), (x, y, w)))
+        if not spectra:
+            break
+        floor = float(np.median(np.concatenate([sp[1] for sp in spectra])))
+        best = None
+        for nu, share, a, b, bins in spectra:
+            ok = np.array([all(abs(v - 1.0 / c.period) >= 2.0 / travel for c in out) for v in nu])
+            if not ok.any():
+                continue
+            i = int(np.argmax(np.where(ok, share, -1.0)))
+            if share[i] >= 4.0 * floor and (best is None or share[i] > best[0]):
+                best = (float(share[i]), float(nu[i]), float(a[i]), float(b[i]), bins)
+        if best is None or (first is not None and best[0] < relative * first):
+            break
+        first = best[0] if first is None else first
+        x, y, w = best[4]
+        nu_i, aa, bb, sd, sh = _refine_candidate(x, y, w, best[1], best[2], best[3])
+        period = 1.0 / nu_i
+        rel = 1.959963984540054 * sd / nu_i
+        ci = (period / (1.0 + rel), period / max(1.0 - rel, 1e-12)) if rel < 1 else (0, math.inf)
+        out.append(PeriodCandidate(period, math.hypot(aa, bb), math.atan2(bb, aa), ci, sh))
+        # prewhiten: the found sinusoid leaves the residual where it was measured (CLEAN), so
+        # its aliases in sparsely covered bands do not come back as candidates
+        where = speed * nu_i < band_hz
+        residual[where] -= aa * np.sin(2.0 * math.pi * nu_i * theta[where]) + bb * np.cos(
+            2.0 * math.pi * nu_i * theta[where]
+        )
+    return out

@@ -9,7 +9,11 @@ must recover, in the model's terms (:mod:`lbrtrack.identification.greybox`):
 - link Coulomb: ``LinkFrictionSettings.coulomb``;
 - motor Coulomb referred to ``tau_d``: ``(coulomb - compensation) / (1 + Kp)`` of
   ``MotorFriction`` (what is left outside the internal compensation's deadzone);
-- ripple referred to ``tau_d``: ``Ripple.amplitude / (1 + Kp)``, its period and phase.
+- ripple referred to ``tau_d``: ``Ripple.amplitude / (1 + Kp)``, its period and phase;
+- the friction model of each side (:meth:`BenchJoint.models`): Stribeck where the friction
+  at rest exceeds the moving level (the link's ``static > coulomb``; on the motor also the
+  compensation, which is off below its deadzone velocity), else Coulomb where a level is left,
+  else viscous only.
 
 Used by ``tests/identification/test_greybox.py`` and ``benchmarks/bench_greybox.py``.
 """
@@ -107,6 +111,27 @@ class BenchJoint:
             "ripple_phase": ni.ripple.phase,
         }
 
+    def models(self):
+        """The true ``(motor, link)`` :class:`~lbrtrack.identification.selection.FrictionModel`."""
+        from lbrtrack.identification.selection import FrictionModel
+
+        ni = self.config().nonideal
+        lf, mf = ni.link_friction, ni.motor_friction
+
+        def model(enabled: bool, level: float, excess: float) -> FrictionModel:
+            if enabled and excess > 1e-9:
+                return FrictionModel.STRIBECK
+            if enabled and level > 1e-9:
+                return FrictionModel.COULOMB
+            return FrictionModel.VISCOUS
+
+        motor_level = max(mf.coulomb - mf.compensation, 0.0)
+        motor_excess = mf.static - motor_level if mf.compensation > 0 else mf.static - mf.coulomb
+        return (
+            model(mf.enabled, motor_level, motor_excess),
+            model(lf.enabled, lf.coulomb, lf.static - lf.coulomb),
+        )
+
 
 BENCH_JOINTS: tuple[BenchJoint, ...] = (
     BenchJoint("paper-A1 (emulator defaults)", PAPER_A1),
@@ -136,6 +161,26 @@ BENCH_JOINTS: tuple[BenchJoint, ...] = (
         ripple_period=2.0 * math.pi / 480.0,
         ripple_phase=-2.0,
         chirp_amplitude=20.0,
+    ),
+    BenchJoint(
+        "no Stribeck: link Coulomb 3 on viscous 14",
+        PAPER_A1.scaled(Jc=1.1, bc=0.9, Jl=0.9, K=1.05),
+        link_coulomb=3.0,
+        link_static=3.0,
+        link_viscous=14.0,
+        motor_coulomb=4.0,
+        motor_static=4.0,
+        motor_compensation=0.0,
+    ),
+    BenchJoint(
+        "ripple period 0.126 rad",
+        PAPER_A1.scaled(Jc=0.95, bc=1.1, Jl=1.1, K=0.95),
+        link_coulomb=3.0,
+        link_static=3.0,
+        link_viscous=14.0,
+        ripple_amplitude=8.0,
+        ripple_period=0.126,
+        ripple_phase=0.5,
     ),
 )
 
