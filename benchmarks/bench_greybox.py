@@ -33,7 +33,7 @@ from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.testing.greybox_bench import BENCH_JOINTS, bench_log
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import baseline_greybox  # noqa: E402  (the bench's frozen baseline, beside this file)
+import baseline_greybox  # the bench's frozen baseline, beside this file
 
 GOALS = {"Jc": 3.0, "Jl": 3.0, "K": 3.0, "bc": 10.0, "bl": 25.0}
 RIPPLE_GOALS = {"ripple_amplitude": 10.0, "ripple_period": 2.0}
@@ -49,6 +49,10 @@ def _coulomb(value: float, truth: float) -> tuple[float, str, float]:
     if truth > 0.0:
         return _err(value, truth), "%", 20.0
     return abs(value - truth), "N m", 0.1
+
+
+def fmt(v: object) -> str:
+    return f"{v:.3g}" if isinstance(v, float) and math.isfinite(v) else str(v)
 
 
 def main() -> None:
@@ -119,7 +123,6 @@ def main() -> None:
             )
     print(f"{'joint':42} {'figure':24} {'goal':>24} {'measured':>28} {'baseline':>10} {'ratio':>7}")
     for name, figure, goal, got, ref, ratio in rows:
-        fmt = lambda v: f"{v:.3g}" if isinstance(v, float) and math.isfinite(v) else str(v)
         print(f"{name:42} {figure:24} {goal:>24} {fmt(got):>28} {fmt(ref):>10} {fmt(ratio):>7}")
     median = statistics.median(times)
     base = statistics.median(base_times)

@@ -17,6 +17,7 @@ import pytest
 
 from lbrtrack.cli.main import main
 from lbrtrack.errors import FitError
+from lbrtrack.identification.excitation import ChirpSpec
 from lbrtrack.identification.greybox import fit_greybox
 from lbrtrack.identification.pipeline import identify_logs
 from lbrtrack.identification.ripple import ripple_period_candidates
@@ -59,7 +60,7 @@ def _check(result, joint) -> None:
 
 def test_a_joint_without_stribeck_gets_coulomb_only_on_both_sides():
     """Link Coulomb 3 N m (no Stribeck) on a viscous 14 N m s/rad link, motor Coulomb 0.8."""
-    result = _identify(bench_log(NO_STRIBECK, repeats=3))
+    result = _identify(bench_log(NO_STRIBECK, repeats=2))
     gb = result.greybox
     assert (gb.motor_model, gb.link_model) == NO_STRIBECK.models()
     assert NO_STRIBECK.models() == (FrictionModel.COULOMB, FrictionModel.COULOMB)
@@ -73,7 +74,7 @@ def test_a_joint_without_stribeck_gets_coulomb_only_on_both_sides():
 
 def test_a_ripple_far_from_a1s_period_is_found():
     """A ripple of 0.126 rad of motor travel (A1's: 0.0196 rad)."""
-    result = _identify(bench_log(FAR_RIPPLE, repeats=3))
+    result = _identify(bench_log(FAR_RIPPLE, repeats=2))
     _check(result, FAR_RIPPLE)
     gb = result.greybox
     assert gb.motor_model is FrictionModel.STRIBECK  # the simulator's sticking motor
@@ -118,7 +119,7 @@ def test_the_criterion_counts_correlated_samples_once():
 @pytest.fixture(scope="module")
 def implausible(tmp_path_factory):
     """A chirp log of plausible format whose theta_m is tau_d / 1000."""
-    log = simulate(OFF_JOINT, chirp=None)
+    log = simulate(OFF_JOINT, chirp=ChirpSpec(repeats=2))
     cols = {k: np.asarray(v) for k, v in log.columns.items()}
     cols["theta_m"] = cols["tau_d"] / 1000.0
     path = tmp_path_factory.mktemp("implausible") / "free.csv"

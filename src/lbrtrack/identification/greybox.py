@@ -119,7 +119,7 @@ _LOG = frozenset({"Jc", "bc", "Jl", "bl", "K", "motor_stribeck_velocity", "link_
 #: fit that ends on this bound did not succeed (:class:`FitError`).
 START_RATIO = 20.0
 #: Bounds of a fitted Stribeck velocity, rad/s.
-STRIBECK_VELOCITY_RANGE = (1e-3, 2.0)
+STRIBECK_VELOCITY_RANGE = (3e-3, 0.5)
 _BASE = ("Jc", "bc", "Jl", "bl", "K", "torque_offset")
 _RIPPLE = ("ripple_amplitude", "ripple_phase", "ripple_period")
 
@@ -738,7 +738,10 @@ def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> G
                 max_candidates=options.ripple_candidates,
             )
         )
-        seed = _ripple_seed(problem, x, candidates) if candidates else None
+        # candidates as strong in the spectrum as half the strongest compete on the output
+        strong = max((c.amplitude for c in candidates), default=0.0)
+        contenders = tuple(c for c in candidates if c.amplitude >= 0.5 * strong)
+        seed = _ripple_seed(problem, x, contenders) if contenders else None
         if seed is not None:
             period, amp, phase, cand = seed
             sd = (cand.period_ci95[1] - cand.period_ci95[0]) / (2.0 * _Z95)
@@ -763,23 +766,31 @@ def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> G
         chosen = run((options.motor_model, options.link_model), x, 2, options.max_nfev, train)
     else:
         sub = train.subset(options.selection_segments)
-        fits[(C, C)] = mid = run((C, C), x, 1, options.max_nfev, sub)
+        mid = run((C, C), x, 1, options.max_nfev, sub)
         others = (V, S) if options.stribeck else (V,)
         small = max(8, options.max_nfev // 3)
+        # every candidate, the middle one too, continues from the same point with the same
+        # budget: a candidate is not preferred for having iterated longer
+        fits[(C, C)] = run((C, C), mid.x, 1, small, sub)
         for model in others:
             fits[(model, C)] = run((model, C), mid.x, 1, small, sub)
             fits[(C, model)] = run((C, model), mid.x, 1, small, sub)
         scorer = _Scorer(held, options, mid)
         scores = scorer.score(fits)
-        motor = min((m for m in fits if m[1] is C), key=lambda m: scores[m].bic)[0]
-        link = min((m for m in fits if m[0] is C), key=lambda m: scores[m].bic)[1]
+
+        def rank(m):  # supported candidates first, then by the criterion
+            return (not scores[m].supported, scores[m].bic)
+
+        motor = min((m for m in fits if m[1] is C), key=rank)[0]
+        link = min((m for m in fits if m[0] is C), key=rank)[1]
         if (motor, link) not in fits:
             xs = fits[(motor, C)].x.copy()
             for name in ("coulomb", "stribeck", "stribeck_velocity"):
                 xs[_I[f"link_{name}"]] = fits[(C, link)].x[_I[f"link_{name}"]]
-            fits[(motor, link)] = run((motor, link), xs, 1, small, sub)
+            # both sides' choices together: fitted as fully as the middle candidate
+            fits[(motor, link)] = run((motor, link), xs, 1, options.max_nfev, sub)
             scores.update(scorer.score({(motor, link): fits[(motor, link)]}))
-        best = min(scores, key=lambda m: scores[m].bic)
+        best = min(scores, key=rank)
         # the chosen candidate refitted on every training segment
         chosen = run(best, fits[best].x, 1, options.max_nfev, train)
         ranked = tuple(sorted(scores.values(), key=lambda s: s.bic))
@@ -865,8 +876,35 @@ class _Scorer:
                 bic=information_criterion(rss, self.n, k, self.n_eff),
                 rms=math.sqrt(rss / self.n) if math.isfinite(rss) else math.inf,
                 parameters=k,
+                unsupported=_unsupported(fits[key]),
             )
         return out
+
+
+def _unsupported(cand: _Candidate) -> tuple[str, ...]:
+    """The terms a candidate's models add (Coulomb's level; Stribeck's excess and velocity)
+    that its training fit does not support: a level whose 95 % interval reaches zero, a
+    Stribeck velocity on its bound (the term then models something
+    else: sharper sticking, or a bend of the viscous law)."""
+    problem, z = cand.problem, cand.sol.x
+    sigma = _sandwich_sigma(problem, z)
+    est = _estimates(problem, z, cand.x, sigma)
+    out = []
+    added = [  # the terms each side's model adds to the next smaller one
+        name
+        for side, model in zip(("motor", "link"), cand.models, strict=True)
+        for name in model.terms(side)
+        if model is FrictionModel.COULOMB or not name.endswith("_coulomb")
+    ]
+    for name in added:
+        e = est[name]
+        if name.endswith("_velocity"):
+            lo, hi = STRIBECK_VELOCITY_RANGE
+            if not (lo * 1.02 < e.value < hi / 1.02):
+                out.append(name)
+        elif not e.low > 0.0:
+            out.append(name)
+    return tuple(out)
 
 
 def _check_result(

@@ -17,8 +17,10 @@ criterion with an effective sample count::
 same for every candidate), ``n`` their count, ``k`` the candidate's free parameters and
 ``n_eff = n / tau`` with ``tau`` the residuals' integrated autocorrelation time (samples):
 residuals of a one-kilohertz log are correlated over many samples, and counting them as
-independent would make any extra term look supported. The lowest BIC wins; the report keeps
-every candidate's score so that the runner-up's margin is visible.
+independent would make any extra term look supported. The lowest BIC among the candidates
+whose every friction term is supported by its own fit (a level whose 95 % interval excludes
+zero, a Stribeck velocity inside its bounds) wins; the report keeps every candidate's score so
+that the runner-up's margin is visible.
 """
 
 from __future__ import annotations
@@ -68,6 +70,9 @@ class CandidateScore:
         bic: the criterion (lower is better).
         rms: RMS of the scaled held-back residuals (1: the robust scale).
         parameters: free parameters ``k``.
+        unsupported: the candidate's friction terms its fit does not support (a level whose
+            95 % interval reaches zero, a Stribeck velocity on its bound); such a candidate is
+            chosen only when no candidate is fully supported.
     """
 
     motor: FrictionModel
@@ -75,6 +80,11 @@ class CandidateScore:
     bic: float
     rms: float
     parameters: int
+    unsupported: tuple[str, ...] = ()
+
+    @property
+    def supported(self) -> bool:
+        return not self.unsupported
 
     @property
     def key(self) -> tuple[FrictionModel, FrictionModel]:
@@ -87,6 +97,7 @@ class CandidateScore:
             "bic": self.bic,
             "rms_scaled": self.rms,
             "parameters": self.parameters,
+            "unsupported": list(self.unsupported),
         }
 
 
