@@ -18,8 +18,37 @@ behind the hidden torque loop and are referred to ``tau_d``, i.e. divided by ``1
 measured ``theta_m[k] = theta_m(t_{k-d})`` and ``tau_J[k] = tau_J(t_{k-d}) + offset`` with the
 FRF fit's whole-sample delay ``d``. The state ``(theta_m, p, theta_l, w_l)`` with the momentum
 ``p = Jc w_m - (bc/K)(tau_d - tau_J)`` advances by the exact zero-order-hold step of the linear
-part with the nonlinear torques held over the sample (evaluated at its start; stable for the
-friction slopes ``Fc/eps`` of a joint, see :data:`DEFAULT_SMOOTHING`).
+part with the nonlinear torques held over the sample (evaluated at its start). The sign's
+smoothing ``eps`` is as sharp as one sample allows: ``dt (Fc + Fx) / J`` of the side's inertia
+(a velocity below it is stopped within a sample, as sticking does), between 2e-4 rad/s and
+``options.smoothing``.
+
+**Which friction terms** (:mod:`.selection`): each side is viscous only, + Coulomb, or +
+Coulomb + Stribeck with ``vs`` fitted (3e-3..0.5 rad/s). The log's one-second segments are
+split: the even ones train, the odd ones are held back. The middle candidate (Coulomb on both
+sides) is fitted, then every candidate that changes one side (viscous, Stribeck) and the
+middle one itself continue from it with the same budget on up to ``selection_segments`` training
+segments; each is scored on the held-back segments by BIC with the residuals' effective sample
+count; a candidate whose added term its own fit does not support (95 % interval reaching zero, a
+Stribeck velocity on its bound) is ranked after the supported ones. The best model of each side
+is combined (and fitted when new), and the winner is refitted on every training segment. The
+chosen models, every candidate's score and the runner-up's margin go into the result.
+
+**The ripple** (:func:`.ripple.ripple_period_candidates`): the motor equation's residual of a
+first fit without ripple (Coulomb on both sides) is resampled uniformly in ``theta_m`` and its
+periodogram taken over the whole plausible range of spatial periods (``period_range``, the
+upper end capped at half the motor's travel); the strongest peaks (prewhitened one after the
+other, so that aliases do not return) are refined by nonlinear least squares with 95 %
+intervals. Peaks at least half as strong as the strongest compete on the output: the one whose
+simulated sin/cos sensitivities explain most of the output residual seeds the fit, its period
+bounded to +-4 of its spectral standard deviations (1.5-5 %).
+
+**Bounded coordinates**: ``Jc, bc, Jl, bl, K`` and the Stribeck velocities are explored in log
+coordinates (``Jc, bc, Jl, K`` within a factor :data:`START_RATIO` of the FRF fit and inside
+``PLAUSIBLE_RANGES``), levels in N m between 0 and the log's largest torque. A start outside
+physics (a log whose content is not a joint's response, e.g. ``theta_m = tau_d / 1000``), a
+diverging fit or one that ends on a bound of ``Jc, bc, Jl, K`` raises :class:`FitError`
+(``lbrtrack identify``: exit 1, one line).
 
 A log recorded with a bias-velocity carrier (metadata ``bias_velocity``, see
 :class:`.excitation.WeakPositionLoop`) keeps only the segments in which the motor's 0.25 s
@@ -29,22 +58,15 @@ avoided by fitting on *segments* (``segment`` s long, default 1 s) each started 
 measurement (positions from ``theta_m``, ``tau_J``; velocities from Savitzky-Golay
 derivatives); the first ``burn`` s of each segment are not scored, and a straight line is
 removed from each segment's ``theta_m`` residual (what a wrong initial velocity leaves in the
-rigid-body mode). Logs recorded under the weak
-position loop of :mod:`.excitation` need nothing else: the logged ``tau_d`` includes the loop's
-torque. All segments and all finite-difference perturbations of the parameters are simulated
-in one vectorised sweep (one numpy pass per sample over a ``(parameters+1) x segments`` batch).
+rigid-body mode). Logs recorded under the weak position loop of :mod:`.excitation` need
+nothing else: the logged ``tau_d`` includes the loop's torque. All segments and all
+finite-difference perturbations of the parameters are simulated in one vectorised sweep (one
+numpy pass per sample over a ``(parameters+1) x segments`` batch).
 
 Residuals are the two outputs, each divided by its robust scale, with a ``soft_l1`` loss
 (``scipy.optimize.least_squares``, trust-region reflective with bounds). Intervals (95 %) come
 from a segment-clustered sandwich covariance ``(J'J)^-1 (sum_s J_s' r_s r_s' J_s) (J'J)^-1``,
 which holds when samples within a segment are correlated (they are) and segments are not.
-
-The ripple period starts from a scan: the motor-side equation error of the start model (from
-smoothed derivatives of the logs) is regressed on ``sin, cos(2 pi theta_m / P)`` over a grid of
-spatial frequencies; after a first fit without ripple, a search over +-4 % of it regresses the
-output residual on each candidate's simulated sin/cos sensitivities. An interior optimum of the
-search seeds the final fit (period bounded to +-1.5 % of it); an optimum at the search's edge
-means the linearisation did not resolve the period, and the scan's value seeds it (+-4 %).
 """
 
 from __future__ import annotations
@@ -637,9 +659,9 @@ def fit_greybox(
 
 
 def check_plausible_fit(start: JointParams, log: Log) -> None:
-    """Raise :class:`FitError` unless the frequency-domain fit of ``log`` is physically
-    plausible (``PLAUSIBLE_RANGES``): an implausible one means the log's content is not a
-    joint's response, and nothing fitted from it can succeed."""
+    """Raise :class:`FitError` unless ``start``, the frequency-domain fit of ``log``, is
+    physically plausible (``PLAUSIBLE_RANGES``): an implausible one means the log's content is
+    not a joint's response, and nothing fitted from it can succeed."""
     for key in ("Jc", "bc", "Jl", "bl", "K"):
         value = float(getattr(start, key))
         lo, hi = PLAUSIBLE_RANGES[key]

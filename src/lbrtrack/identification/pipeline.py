@@ -160,8 +160,7 @@ def identify_logs(
     """
     start = start or PAPER_A1
     free = estimate_responses(free_log, band_hz, min_coherence=min_coherence)
-    fit = fit_free(free, start)
-    check_plausible_fit(fit.params, free_log)
+    fit = _plausible(fit_free(free, start), free_log)
     linear = fit
     refinement = None
     report = None
@@ -234,6 +233,12 @@ def identify_logs(
 
 
 _FREE = ("Jc", "bc", "Jl", "bl", "K")
+
+
+def _plausible(fit: FitResult, log: Log) -> FitResult:
+    """``fit`` when its parameters are physically plausible, else :class:`FitError` (exit 1)."""
+    check_plausible_fit(fit.params, log)
+    return fit
 
 
 def _refined_fit(linear: FitResult, refinement: GreyBoxFit, free: ResponseSet) -> FitResult:

@@ -684,11 +684,14 @@ def ripple_period_candidates(
     weighted least-squares share of a sinusoid, Lomb-Scargle) is taken over spatial
     frequencies ``1/period_range[1] .. 1/period_range[0]``, oversampled 8x against the
     travel's resolution. Samples whose ripple frequency ``speed / P`` would exceed ``band_hz``
-    (the band of the derivatives behind the residual) are left out per band of periods. Peaks
-    holding at least ``relative`` of the highest share and standing out of the spectrum's median
-    by 4x are refined by nonlinear least squares on the bins (period, amplitude, phase) with a
-    95 % interval from the Jacobian and the residual variance; peaks closer than two
-    resolution widths to a better one are its side lobes and dropped.
+    (the band of the derivatives behind the residual) are left out per band of periods. At
+    most ``max_candidates`` (a count) peaks are returned, one at a time: the highest peak
+    standing out of the spectrum's median by 4x (and holding at least ``relative``, a
+    fraction, of the first one's share) is refined by nonlinear least squares on the bins
+    (period, amplitude, phase) with a 95 % interval from the Jacobian and the residual
+    variance, then subtracted from the residual where it was measured (prewhitening, so that
+    its aliases in sparsely covered bands do not return); peaks closer than two resolution
+    widths to one found are its side lobes and skipped.
     """
     theta = np.asarray(theta, dtype=float)
     residual = np.array(residual, dtype=float)
