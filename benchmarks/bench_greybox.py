@@ -116,7 +116,8 @@ def main() -> None:
                     joint.name,
                     "runner-up (BIC margin)",
                     "-",
-                    f"{r.motor.value}/{r.link.value} +{r.bic - gb.selection.chosen.bic:.0f}",
+                    f"{r.motor.value}/{r.link.value} {r.bic - gb.selection.chosen.bic:+.0f}"
+                    + ("" if r.supported else " (unsupported)"),
                     "",
                     "",
                 )

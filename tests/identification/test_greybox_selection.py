@@ -68,7 +68,8 @@ def test_a_joint_without_stribeck_gets_coulomb_only_on_both_sides():
     _check(result, NO_STRIBECK)
     sel = result.as_dict()["refinement"]["model_selection"]
     assert sel["motor"] == "viscous+coulomb" and sel["link"] == "viscous+coulomb"
-    assert sel["runner_up"]["bic_margin"] > 0.0
+    runner = sel["runner_up"]
+    assert runner["bic_margin"] > 0.0 or not runner["supported"]
     assert len(sel["candidates"]) >= 5  # V, C, S on each side around the middle candidate
 
 

@@ -229,7 +229,9 @@ def _print_refinement(result) -> None:
             ""
             if runner is None
             else f"; runner-up motor {runner.motor.value}, link {runner.link.value}:"
-            f" BIC {runner.bic:.1f} (+{runner.bic - sel.chosen.bic:.1f})"
+            f" BIC {runner.bic:.1f} ({runner.bic - sel.chosen.bic:+.1f}"
+            + ("" if runner.supported else f"; unsupported: {', '.join(runner.unsupported)}")
+            + ")"
         )
         print(
             f"friction models chosen by BIC on {sel.segments} held-back segments:"

@@ -800,11 +800,11 @@ def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> G
         scorer = _Scorer(held, options, mid)
         scores = scorer.score(fits)
 
-        def rank(m):  # supported candidates first, then by the criterion
-            return (not scores[m].supported, scores[m].bic)
+        def rank(m, side=""):  # candidates supported (on ``side``) first, then by the criterion
+            return (any(n.startswith(side) for n in scores[m].unsupported), scores[m].bic)
 
-        motor = min((m for m in fits if m[1] is C), key=rank)[0]
-        link = min((m for m in fits if m[0] is C), key=rank)[1]
+        motor = min((m for m in fits if m[1] is C), key=lambda m: rank(m, "motor"))[0]
+        link = min((m for m in fits if m[0] is C), key=lambda m: rank(m, "link"))[1]
         if (motor, link) not in fits:
             xs = fits[(motor, C)].x.copy()
             for name in ("coulomb", "stribeck", "stribeck_velocity"):
@@ -815,7 +815,7 @@ def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> G
         best = min(scores, key=rank)
         # the chosen candidate refitted on every training segment
         chosen = run(best, fits[best].x, 1, options.max_nfev, train)
-        ranked = tuple(sorted(scores.values(), key=lambda s: s.bic))
+        ranked = tuple(sorted(scores.values(), key=lambda s: (not s.supported, s.bic)))
         selection = ModelSelection(
             motor=best[0],
             link=best[1],

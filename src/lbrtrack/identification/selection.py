@@ -97,6 +97,7 @@ class CandidateScore:
             "bic": self.bic,
             "rms_scaled": self.rms,
             "parameters": self.parameters,
+            "supported": self.supported,
             "unsupported": list(self.unsupported),
         }
 
@@ -107,7 +108,7 @@ class ModelSelection:
 
     Attributes:
         motor, link: the chosen models.
-        scores: every candidate scored, best first.
+        scores: every candidate scored, best first (supported ones first, then by BIC).
         n: held-back residuals scored; ``n_eff``: their effective count.
         segments: held-back segments.
     """
@@ -125,9 +126,10 @@ class ModelSelection:
 
     @property
     def runner_up(self) -> CandidateScore | None:
-        """The best-scoring candidate other than the chosen one."""
+        """The best candidate other than the chosen one (supported ones first, then by BIC:
+        an unsupported runner-up may score lower than the chosen one)."""
         others = [s for s in self.scores if s.key != (self.motor, self.link)]
-        return min(others, key=lambda s: s.bic) if others else None
+        return min(others, key=lambda s: (not s.supported, s.bic)) if others else None
 
     def as_dict(self) -> dict[str, Any]:
         runner = self.runner_up
