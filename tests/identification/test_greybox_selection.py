@@ -78,6 +78,7 @@ def test_a_ripple_far_from_a1s_period_is_found():
     result = _identify(bench_log(FAR_RIPPLE, repeats=2))
     _check(result, FAR_RIPPLE)
     gb = result.greybox
+    assert (gb.motor_model, gb.link_model) == FAR_RIPPLE.models()
     assert gb.motor_model is FrictionModel.STRIBECK  # the simulator's sticking motor
 
 
