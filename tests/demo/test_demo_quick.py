@@ -67,14 +67,8 @@ def test_best_controller_meets_the_issue_goals_and_position_mode_does_not(demo):
     assert best["band_velocity_rad_s"] < 3.0 * best["band_velocity_target_rad_s"] + 1e-3
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="best RMS tip error 3.12 mm (fsf = model-based, sampled design, model feedforward;"
-    " 3.05 mm with model-following, 3.07 mm with the previous filter-aware design and each law's"
-    " own feedforward) against 3 mm: the hand's latency and prediction, not the joint loop,"
-    " dominate (every law and design lands at 3.0-3.2 mm)",
-)
 def test_best_controller_rms_tip_error_below_3_mm(demo):
+    """2.95 mm (fsf) since the refinement chooses each side's friction model (3.12 mm before)."""
     _, summary = demo
     assert summary["controllers"][summary["best"]]["rms_endpoint_m"] < 0.003
 
