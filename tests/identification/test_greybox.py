@@ -57,6 +57,8 @@ def test_paper_a1_recovered_through_friction_and_ripple(a1_result):
     _, result = a1_result
     joint = BENCH_JOINTS[0]
     _check_bench(result, joint)
+    # Stribeck on both sides (the link's static 3 over Coulomb 2; the motor's sticking)
+    assert (result.greybox.motor_model, result.greybox.link_model) == joint.models()
     # the linear fit alone is off (the issue's +65 % bl): the refinement is what recovers it
     assert result.linear.estimates["bl"].value > 1.5 * joint.truth()["bl"]
     # ripple phase near the emulator's (0 rad), the link Coulomb within 5 %
@@ -75,9 +77,9 @@ def test_paper_a1_recovered_through_friction_and_ripple(a1_result):
 @pytest.mark.parametrize("index", [1, 2])
 def test_bench_joints_recovered(index):
     joint = BENCH_JOINTS[index]
-    # the light joint's ripple (0.8 N m under a 20 N m chirp) is not reliably resolved: its
-    # period may settle ~3 % off (docs/identification.md); the goals hold regardless
-    _check_bench(_identify(bench_log(joint, repeats=3)), joint, ripple=index != 2)
+    # the light joint's weak ripple (0.8 N m under a 20 N m chirp) is found too: the spectrum
+    # of the motor-equation residual against theta_m, not a scan around a guess
+    _check_bench(_identify(bench_log(joint, repeats=3)), joint)
 
 
 def test_linear_log_keeps_the_linear_fit_and_refinement_agrees():
