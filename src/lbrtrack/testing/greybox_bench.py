@@ -15,7 +15,8 @@ must recover, in the model's terms (:mod:`lbrtrack.identification.greybox`):
   compensation, which is off below its deadzone velocity), else Coulomb where a level is left,
   else viscous only.
 
-Used by ``tests/identification/test_greybox.py`` and ``benchmarks/bench_greybox.py``.
+Used by ``tests/identification/test_greybox.py``, ``tests/identification/test_greybox_selection.py``
+and ``benchmarks/bench_greybox.py``.
 """
 
 from __future__ import annotations
