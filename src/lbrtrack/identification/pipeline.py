@@ -41,6 +41,7 @@ from lbrtrack.identification.friction import FrictionFit, fit_friction, steady_s
 from lbrtrack.identification.greybox import (
     GreyBoxFit,
     GreyBoxOptions,
+    check_plausible_fit,
     fit_greybox,
     linear_vector,
     vector,
@@ -121,6 +122,7 @@ class Identification:
                 "rms_start": {"theta_m": gb.rms_start[0], "tau_J": gb.rms_start[1]},
                 "rms_final": {"theta_m": gb.rms_final[0], "tau_J": gb.rms_final[1]},
                 "converged": gb.success,
+                "model_selection": gb.selection_dict(),
             }
         if friction:
             out["friction"] = friction
@@ -158,7 +160,7 @@ def identify_logs(
     """
     start = start or PAPER_A1
     free = estimate_responses(free_log, band_hz, min_coherence=min_coherence)
-    fit = fit_free(free, start)
+    fit = _plausible(fit_free(free, start), free_log)
     linear = fit
     refinement = None
     report = None
@@ -233,6 +235,12 @@ def identify_logs(
 _FREE = ("Jc", "bc", "Jl", "bl", "K")
 
 
+def _plausible(fit: FitResult, log: Log) -> FitResult:
+    """``fit`` when its parameters are physically plausible, else :class:`FitError` (exit 1)."""
+    check_plausible_fit(fit.params, log)
+    return fit
+
+
 def _refined_fit(linear: FitResult, refinement: GreyBoxFit, free: ResponseSet) -> FitResult:
     """The linear fit with ``Jc, bc, Jl, bl, K`` and their intervals from the refinement."""
     estimates = dict(linear.estimates)
@@ -287,6 +295,8 @@ def save_identified(result: Identification, path: str | Path) -> None:
             "applied": result.refined,
             "ci95": {k: [e.low, e.high] for k, e in gb.estimates.items() if e.fitted},
             "rms_final_tau_J": gb.rms_final[1],
+            "motor_friction_model": gb.motor_model.value,
+            "link_friction_model": gb.link_model.value,
         }
     save_params(params, path, extra=extra)
 
