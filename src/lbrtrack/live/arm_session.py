@@ -155,6 +155,9 @@ ACCELERATION_FEEDFORWARD_MODES = ("auto", "on", "off")
 ACCELERATION_FEEDFORWARD_CONTROLLERS = frozenset({"fsf", "fsf-aggressive", "model-based"})
 #: The smoothing of the hand prediction's per-sample corrections that goes with it, Hz.
 ACCELERATION_SMOOTHING_HZ = 5.0
+#: The triple pole of the jerk-limited follower between the IK and the loop that goes with
+#: it, Hz (:attr:`lbrtrack.targets.arm.ArmConditioningConfig.follower_hz`).
+ARM_FOLLOWER_HZ = 10.0
 
 
 def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **fields: Any) -> Any:
@@ -182,6 +185,7 @@ def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **
         fields = {
             "acceleration_feedforward": True,
             "smoothing_hz": ACCELERATION_SMOOTHING_HZ,
+            "follower_hz": ARM_FOLLOWER_HZ,
         } | fields
     return ArmConditioningConfig(**fields)
 

@@ -77,6 +77,7 @@ __all__ = [
     "ArmTargetPump",
     "central_acceleration",
     "condition_arm_lockstep",
+    "follower_step",
     "smoothing_transition",
 ]
 
@@ -118,6 +119,19 @@ class ArmConditioningConfig:
         max_feedforward_acceleration: bound on a published acceleration, rad/s^2 (below the
             controllers' 15 rad/s^2 plausibility bound; the IK's rate change may reach its
             ``max_acceleration``).
+        follower_hz: 0 (off: each joint's segment is the IK's), or the triple pole (Hz) of the
+            jerk-limited follower between the IK and the hand-offs
+            (:func:`follower_step`): every published segment then starts where the last one
+            has got to at the tick (position, velocity and acceleration continuous across
+            ticks, off-schedule ones included), from the arm at rest at ``q0`` when the
+            conditioner starts, with its jerk within ``follower_max_jerk`` and its
+            acceleration within ``follower_max_acceleration``.
+        follower_max_acceleration: the follower's acceleration bound, rad/s^2 (8: with the
+            loop's re-anchor blend at the start of commanding, which cancels the target's
+            acceleration there and adds at most 0.374 of it plus its own 2 + 2 rad/s^2, the
+            desired motion stays within the controllers' 15 rad/s^2).
+        follower_max_jerk: the follower's jerk bound, rad/s^3 (0 to the acceleration bound
+            in two ticks; below the controllers' 1e4 rad/s^3 plausibility bound).
     """
 
     tick_period: float = 0.004
@@ -137,6 +151,9 @@ class ArmConditioningConfig:
     max_feedforward_acceleration: float = 12.0
     acceleration_profile: str = "constant"
     smoothing_hz: float = 0.0
+    follower_hz: float = 0.0
+    follower_max_acceleration: float = 8.0
+    follower_max_jerk: float = 1000.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -149,6 +166,8 @@ class ArmConditioningConfig:
             "max_feedforward_speed",
             "latency_window",
             "max_feedforward_acceleration",
+            "follower_max_acceleration",
+            "follower_max_jerk",
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float):
@@ -163,6 +182,15 @@ class ArmConditioningConfig:
             raise ParameterError("ArmConditioningConfig.reacquire_samples must be an integer >= 1")
         if not (math.isfinite(self.smoothing_hz) and self.smoothing_hz >= 0.0):
             raise ParameterError("ArmConditioningConfig.smoothing_hz must be >= 0 (Hz)")
+        if not (
+            isinstance(self.follower_hz, int | float)
+            and math.isfinite(self.follower_hz)
+            and 0.0 <= self.follower_hz * self.tick_period <= 0.1
+        ):
+            raise ParameterError(
+                "ArmConditioningConfig.follower_hz must be >= 0 Hz and at most 0.1 / tick_period"
+                f" (a stable sampled follower), got {self.follower_hz!r}"
+            )
         if self.acceleration_profile not in ("constant", "linear"):
             raise ParameterError(
                 "ArmConditioningConfig.acceleration_profile must be 'constant' or 'linear', got "
@@ -196,6 +224,69 @@ def smoothing_transition(omega: float, dt: float) -> np.ndarray:
         term = term @ Ad / n
         phi = phi + term
     return phi
+
+
+def follower_step(
+    state: np.ndarray,
+    target: np.ndarray,
+    omega: float,
+    dt: float,
+    max_acceleration: float,
+    max_jerk: float,
+    max_velocity: np.ndarray | None = None,
+) -> np.ndarray:
+    """The jerk over the next ``dt`` s of a jerk-limited follower per joint, rad/s^3.
+
+    ``state`` and ``target`` are ``(3, n)``: position (rad), velocity (rad/s) and
+    acceleration (rad/s^2) of the follower and of the target at the tick; ``target`` may carry
+    a fourth row, the target's jerk. The jerk places the error's three poles at ``-omega``
+    (rad/s) with the target's derivatives fed forward,
+    ``j = j_t + 3 w (a_t - a) + 3 w^2 (v_t - v) + w^3 (q_t - q)`` (exact on a target within
+    the bounds), then within ``max_jerk`` and such that the acceleration at the tick's end
+    stays within ``max_acceleration``, and (``max_velocity``, rad/s per joint) such that the
+    velocity the follower would reach at the tick's end if its acceleration were then ramped
+    to zero at ``max_jerk``, ``v_1 + a_1 |a_1| / (2 J)``, stays within the bound (the largest
+    such jerk, by bisection; braking at ``-max_jerk`` where none is). Piecewise-constant
+    jerk keeps the follower's
+    position, velocity and acceleration continuous; ``omega dt`` of at most 0.63 (0.1 cycle
+    per tick) keeps the sampled loop stable (poles at 0.83 for 10 Hz at 4 ms).
+    """
+    q, v, a = state[0], state[1], state[2]
+    jerk = target[3] if len(target) > 3 else 0.0
+    j = (
+        jerk
+        + 3.0 * omega * (target[2] - a)
+        + 3.0 * omega**2 * (target[1] - v)
+        + omega**3 * (target[0] - q)
+    )
+    j = np.clip(j, -max_jerk, max_jerk)
+    j = np.clip(j, (-max_acceleration - a) / dt, (max_acceleration - a) / dt)
+    if max_velocity is None:
+        return j
+    vmax = np.asarray(max_velocity, dtype=float)
+
+    def peak(jj: np.ndarray) -> np.ndarray:
+        a1 = a + jj * dt
+        return v + a * dt + 0.5 * jj * dt * dt + a1 * np.abs(a1) / (2.0 * max_jerk)
+
+    # peak() rises with the jerk: the largest jerk within +vmax, the smallest within -vmax
+    lo = np.full_like(j, -max_jerk)
+    hi = np.full_like(j, max_jerk)
+    up_lo, up_hi = lo.copy(), hi.copy()
+    dn_lo, dn_hi = lo.copy(), hi.copy()
+    for _ in range(30):
+        mid = 0.5 * (up_lo + up_hi)
+        ok = peak(mid) <= vmax
+        up_lo = np.where(ok, mid, up_lo)
+        up_hi = np.where(ok, up_hi, mid)
+        mid = 0.5 * (dn_lo + dn_hi)
+        ok = peak(mid) >= -vmax
+        dn_hi = np.where(ok, mid, dn_hi)
+        dn_lo = np.where(ok, dn_lo, mid)
+    j_hi = np.where(peak(hi) <= vmax, hi, up_lo)
+    j_lo = np.where(peak(lo) >= -vmax, lo, dn_hi)
+    j = np.minimum(j, j_hi)
+    return np.maximum(j, np.minimum(j_lo, j_hi))
 
 
 def central_acceleration(
@@ -299,6 +390,11 @@ class ArmTargetConditioner:
         self.position_error = 0.0
         self.off_schedule_ticks = 0
         self._t_tick = -math.inf
+        # the follower's last published segments (t, then q, qd, qdd, jerk per joint)
+        self._follow_t = -math.inf
+        self._follow = np.zeros((4, N_JOINTS))
+        self._follow[0] = q
+        self._qd_max = np.asarray(self.ik.qd_max, dtype=float)
 
     # -- per sample ----------------------------------------------------------------------
     def add_sample(self, sample: TargetSample) -> str:
@@ -470,6 +566,10 @@ class ArmTargetConditioner:
             status = f"stale: no sample for {age:.2f} s"
         self.status = status
         if not cfg.acceleration_feedforward:
+            if cfg.follower_hz > 0.0:
+                zero = np.zeros(N_JOINTS)
+                self._publish_followed(now, np.array([q_now, step.qd, zero]), status)
+                return status
             for i, out in enumerate(self.outputs):
                 out.publish((now, float(q_now[i]), float(step.qd[i]), 0.0, 0.0, status))
             return status
@@ -491,9 +591,48 @@ class ArmTargetConditioner:
         )  # fmt: skip
         if clipped:
             self.accel_limited_ticks += 1
+        if cfg.follower_hz > 0.0:
+            self._publish_followed(now, np.array([q_now, v0, a, jerk]), status)
+            return status
         for i, out in enumerate(self.outputs):
             out.publish((now, float(q_now[i]), float(v0[i]), float(a[i]), float(jerk[i]), status))
         return status
+
+    def _publish_followed(self, now: float, target: np.ndarray, status: str) -> None:
+        """Publish the jerk-limited follower's segments (``follower_hz``) towards ``target``
+        (rows: the IK's joint targets, rates, accelerations and jerks at ``now``, s).
+
+        The follower starts where its last segments have got to at ``now``, evaluated as
+        the hand-offs extrapolate them (beyond a hand-off's ``max_age`` the loop has held
+        the target at rest: the follower then starts there, at rest); the first one starts
+        at ``q0``, at rest (the arm as the conditioner found it)."""
+        cfg = self.config
+        dt = cfg.tick_period
+        f = self._follow
+        tau = now - self._follow_t
+        state = np.empty((3, N_JOINTS))
+        if not math.isfinite(tau):
+            state[0], state[1], state[2] = f[0], 0.0, 0.0
+        else:
+            for i, out in enumerate(self.outputs):
+                m = min(max(tau, 0.0), out.max_age)
+                state[0, i] = f[0, i] + m * (f[1, i] + m * (0.5 * f[2, i] + m * f[3, i] / 6.0))
+                if tau > out.max_age:
+                    state[1, i] = state[2, i] = 0.0
+                else:
+                    state[1, i] = f[1, i] + m * (f[2, i] + 0.5 * m * f[3, i])
+                    state[2, i] = f[2, i] + m * f[3, i]
+        jerk = follower_step(
+            state, target, 2.0 * math.pi * cfg.follower_hz, dt, cfg.follower_max_acceleration,
+            cfg.follower_max_jerk, self._qd_max,
+        )  # fmt: skip
+        f[:3] = state
+        f[3] = jerk
+        self._follow_t = now
+        for i, out in enumerate(self.outputs):
+            out.publish(
+                (now, float(f[0, i]), float(f[1, i]), float(f[2, i]), float(f[3, i]), status)
+            )
 
     def stats(self) -> dict[str, Any]:
         """Status, latency, counters and the workspace clamp for the status line and summary."""
