@@ -21,8 +21,12 @@ pytest.importorskip("pinocchio")
 from lbrtrack.control.runtime.feedforward import Feedforward
 from lbrtrack.control.runtime.limits import IIWA14_LIMITS
 from lbrtrack.harness.emulated import EMULATED
-from lbrtrack.live.arm_session import ArmTargetSettings, arm_columns, arm_conditioning
-from lbrtrack.live.arm_session import run_arm_session
+from lbrtrack.live.arm_session import (
+    ArmTargetSettings,
+    arm_columns,
+    arm_conditioning,
+    run_arm_session,
+)
 from lbrtrack.live.link import LinkSettings
 from lbrtrack.live.settings import RunSettings, TargetSettings
 

@@ -245,7 +245,8 @@ def follower_step(
     the bounds), then within ``max_jerk`` and such that the acceleration at the tick's end
     stays within ``max_acceleration``, and (``max_velocity``, rad/s per joint) such that the
     velocity the follower would reach at the tick's end if its acceleration were then ramped
-    to zero at ``max_jerk``, ``v_1 + a_1 |a_1| / (2 J)``, stays within the bound (the largest
+    to zero at ``max_jerk`` in whole ticks, ``v_1 + a_1 (|a_1| / (2 J) + dt / 2)``, stays
+    within the bound (the largest
     such jerk, by bisection; braking at ``-max_jerk`` where none is). Piecewise-constant
     jerk keeps the follower's
     position, velocity and acceleration continuous; ``omega dt`` of at most 0.63 (0.1 cycle
@@ -267,7 +268,7 @@ def follower_step(
 
     def peak(jj: np.ndarray) -> np.ndarray:
         a1 = a + jj * dt
-        return v + a * dt + 0.5 * jj * dt * dt + a1 * np.abs(a1) / (2.0 * max_jerk)
+        return v + a * dt + 0.5 * jj * dt * dt + a1 * (np.abs(a1) / (2.0 * max_jerk) + 0.5 * dt)
 
     # peak() rises with the jerk: the largest jerk within +vmax, the smallest within -vmax
     lo = np.full_like(j, -max_jerk)
