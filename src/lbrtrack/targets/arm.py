@@ -246,9 +246,8 @@ def follower_step(
     stays within ``max_acceleration``, and (``max_velocity``, rad/s per joint) such that the
     velocity the follower would reach at the tick's end if its acceleration were then ramped
     to zero at ``max_jerk`` in whole ticks, ``v_1 + a_1 (|a_1| / (2 J) + dt / 2)``, stays
-    within the bound (the largest
-    such jerk, by bisection; braking at ``-max_jerk`` where none is). Piecewise-constant
-    jerk keeps the follower's
+    within the bound (the largest such jerk, in closed form; braking at ``-max_jerk`` where
+    none is; the acceleration bound first). Piecewise-constant jerk keeps the follower's
     position, velocity and acceleration continuous; ``omega dt`` of at most 0.63 (0.1 cycle
     per tick) keeps the sampled loop stable (poles at 0.83 for 10 Hz at 4 ms).
     """
@@ -265,29 +264,18 @@ def follower_step(
     if max_velocity is None:
         return j
     vmax = np.asarray(max_velocity, dtype=float)
+    # the peak is v + a dt / 2 + g(a_1), g(x) = x dt + x |x| / (2 J), rising in a_1: the
+    # acceleration at the tick's end that puts it at +-vmax, g(x) = r solved in closed form
+    J = max_jerk
 
-    def peak(jj: np.ndarray) -> np.ndarray:
-        a1 = a + jj * dt
-        return v + a * dt + 0.5 * jj * dt * dt + a1 * (np.abs(a1) / (2.0 * max_jerk) + 0.5 * dt)
+    def root(r: np.ndarray) -> np.ndarray:
+        return np.sign(r) * J * (np.sqrt(dt * dt + 2.0 * np.abs(r) / J) - dt)
 
-    # peak() rises with the jerk: the largest jerk within +vmax, the smallest within -vmax
-    lo = np.full_like(j, -max_jerk)
-    hi = np.full_like(j, max_jerk)
-    up_lo, up_hi = lo.copy(), hi.copy()
-    dn_lo, dn_hi = lo.copy(), hi.copy()
-    for _ in range(30):
-        mid = 0.5 * (up_lo + up_hi)
-        ok = peak(mid) <= vmax
-        up_lo = np.where(ok, mid, up_lo)
-        up_hi = np.where(ok, up_hi, mid)
-        mid = 0.5 * (dn_lo + dn_hi)
-        ok = peak(mid) >= -vmax
-        dn_hi = np.where(ok, mid, dn_hi)
-        dn_lo = np.where(ok, dn_lo, mid)
-    j_hi = np.where(peak(hi) <= vmax, hi, up_lo)
-    j_lo = np.where(peak(lo) >= -vmax, lo, dn_hi)
-    j = np.minimum(j, j_hi)
-    return np.maximum(j, np.minimum(j_lo, j_hi))
+    base = v + 0.5 * a * dt
+    j_hi = np.clip((root(vmax - base) - a) / dt, -J, J)
+    j_lo = np.clip((root(-vmax - base) - a) / dt, -J, J)
+    j = np.maximum(np.minimum(j, j_hi), np.minimum(j_lo, j_hi))
+    return np.clip(j, (-max_acceleration - a) / dt, (max_acceleration - a) / dt)
 
 
 def central_acceleration(
