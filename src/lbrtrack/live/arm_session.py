@@ -167,8 +167,10 @@ def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **
         controller: the run's controller (or ``position-mode``).
         acceleration_feedforward: ``auto``, ``on`` or ``off``
             (:data:`ACCELERATION_FEEDFORWARD_MODES`); when on, the joint targets carry their
-            acceleration and the hand prediction is smoothed at
-            :data:`ACCELERATION_SMOOTHING_HZ`.
+            acceleration, the hand prediction is smoothed at
+            :data:`ACCELERATION_SMOOTHING_HZ` and the joint targets pass the jerk-limited
+            follower at :data:`ARM_FOLLOWER_HZ` (bounded acceleration and jerk: the start of
+            commanding on them stays within the controllers' reference bounds).
         fields: other :class:`~lbrtrack.targets.arm.ArmConditioningConfig` fields (``offset``).
     """
     from lbrtrack.targets.arm import ArmConditioningConfig

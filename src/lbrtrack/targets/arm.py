@@ -23,7 +23,11 @@ next starts), the rate as velocity feedforward. With ``acceleration_feedforward`
 also carries the IK path's acceleration (a second IK step one tick ahead,
 :func:`central_acceleration`), and ``smoothing_hz`` lets the hand prediction's jump at each
 sample enter the flange target continuous in position, velocity and acceleration
-(:meth:`ArmTargetConditioner.smoothed_estimate`). With no accepted sample for ``stale_after`` s
+(:meth:`ArmTargetConditioner.smoothed_estimate`). With ``follower_hz`` a jerk-limited
+follower (:func:`follower_step`) stands between the IK and the hand-offs: each published
+segment starts where the last one has got to, continuous in position, velocity and
+acceleration, within acceleration, jerk and speed bounds, from the arm at rest at ``q0``.
+With no accepted sample for ``stale_after`` s
 the flange's target freezes where it is and the joints brake within their limits.
 
 Statuses: ``"ok"``, ``"outside workspace"`` (the target was clamped to the nearest reachable
