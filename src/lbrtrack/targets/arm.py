@@ -530,8 +530,10 @@ class ArmTargetConditioner:
             # a late tick (a loaded machine), or an early one as a thread catches up: the loop
             # has run each joint's last segment past its end, or not to it; start from where it
             # got, so the published position does not step by the rate times the difference
+            # (the follower starts there by itself, and the IK keeps its own path)
             self.off_schedule_ticks += 1
-            self.q = np.array([out.read(now)[0] for out in self.outputs])
+            if cfg.follower_hz == 0.0:
+                self.q = np.array([out.read(now)[0] for out in self.outputs])
         self._t_tick = now
         step = dls_step(
             self.kinematics, self.q, self.qd, target, self.rotation, vel, dt, self.ik,
