@@ -155,6 +155,9 @@ ACCELERATION_FEEDFORWARD_MODES = ("auto", "on", "off")
 ACCELERATION_FEEDFORWARD_CONTROLLERS = frozenset({"fsf", "fsf-aggressive", "model-based"})
 #: The smoothing of the hand prediction's per-sample corrections that goes with it, Hz.
 ACCELERATION_SMOOTHING_HZ = 5.0
+#: The triple pole of the jerk-limited follower between the IK and the loop that goes with
+#: it, Hz (:attr:`lbrtrack.targets.arm.ArmConditioningConfig.follower_hz`).
+ARM_FOLLOWER_HZ = 10.0
 
 
 def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **fields: Any) -> Any:
@@ -164,8 +167,10 @@ def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **
         controller: the run's controller (or ``position-mode``).
         acceleration_feedforward: ``auto``, ``on`` or ``off``
             (:data:`ACCELERATION_FEEDFORWARD_MODES`); when on, the joint targets carry their
-            acceleration and the hand prediction is smoothed at
-            :data:`ACCELERATION_SMOOTHING_HZ`.
+            acceleration, the hand prediction is smoothed at
+            :data:`ACCELERATION_SMOOTHING_HZ` and the joint targets pass the jerk-limited
+            follower at :data:`ARM_FOLLOWER_HZ` (bounded acceleration and jerk: the start of
+            commanding on them stays within the controllers' reference bounds).
         fields: other :class:`~lbrtrack.targets.arm.ArmConditioningConfig` fields (``offset``).
     """
     from lbrtrack.targets.arm import ArmConditioningConfig
@@ -182,6 +187,7 @@ def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **
         fields = {
             "acceleration_feedforward": True,
             "smoothing_hz": ACCELERATION_SMOOTHING_HZ,
+            "follower_hz": ARM_FOLLOWER_HZ,
         } | fields
     return ArmConditioningConfig(**fields)
 
