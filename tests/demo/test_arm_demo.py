@@ -100,11 +100,9 @@ def test_a5_identified_at_its_pose_and_the_design_uses_it(demo) -> None:
     assert s["designed_on"] == "identified A2-A7"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the wrist's link viscous slope from the refinement: +10.6 % on A5 (docs/arm.md)",
-)
 def test_a5_bl_within_ten_percent(demo) -> None:
+    """The wrist's link viscous slope from the refinement with each side's friction model
+    chosen on held-back segments: +0.5 % on A5 (+10.6 % with a fixed Stribeck term on both)."""
     _, s = demo
     assert abs(_a5_rows(s)["bl"]["error"]) <= 0.10
 
@@ -146,4 +144,5 @@ def test_the_printed_summary_has_the_identified_table(demo, capsys) -> None:
     out = capsys.readouterr().out
     lines = [line for line in out.splitlines() if line.startswith("A5")]
     assert [line.split()[1] for line in lines] == ["Jc", "bc", "Jl", "bl", "K"]
-    assert "missed" in lines[3] and "missed" not in lines[0]
+    assert all("missed" not in line for line in lines)  # every A5 figure within its goal
+    assert all(line.split()[-1] == "10%" for line in lines)

@@ -71,11 +71,6 @@ def test_a4_drive_and_link_inertia_within_ten_percent_with_every_nonideality(a4)
 
 
 @pytest.mark.heavy
-@pytest.mark.xfail(
-    strict=True,
-    reason="the refinement's link viscous slope on the coupled arm: -14 % (A4), between"
-    " -26 and +8 % on A2-A4 over the chirps tried (docs/arm.md)",
-)
 def test_a4_link_viscous_slope_within_ten_percent(a4) -> None:
     bl = next(r for r in a4.rows if r.name == "bl")
     assert abs(bl.error) <= 0.10, bl
