@@ -77,3 +77,19 @@ def test_the_arm_joins_a_resting_hand_within_the_reference_bounds(
     assert np.max(np.abs(acc)) < 0.8 * lim.acceleration  # 12 of 15 rad/s^2
     assert np.max(np.abs(jerk)) < 0.25 * lim.jerk  # 2500 of 1e4 rad/s^3
     assert np.all(np.max(np.abs(vel), axis=0) < [v.velocity for v in IIWA14_LIMITS])
+
+
+def test_a_run_shorter_than_the_settling_time_says_it_has_no_flange_figures(capsys) -> None:
+    """0.5 s of commanding against a 0.5 s settling time: no row to measure the flange on, so
+    the figures are NaN (never a mean of an empty slice) and the printout says why."""
+    import warnings
+
+    from lbrtrack.cli.main import main
+
+    argv = ["track", "--arm", "--emulate", "--lockstep-targets", "--source", "synthetic"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        assert main([*argv, "--duration", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "no flange figures: commanding ended within the settling time" in out
+    assert "nan" not in out

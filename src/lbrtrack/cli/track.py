@@ -293,6 +293,9 @@ def _print_arm(summary: SessionSummary) -> None:
     if arm is None:
         print("the arm never reached COMMANDING_ACTIVE: no flange figures")
         return
+    if not arm.max_flange_target_m >= 0.0:  # NaN: no row after the settling time
+        print("no flange figures: commanding ended within the settling time")
+        return
     if arm.hand is not None:
         print(
             f"flange vs hand offset point: max {1e3 * arm.hand.max_flange_m:.2f} mm,"

@@ -672,7 +672,7 @@ def _arm_summary(
     target_stats = _error_stats(to_target)
     hand = _hand_figures(log, dyn, source, conditioning, est, keep, true_q)
     a1_rms = None
-    if truth is not None:
+    if truth is not None and np.any(keep):
         d = truth["theta_l_true"][keep] - est[keep, 0]
         a1_rms = float(np.sqrt(np.mean(d**2)))
     cond = None
