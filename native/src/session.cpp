@@ -230,7 +230,8 @@ void Session::prefill(int mode) {
     }
     for (int i = 0; i < kJoints; ++i) cmd_tau[i] = 0.0;
   } else {
-    const double* src = has_ipo_ ? ipo_ : theta_m;
+    // the command the robot holds within a commanding period, else the motion's base
+    const double* src = position_sent_ ? guard.q_prev : (has_ipo_ ? ipo_ : theta_m);
     for (int i = 0; i < kJoints; ++i) cmd_q[i] = src[i];
   }
 }
@@ -270,7 +271,7 @@ void Session::resync_all() {
   rm_count_ = 1 << 30;
   guard.anchor_torque(has_commanded_ ? commanded_ : nullptr, has_sent_ ? t - t_sent_ : -1.0,
                       tau_J);
-  guard.anchor_position(has_ipo_ ? ipo_ : theta_m);
+  if (!position_sent_) guard.anchor_position(has_ipo_ ? ipo_ : theta_m);
 }
 
 std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
@@ -400,11 +401,13 @@ std::size_t Session::cycle(int64_t t_recv, uint8_t* reply) {
       out.joint_torque = cmd_tau;
     } else {
       guard.position_step(cmd_q, dt);
+      position_sent_ = true;
       out.joint_position = cmd_q;
     }
     out.wrench = mode == kWrench ? kZeroWrench : nullptr;
     cyc.record_sent(mode == kTorque ? cmd_tau[0] : 0.0);
   } else {
+    position_sent_ = false;
     visit_cycle(cycle_state, [&](auto& c) { c.idle(in, local); });
     if (is_1x(cfg_.version) && m.has_cjp) out.joint_position = m.cjp.v;
   }

@@ -333,8 +333,11 @@ struct A1Torque : CycleBase {
 struct A1Position : CycleBase {
   static constexpr int kMode = kModeA1Position;
   double q_last = 0.0;  // A1's last position command, rad
+  // a command went out in this COMMANDING_ACTIVE period (PositionClient._continuing)
+  bool continuing = false;
 
   void idle(const CycleInput& in, double local) {
+    continuing = false;
     remember(in);
     double row[kLogColumns];
     idle_row(in, local, row);
@@ -360,7 +363,7 @@ struct A1Position : CycleBase {
   void command(const CycleInput& in, double local, double*, double* q_cmd) {
     double t = in.t;
     if (need_anchor) {
-      double anchor_pos = in.ipo ? in.ipo[0] : in.theta_m[0];
+      double anchor_pos = continuing ? q_last : (in.ipo ? in.ipo[0] : in.theta_m[0]);
       start_desired(t, anchor_pos, 0.0, local, 0.0, true);
       q_last = anchor_pos;
     }
@@ -380,6 +383,7 @@ struct A1Position : CycleBase {
     }
     q_cmd[0] = pos;
     q_last = pos;
+    continuing = true;
     active_cycles += 1;
     double est = in.theta_m[0] - in.tau_J[0] * inv_K[0];
     last_error = pos - est;
@@ -565,8 +569,10 @@ struct ArmPosition : ArmCycle {
   static constexpr int kMode = kModeArmPosition;
   // the last joint position command of each joint (rad), held while A1's fault is latched
   double arm_q_cmd[kJoints] = {};
+  bool continuing = false;  // ArmPositionClient._continuing
 
   void idle(const CycleInput& in, double local) {
+    continuing = false;
     remember(in);
     rest_estimates(in);
     double row[kLogColumns];
@@ -580,7 +586,7 @@ struct ArmPosition : ArmCycle {
   void anchor(const CycleInput& in, double local) {
     double t = in.t;
     for (int i = 0; i < kJoints; ++i) {
-      double anchor_i = in.ipo ? in.ipo[i] : in.theta_m[i];
+      double anchor_i = continuing ? arm_q_cmd[i] : (in.ipo ? in.ipo[i] : in.theta_m[i]);
       anchor_joint(i, t, local, anchor_i, 0.0);
       arm_q_cmd[i] = anchor_i;
     }
@@ -607,6 +613,7 @@ struct ArmPosition : ArmCycle {
       arm_des[i] = arm_q_cmd[i];
       arm_est[i] = in.theta_m[i] - in.tau_J[i] * inv_K[i];
     }
+    continuing = true;
     active_cycles += 1;
     double est = arm_est[0], pos = arm_q_cmd[0];
     last_error = pos - est;

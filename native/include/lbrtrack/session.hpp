@@ -182,6 +182,8 @@ class Session {
   int prev_state_ = 0;
   bool ever_active_ = false;
   bool has_sent_ = false, has_suspect_ = false;
+  // a position command went out in this commanding period (fri.client._position_sent)
+  bool position_sent_ = false;
   double t_sent_ = 0.0;
   uint32_t suspect_seq_ = 0;
   int suspect_count_ = 0;

@@ -357,6 +357,9 @@ class FriSession:
         self._rm_count = 0
         self._need_resync = True
         self._prev_state = SessionState.IDLE
+        # a position command went out in this commanding period: a gap within it holds and
+        # re-anchors at that command (the robot holds it), not at the motion's base (ipo)
+        self._position_sent = False
         self._t_sent: float | None = None
         self._suspect_seq: int | None = None
         self._suspect_count = 0
@@ -577,6 +580,7 @@ class FriSession:
                 cmd.joint_torque = command.joint_torque
             else:
                 self.guard.position_step(command.joint_position, dt)
+                self._position_sent = True
                 cmd.joint_position = command.joint_position
                 cmd.joint_torque = None
             cmd.wrench = _ZERO_WRENCH if mode == _WRENCH else None
@@ -585,6 +589,7 @@ class FriSession:
             except Exception:
                 stats.hook_errors += 1
         else:
+            self._position_sent = False
             try:
                 client.monitor(st, command)
             except Exception:
@@ -709,6 +714,8 @@ class FriSession:
             tau = command.joint_torque
             for i in range(_N):
                 tau[i] = 0.0
+        elif self._position_sent:
+            q[:] = self.guard.last_position  # the command the robot holds
         else:
             ipo = st.ipo_joint_position
             q[:] = ipo if ipo is not None else st.theta_m
@@ -719,8 +726,9 @@ class FriSession:
         self._rm_count = 1 << 30  # answer the first message after a resync
         since = None if self._t_sent is None else st.t - self._t_sent
         self.guard.anchor_torque(st.commanded_torque, since, st.tau_J)
-        ipo = st.ipo_joint_position
-        self.guard.anchor_position(ipo if ipo is not None else st.theta_m)
+        if not self._position_sent:  # else the limiter goes on from the command the robot holds
+            ipo = st.ipo_joint_position
+            self.guard.anchor_position(ipo if ipo is not None else st.theta_m)
         try:
             self.client.resync(st)
         except Exception:

@@ -216,6 +216,11 @@ class CommandGuard:
             m = tmax[i]
             prev[i] = m if x > m else (-m if x < -m else x)
 
+    @property
+    def last_position(self) -> list[float]:
+        """The last position-mode command the limiter let out (rad; its anchor before one)."""
+        return self._q_prev
+
     def anchor_position(self, q: list[float]) -> None:
         """Restart the position-step limiter from ``q`` (rad)."""
         self._q_prev[:] = q

@@ -343,7 +343,10 @@ class ArmPositionClient(_ArmMixin, PositionClient):
         t = st.t
         if self._need_anchor:
             ipo = st.ipo_joint_position
-            anchors = [ipo[i] if ipo is not None else st.theta_m[i] for i in range(N_JOINTS)]
+            if self._continuing:  # a gap within commanding: from the commands the robot holds
+                anchors = list(self._q_cmd)
+            else:
+                anchors = [ipo[i] if ipo is not None else st.theta_m[i] for i in range(N_JOINTS)]
             self._anchor_all(t, anchors, [0.0] * N_JOINTS)
             self._q_cmd[:] = anchors
             if self.t_active is None:
@@ -361,6 +364,8 @@ class ArmPositionClient(_ArmMixin, PositionClient):
                 self._q_cmd[i] = refs[i].pos
             q_cmd[i] = self._q_cmd[i]
             self._des[i] = self._q_cmd[i]
+        self._continuing = True
+        for i in range(N_JOINTS):
             self._est[i] = st.theta_m[i] - st.tau_J[i] * self._inv_K[i]
         self.active_cycles += 1
         est = self._est[0]

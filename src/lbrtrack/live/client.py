@@ -661,6 +661,13 @@ class PositionClient(TrackingClient):
         self.states = tuple(ControllerState() for _ in range(N_JOINTS))
         self._setup([1.0 / p.K for p in params], desired, log_capacity, blend, clock)
         self._q_last = 0.0
+        # a command went out in this COMMANDING_ACTIVE period: a re-anchor after a gap within
+        # it starts from that command (what the robot holds), not from the motion's base
+        self._continuing = False
+
+    def on_state_change(self, old: SessionState, new: SessionState, state: RobotState) -> None:
+        super().on_state_change(old, new, state)
+        self._continuing = False  # a new commanding period (or none): anchor at the base
 
     def command(self, state: RobotState, command: RobotCommand) -> None:
         if state.client_command_mode != _POSITION:
@@ -679,7 +686,10 @@ class PositionClient(TrackingClient):
         ref = self._ref
         if self._need_anchor:
             ipo = st.ipo_joint_position
-            anchor = ipo[0] if ipo is not None else st.theta_m[0]
+            if self._continuing:
+                anchor = self._q_last
+            else:
+                anchor = ipo[0] if ipo is not None else st.theta_m[0]
             if desired.relative and not desired.started:
                 desired.anchor(t, anchor)
                 self.blend.active = False
@@ -708,6 +718,7 @@ class PositionClient(TrackingClient):
             vel = ref.vel
         q_cmd[0] = pos
         self._q_last = pos
+        self._continuing = True
         self.active_cycles += 1
         est = st.theta_m[0] - st.tau_J[0] * self._inv_K[0]
         self._last_error = pos - est
