@@ -16,7 +16,9 @@ must recover, in the model's terms (:mod:`lbrtrack.identification.greybox`):
   else viscous only.
 
 Used by ``tests/identification/test_greybox.py``, ``tests/identification/test_greybox_selection.py``
-and ``benchmarks/bench_greybox.py``.
+and ``benchmarks/bench_greybox.py`` (whose baseline, the refinement before model selection, is
+that revision of the package run from the repository's history on the same logs, written as
+CSV).
 """
 
 from __future__ import annotations
