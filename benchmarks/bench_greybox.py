@@ -18,7 +18,8 @@ period from a regression scan refined over +-4 %), started from the same frequen
 ``src/`` is exported from the repository's history (``git archive``) into a temporary
 directory and ``fit_greybox`` runs there in a subprocess (its PYTHONPATH that old ``src`` and
 the environment's site-packages, the editable install's finder left out by ``python -S``),
-reading each bench log written as the project's CSV log and the linear fit's parameters and
+reading each bench log written in the project's CSV log layout (values exact, see
+:func:`write_exact_csv`) and the linear fit's parameters and
 delay, answering the fitted parameters as JSON. Without git or that revision (a source tarball)
 the baseline column reads ``n/a`` and the bench says why.
 
@@ -44,10 +45,12 @@ import time
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from lbrtrack.identification.pipeline import identify_logs
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import JointParams
-from lbrtrack.recording import Log, write_log
+from lbrtrack.recording import REQUIRED_COLUMNS, Log
 from lbrtrack.testing.greybox_bench import BENCH_JOINTS, bench_log
 
 #: The baseline's revision: the parent of the model selection's first commit (its
@@ -84,6 +87,19 @@ def _coulomb(value: float, truth: float) -> tuple[float, str, float]:
     if truth > 0.0:
         return _err(value, truth), "%", 20.0
     return abs(value - truth), "N m", 0.1
+
+
+def write_exact_csv(path: Path, log: Log) -> None:
+    """Write ``log`` in the project's CSV log layout with every value exact (17 digits).
+
+    :func:`lbrtrack.recording.write_log` keeps 12 significant digits; the baseline must fit the
+    very numbers the new refinement fits (12 digits move A1's baseline figures in their third
+    digit), so the same header, metadata lines and rows are written with round-trip precision.
+    """
+    names = list(REQUIRED_COLUMNS) + [c for c in log.columns if c not in REQUIRED_COLUMNS]
+    header = ",".join(names) + "".join(f"\n# {k} = {v}" for k, v in log.metadata.items())
+    data = np.column_stack([log.columns[c] for c in names])
+    np.savetxt(path, data, fmt="%.17g", delimiter=",", header=header, comments="")
 
 
 class BaselineUnavailableError(Exception):
@@ -134,7 +150,7 @@ class Baseline:
         if self.reason is not None:
             raise BaselineUnavailableError(self.reason)
         path = self._dir / "log.csv"
-        write_log(path, log, provenance=False)
+        write_exact_csv(path, log)
         job = {"log": str(path), "params": dataclasses.asdict(params), "delay": int(delay)}
         site = sysconfig.get_paths()["purelib"]
         env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(self._dir / "src"), site])}
