@@ -11,6 +11,7 @@ import math
 import statistics
 import time
 
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
 from lbrtrack.core.reference import Reference
 from lbrtrack.model import PAPER_A1
@@ -48,7 +49,7 @@ def main() -> None:
     print(f"{'empty function call':22s} {baseline:12.3f} {GOAL_US:10.1f} {ratio:8.2f} {1.0:14.2f}")
     for name in CONTROLLER_NAMES:
         delay = 1 if name == "model-based" else 0
-        ctrl = make_controller(name, PAPER_A1, measurement_delay=delay)
+        ctrl = make_controller(name, PAPER_A1, ControllerSettings(measurement_delay=delay))
         state = ctrl.new_state()
         med = _time(ctrl.step, state, refs, thetas, taus)
         label = f"{name}" + (" (delay 1)" if delay else "")
@@ -62,7 +63,9 @@ def main() -> None:
         phase=(0.0, 0.5, 1.0),
     )
     for name, mode in (("pd", "feedforward"), ("fsf", "feedforward"), ("fsf", "spatial")):
-        ctrl = make_controller(name, PAPER_A1, ripple=ripple, ripple_compensation=mode)
+        ctrl = make_controller(
+            name, PAPER_A1, ControllerSettings(ripple=ripple, ripple_compensation=mode)
+        )
         state = ctrl.new_state()
         med = _time(ctrl.step, state, refs, thetas, taus)
         label = f"{name} {mode} (3 h)"
@@ -70,7 +73,9 @@ def main() -> None:
             f"{label:22s} {med:12.3f} {GOAL_US:10.1f} {med / GOAL_US:8.2f} {med / baseline:14.2f}"
         )
     for name, ff in (("pd", "model"), ("fsf", "model-following")):
-        ctrl = make_controller(name, PAPER_A1, feedforward=ff, measurement_delay=1)
+        ctrl = make_controller(
+            name, PAPER_A1, ControllerSettings(feedforward=ff, measurement_delay=1)
+        )
         state = ctrl.new_state()
         med = _time(ctrl.step, state, refs, thetas, taus)
         label = f"{name} {ff}"

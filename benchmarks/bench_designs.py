@@ -16,6 +16,7 @@ import time
 
 from lbrtrack.control.design import DesignMethod
 from lbrtrack.control.fsf import fsf_design
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import make_controller
 from lbrtrack.control.zdesign import sampled_loop_report
 from lbrtrack.experiments.prediction import predicted_tracking, sec5_reference
@@ -46,9 +47,9 @@ def main() -> int:
     )
     for method in DesignMethod:
         opts = {"design_method": method.value, "friction": fr, "measurement_delay": 1}
-        fsf = make_controller("fsf", p, **opts)
+        fsf = make_controller("fsf", p, ControllerSettings(**opts))
         err = {
-            n: run_controller(make_controller(n, p, **opts), traj, cfg).metrics
+            n: run_controller(make_controller(n, p, ControllerSettings(**opts)), traj, cfg).metrics
             for n in ("fsf", "fsf-aggressive", "model-based")
         }
         g = fsf_design(p, method=method).gains

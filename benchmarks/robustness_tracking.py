@@ -25,6 +25,7 @@ import json
 import sys
 import time
 
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import make_controller
 from lbrtrack.experiments import EXPERIMENT_CONTROLLERS
 from lbrtrack.experiments.prediction import sec5_reference
@@ -62,7 +63,9 @@ def main(argv: list[str] | None = None) -> int:
         n: (
             n
             if n == "position-mode"
-            else make_controller(n, p, friction=fr, measurement_delay=1, **options)
+            else make_controller(
+                n, p, ControllerSettings(friction=fr, measurement_delay=1, **options)
+            )
         )
         for n in EXPERIMENT_CONTROLLERS
     }

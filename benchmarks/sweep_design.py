@@ -56,6 +56,7 @@ import numpy as np
 from lbrtrack.cli.feedforwardargs import RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ
 from lbrtrack.control.design import pole_pair_hz
 from lbrtrack.control.fsf import fsf_design
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import make_controller
 from lbrtrack.control.runtime.feedforward import Feedforward
 from lbrtrack.control.runtime.laws import FullStateFeedback, ModelBased
@@ -218,7 +219,7 @@ def agreement_check(params, poles, fr) -> tuple[float, float]:
         handle_sigint=False,
     )
     measured = float(result.summary.truth.tracking_error.max)
-    law = make_controller("fsf", params, design=design)
+    law = make_controller("fsf", params, ControllerSettings(design=design))
     predicted = predicted_tracking(law, friction=fr, slew_rate=GUARD_RATE).max_error
     return measured, predicted
 

@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import make_controller
 from lbrtrack.control.runtime.limits import IIWA14_LIMITS
 from lbrtrack.control.runtime.reference import Reference
@@ -13,7 +14,7 @@ from lbrtrack.trajectories import MinimumJerk
 
 def test_seven_fsf_controllers_follow_seven_moves_on_the_arm_simulator():
     ctrls = [
-        make_controller("fsf", p, limits=lim)
+        make_controller("fsf", p, ControllerSettings(limits=lim))
         for p, lim in zip(ARM_PARAMS, IIWA14_LIMITS, strict=True)
     ]
     states = [c.new_state() for c in ctrls]

@@ -5,6 +5,7 @@ import math
 
 import pytest
 
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
 from lbrtrack.control.runtime.limits import (
     FAULT_MEASUREMENT,
@@ -75,7 +76,7 @@ def test_nonfinite_measurement_uses_last_valid_sample_and_faults():
 
 def test_torque_is_clamped_and_slew_limited():
     limits = JointLimits(torque=50.0, torque_rate=5000.0)
-    ctrl = make_controller("pd", PAPER_A1, limits=limits)
+    ctrl = make_controller("pd", PAPER_A1, ControllerSettings(limits=limits))
     state = ctrl.new_state()
     taus = [ctrl.step(state, k * 1e-3, 0.0, 0.0, Reference(0.5)) for k in range(20)]
     assert taus[0] == pytest.approx(5.0)  # 5000 N m/s * 1 ms from zero

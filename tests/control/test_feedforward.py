@@ -10,6 +10,7 @@ import pytest
 from lbrtrack.control.gains import FSFGains
 from lbrtrack.control.runtime import (
     FAULT_REF_NONFINITE,
+    ControllerSettings,
     Feedforward,
     JointLimits,
     Reference,
@@ -92,7 +93,11 @@ def test_model_following_does_not_depend_on_the_law_with_an_exact_model():
     internal model's torque (to 1e-6 N m) and the link moves the same (to 1e-9 rad)."""
     traj = AccelSquareWave(1.2, 0.5, start=0.1)
     runs = [
-        _run(make_controller(law, PAPER_A1, feedforward="model-following"), traj, 2400)
+        _run(
+            make_controller(law, PAPER_A1, ControllerSettings(feedforward="model-following")),
+            traj,
+            2400,
+        )
         for law in LAWS
     ]
     for err, tau, tff, _gap, _state in runs:
@@ -102,7 +107,9 @@ def test_model_following_does_not_depend_on_the_law_with_an_exact_model():
 
 def test_model_following_respects_the_torque_and_rate_limits():
     lim = JointLimits(torque=12.0, torque_rate=400.0)
-    ctrl = make_controller("fsf", PAPER_A1, feedforward="model-following", limits=lim)
+    ctrl = make_controller(
+        "fsf", PAPER_A1, ControllerSettings(feedforward="model-following", limits=lim)
+    )
     state = ctrl.new_state()
     ref = Reference()
     traj = AccelSquareWave(1.2, 0.5, start=0.1)
@@ -119,7 +126,7 @@ def test_model_following_respects_the_torque_and_rate_limits():
 
 @pytest.mark.parametrize("ff", ["model", "model-following"])
 def test_a_nan_reference_latches_the_fault_and_holds(ff):
-    ctrl = make_controller("fsf", PAPER_A1, feedforward=ff)
+    ctrl = make_controller("fsf", PAPER_A1, ControllerSettings(feedforward=ff))
     state = ctrl.new_state()
     ref = Reference()
     traj = MinimumJerk(0.0, 0.3, 0.5)
@@ -136,17 +143,23 @@ def test_a_nan_reference_latches_the_fault_and_holds(ff):
 
 def test_bad_feedforward_options_are_refused_naming_the_field():
     with pytest.raises(ParameterError, match="'feedforward' must be one of"):
-        make_controller("pd", PAPER_A1, feedforward="magic")
+        make_controller("pd", PAPER_A1, ControllerSettings(feedforward="magic"))
     with pytest.raises(ParameterError, match="'following_poles_hz'"):
-        make_controller("pd", PAPER_A1, feedforward="model-following", following_poles_hz=(5, 5))
+        make_controller(
+            "pd",
+            PAPER_A1,
+            ControllerSettings(feedforward="model-following", following_poles_hz=(5, 5)),
+        )
     with pytest.raises(ParameterError, match="'following_poles_hz'"):
-        make_controller("pd", PAPER_A1, following_poles_hz=(5, 5, 5, math.nan))
+        make_controller("pd", PAPER_A1, ControllerSettings(following_poles_hz=(5, 5, 5, math.nan)))
 
 
 def test_each_law_keeps_its_own_default_and_describes_the_choice():
     assert make_controller("pd", PAPER_A1).feedforward is Feedforward.INERTIAL
     assert make_controller("model-based", PAPER_A1).feedforward is Feedforward.MODEL
-    d = make_controller("pd", PAPER_A1, feedforward="model-following").describe()
+    d = make_controller(
+        "pd", PAPER_A1, ControllerSettings(feedforward="model-following")
+    ).describe()
     assert d["feedforward"] == "model-following" and len(d["following_poles_hz"]) == 4
 
 
@@ -155,7 +168,7 @@ def test_a_reference_step_is_followed_within_the_limits_without_overshoot(step):
     """A step of the desired position (an infeasible reference) on the ideal joint: the
     internal joint, limited to 320 N m and 1e4 N m/s, takes the real one there without
     overshoot (critically damped internal loop) and settles within 1 % in < 0.3 s."""
-    ctrl = make_controller("fsf", PAPER_A1, feedforward="model-following")
+    ctrl = make_controller("fsf", PAPER_A1, ControllerSettings(feedforward="model-following"))
     state = ctrl.new_state()
     sim = JointSimulator(IDEAL, seed=0)
     sim.reset(theta=0.0)

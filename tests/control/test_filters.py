@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from lbrtrack.control.filters import DerivativeFilter, lowpass_alpha
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import make_controller
 from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
@@ -50,7 +51,9 @@ def test_bad_filter_settings_are_refused(cutoff, dt):
 
 
 def test_controller_inline_filters_match_reference_filter():
-    ctrl = make_controller("pd", PAPER_A1, velocity_cutoff_hz=30.0, torque_rate_cutoff_hz=80.0)
+    ctrl = make_controller(
+        "pd", PAPER_A1, ControllerSettings(velocity_cutoff_hz=30.0, torque_rate_cutoff_hz=80.0)
+    )
     state = ctrl.new_state()
     fv = DerivativeFilter(30.0, 1e-3)
     ft = DerivativeFilter(80.0, 1e-3)

@@ -14,6 +14,7 @@ from lbrtrack.control.fsf import (
     fsf_design,
 )
 from lbrtrack.control.gains import PAPER_DERIVATIVE_CUTOFF_HZ, PAPER_FSF_POLES_HZ
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import make_controller
 from lbrtrack.control.sampled import sampled_closed_loop_poles
 from lbrtrack.control.zdesign import sampled_loop_report
@@ -111,7 +112,10 @@ def test_filter_aware_placement_puts_the_continuous_filtered_poles_where_asked()
     sampled = sampled_closed_loop_poles(PAPER_A1, design.gains, delay_samples=1)
     assert sampled.stable
     assert _dominant_hz(sampled.s, 3) == pytest.approx([4.00, 6.75, 6.75], abs=0.05)
-    assert make_controller("fsf", PAPER_A1, design_method="filter-aware").gains == design.gains
+    assert (
+        make_controller("fsf", PAPER_A1, ControllerSettings(design_method="filter-aware")).gains
+        == design.gains
+    )
 
 
 def test_ideal_derivative_placement_lands_elsewhere_on_the_filtered_loop():

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from lbrtrack.control.runtime import make_controller
+from lbrtrack.control.runtime import ControllerSettings, make_controller
 from lbrtrack.control.runtime.reference import Reference
 from lbrtrack.errors import ParameterError
 from lbrtrack.model.params import PAPER_A1
@@ -15,17 +15,23 @@ RIPPLE = RippleModel.single(1.8, 2.0 * math.pi / 320.0, 0.3)
 
 def test_compensation_needs_a_model_and_a_known_mode():
     with pytest.raises(ParameterError, match="needs a 'ripple'"):
-        make_controller("fsf", PAPER_A1, ripple_compensation="feedforward")
+        make_controller("fsf", PAPER_A1, ControllerSettings(ripple_compensation="feedforward"))
     with pytest.raises(ParameterError, match="ripple_compensation"):
-        make_controller("pd", PAPER_A1, ripple=RIPPLE, ripple_compensation="notch")
+        make_controller(
+            "pd", PAPER_A1, ControllerSettings(ripple=RIPPLE, ripple_compensation="notch")
+        )
     with pytest.raises(ParameterError, match="ripple_delay"):
         make_controller(
-            "pd", PAPER_A1, ripple=RIPPLE, ripple_compensation="feedforward", ripple_delay=-1
+            "pd",
+            PAPER_A1,
+            ControllerSettings(ripple=RIPPLE, ripple_compensation="feedforward", ripple_delay=-1),
         )
 
 
 def test_feedforward_is_the_ripple_ahead_through_the_eq6_lag():
-    ctrl = make_controller("pd", PAPER_A1, ripple=RIPPLE, ripple_compensation="feedforward")
+    ctrl = make_controller(
+        "pd", PAPER_A1, ControllerSettings(ripple=RIPPLE, ripple_compensation="feedforward")
+    )
     plain = make_controller("pd", PAPER_A1)
     s, p = ctrl.new_state(), plain.new_state()
     ref = Reference()

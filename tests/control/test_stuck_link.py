@@ -10,6 +10,7 @@ from lbrtrack.control.fsf import fsf_design
 from lbrtrack.control.gains import PAPER_FSF_AGGRESSIVE_POLES_HZ, PAPER_FSF_POLES_HZ
 from lbrtrack.control.runtime.factory import (
     STUCK_LINK_STIFFNESS_FRACTION,
+    ControllerSettings,
     fsf_poles_for,
     make_controller,
     stuck_link_stiffness,
@@ -35,7 +36,7 @@ def _stuck_poles(params, gains, delay_samples=1):
 def test_ideal_derivative_placement_keeps_the_papers_poles_on_a1_to_a6(poles):
     for p in ARM_PARAMS[:6]:
         assert fsf_poles_for(p, poles, derivative_cutoff_hz=None) == poles
-    gains = make_controller("fsf", PAPER_A1, design_cutoff_hz=None).gains
+    gains = make_controller("fsf", PAPER_A1, ControllerSettings(design_cutoff_hz=None)).gains
     assert gains == place_fsf_poles(PAPER_A1, PAPER_FSF_POLES_HZ)
 
 
@@ -55,7 +56,7 @@ def test_filter_aware_design_scales_a5_to_a7(poles, steps):
         g = place_fsf_poles(p, placed, derivative_cutoff_hz=50.0)
         assert stuck_link_stiffness(p, g) >= STUCK_LINK_STIFFNESS_FRACTION * p.K
         assert sampled_closed_loop_poles(p, g, delay_samples=1).stable
-    gains = make_controller("fsf", PAPER_A1, design_method="filter-aware").gains
+    gains = make_controller("fsf", PAPER_A1, ControllerSettings(design_method="filter-aware")).gains
     assert gains == place_fsf_poles(PAPER_A1, PAPER_FSF_POLES_HZ, derivative_cutoff_hz=50.0)
 
 
@@ -85,8 +86,10 @@ def test_a7_poles_are_scaled_until_the_held_loop_is_stiff():
     assert 1.0 + g.Ct > 0.0  # the held loop stays stable for any true K
     assert _stuck_poles(A7, g).stable
     assert sampled_closed_loop_poles(A7, g, delay_samples=1).stable
-    assert make_controller("fsf", A7, design_cutoff_hz=None).gains == g
-    unchecked = make_controller("fsf", A7, design_cutoff_hz=None, stuck_link_fraction=None).gains
+    assert make_controller("fsf", A7, ControllerSettings(design_cutoff_hz=None)).gains == g
+    unchecked = make_controller(
+        "fsf", A7, ControllerSettings(design_cutoff_hz=None, stuck_link_fraction=None)
+    ).gains
     assert unchecked == place_fsf_poles(A7, PAPER_FSF_POLES_HZ)
 
 
@@ -98,7 +101,7 @@ def test_no_scale_up_to_the_cap_is_refused():
 
 def _rest_error_a7(**kwargs) -> np.ndarray:
     """Link error (rad) of sim-A7 from 1.5 s to 3 s after a 0.35 rad minimum-jerk move."""
-    ctrl = make_controller("fsf", A7, limits=IIWA14_LIMITS[6], **kwargs)
+    ctrl = make_controller("fsf", A7, ControllerSettings(limits=IIWA14_LIMITS[6], **kwargs))
     state = ctrl.new_state()
     move = MinimumJerk(0.0, 0.35, 0.8, start=0.1)
     sim = JointSimulator(default_arm_configs()[6], seed=6000)

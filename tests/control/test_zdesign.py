@@ -9,6 +9,7 @@ import pytest
 from lbrtrack.control.design import pole_pair_hz, poles_hz_to_s
 from lbrtrack.control.fsf import fsf_design
 from lbrtrack.control.gains import PAPER_FSF_AGGRESSIVE_POLES_HZ, PAPER_FSF_POLES_HZ, FSFGains
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import make_controller
 from lbrtrack.control.sampled import sampled_closed_loop_poles, sampled_loop_gain
 from lbrtrack.control.zdesign import (
@@ -152,7 +153,7 @@ def test_prediction_is_the_linear_simulator_exactly():
     )
     config = JointSimConfig(params=PAPER_A1, nonideal=ni)
     for method in ("sampled", "filter-aware"):
-        law = make_controller("fsf", PAPER_A1, design_method=method)
+        law = make_controller("fsf", PAPER_A1, ControllerSettings(design_method=method))
         run = run_controller(law, sec5_reference(), config)
         true = np.max(np.abs(run.theta_l_des - run.theta_l_true)[run.t >= 0.2])
         assert predicted_tracking(law).max_error == pytest.approx(true, rel=1e-9)

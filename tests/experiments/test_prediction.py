@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from lbrtrack.control.fsf import DEFAULT_AGGRESSIVE_POLES_HZ, DEFAULT_POLES_HZ, fsf_design
+from lbrtrack.control.runtime import ControllerSettings
 from lbrtrack.control.runtime.factory import make_controller
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.prediction import predicted_tracking, sec5_reference
@@ -54,7 +55,7 @@ def test_the_prediction_and_the_emulator_agree_within_15_percent(poles, measured
     )  # fmt: skip
     measured = result.summary.truth.tracking_error.max
     friction = friction_from_simulation(JointSimConfig())
-    law = make_controller("fsf", params, design=design)
+    law = make_controller("fsf", params, ControllerSettings(design=design))
     predicted = predicted_tracking(law, friction=friction, slew_rate=GUARD_RATE).max_error
     assert 0.85 <= measured / predicted <= 1.15, (measured, predicted)
     if measured_mrad is not None:

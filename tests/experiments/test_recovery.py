@@ -61,15 +61,17 @@ def test_the_limit_cycle_is_bang_bang_through_the_slew_limit():
     150 N m x 100 ms: the command sits at +-320 N m and slews between at the drive's 2 N m/ms
     (320 ms per reversal), half the time each; the link swings +-2.05 rad at up to 10.4 rad/s,
     a period of 1.27 s, for good."""
-    from lbrtrack.control.runtime import make_controller
+    from lbrtrack.control.runtime import ControllerSettings, make_controller
 
     cfg = JointSimConfig()
     ctrl = make_controller(
         "fsf",
         cfg.observable_params(),
-        limits=replace(A1_LIMITS, torque_rate=2000.0),
-        recovery=False,
-        design_method="filter-aware",
+        ControllerSettings(
+            limits=replace(A1_LIMITS, torque_rate=2000.0),
+            recovery=False,
+            design_method="filter-aware",
+        ),
     )
     sim = JointSimulator(cfg, seed=0)
     sim.reset(0.0)

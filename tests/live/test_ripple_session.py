@@ -18,7 +18,7 @@ import pytest
 
 from lbrtrack import native as native_core
 from lbrtrack.cli.main import main
-from lbrtrack.control.runtime import Reference, make_controller
+from lbrtrack.control.runtime import ControllerSettings, Reference, make_controller
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, band_rms
 from lbrtrack.experiments.ripple_compensation import identify_simulated_ripple
@@ -70,7 +70,9 @@ def runs(ripple):
 def _replayed_feedforward(cols: dict[str, np.ndarray], ripple) -> np.ndarray:
     """``ripple_ff`` of every active row, recomputed from the logged motor position."""
     ctrl = make_controller(
-        "fsf", PAPER_A1, ripple=ripple, ripple_compensation="feedforward", **PAPER_LIKE
+        "fsf",
+        PAPER_A1,
+        ControllerSettings(ripple=ripple, ripple_compensation="feedforward", **PAPER_LIKE),
     )
     state = ctrl.new_state()
     ref = Reference()

@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from lbrtrack.control.runtime import A1_LIMITS, JointLimits, make_controller
+from lbrtrack.control.runtime import A1_LIMITS, ControllerSettings, JointLimits, make_controller
 from lbrtrack.control.runtime.friction import LinkFriction
 from lbrtrack.control.runtime.reference import Reference
 from lbrtrack.fri.client import FriSession
@@ -128,15 +128,21 @@ def _controller(name):
     if name.endswith(("-feedforward", "-spatial")):
         base, mode = name.rsplit("-", 1)
         return make_controller(
-            base, PAPER_A1, ripple=_RIPPLE, ripple_compensation=mode, ripple_delay=1
+            base,
+            PAPER_A1,
+            ControllerSettings(ripple=_RIPPLE, ripple_compensation=mode, ripple_delay=1),
         )
     if name == "model-based-friction":
         fr = LinkFriction(coulomb=3.0, static=4.0, stribeck_velocity=0.05, viscous=18.0)
-        return make_controller("model-based", PAPER_A1, friction=fr, measurement_delay=2)
+        return make_controller(
+            "model-based", PAPER_A1, ControllerSettings(friction=fr, measurement_delay=2)
+        )
     if "+" in name:  # a law with a feedforward choice (lbrtrack.control.runtime.feedforward)
         base, ff = name.split("+")
         fr = LinkFriction(coulomb=3.0, static=4.0, stribeck_velocity=0.05, viscous=18.0)
-        return make_controller(base, PAPER_A1, feedforward=ff, friction=fr, measurement_delay=1)
+        return make_controller(
+            base, PAPER_A1, ControllerSettings(feedforward=ff, friction=fr, measurement_delay=1)
+        )
     return make_controller(name, PAPER_A1)
 
 
@@ -274,7 +280,9 @@ def test_saturated_session_gives_the_same_commands_log_and_watchdog(name):
     torques into the governed offset (``sent`` after the guard) and count the same saturated
     cycles and watchdog trip."""
     controllers = list(build_controllers(name, (PAPER_A1, *ARM_PARAMS[1:])))
-    controllers[0] = make_controller(name, PAPER_A1, limits=replace(A1_LIMITS, torque=5.0))
+    controllers[0] = make_controller(
+        name, PAPER_A1, ControllerSettings(limits=replace(A1_LIMITS, torque=5.0))
+    )
     traj = MinimumJerk(0.0, 0.3, 0.5, start=0.05)
     table = SampledTrajectory.from_trajectory(traj, 1e-3, 2.0)
 
@@ -456,7 +464,9 @@ def test_feedforward_on_a_square_wave_equals_the_python_law_bit_for_bit(law, ff)
     fr = LinkFriction(coulomb=2.0, static=3.0, stribeck_velocity=0.05, viscous=15.0)
     lim = JointLimits(torque=60.0, torque_rate=600.0)
     ctrl = make_controller(
-        law, PAPER_A1, feedforward=ff, friction=fr, measurement_delay=1, limits=lim
+        law,
+        PAPER_A1,
+        ControllerSettings(feedforward=ff, friction=fr, measurement_delay=1, limits=lim),
     )
     native = _core().Controller(controller_config(ctrl))
     state = ctrl.new_state()

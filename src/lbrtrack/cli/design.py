@@ -68,11 +68,11 @@ def run(args: argparse.Namespace) -> int:
     )  # fmt: skip
     margins = stability_margins(loop_gain(params, gains, derivative_cutoff_hz=check_cutoff))
     report = sampled_loop_report(params, gains, delay_samples=args.delay_samples)
-    from lbrtrack.control.runtime.factory import make_controller
+    from lbrtrack.control.runtime.factory import ControllerSettings, make_controller
     from lbrtrack.experiments.prediction import predicted_tracking
     from lbrtrack.simulation.config import SlewLimit
 
-    law = make_controller("fsf", params, design=design)
+    law = make_controller("fsf", params, ControllerSettings(design=design))
     slew = SlewLimit().rate  # the FRI guard's (and the drive's) 2000 N m/s
     predicted = predicted_tracking(
         law, delay_samples=args.delay_samples, friction=source.friction, slew_rate=slew

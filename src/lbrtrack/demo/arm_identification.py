@@ -323,7 +323,7 @@ def design_params(
     (``1 + Ct < 0``), which an inertia error destabilises (docs/arm.md, the wrist's design);
     the emulator's preset kept the wrist on a heavier ``Jl`` (0.34, 0.22, 0.056 kg m^2) for
     the same reason, scaled from A1 rather than from the joint's data."""
-    from lbrtrack.control.runtime import make_controller
+    from lbrtrack.control.runtime import ControllerSettings, make_controller
     from lbrtrack.errors import DesignError, ParameterError
 
     if params.Jl >= params.Jc:
@@ -334,7 +334,7 @@ def design_params(
         try:
             for c in controllers:  # the default design and the live schedule's
                 make_controller(c, candidate)
-                make_controller(c, candidate, design_method="filter-aware")
+                make_controller(c, candidate, ControllerSettings(design_method="filter-aware"))
         except (DesignError, ParameterError):
             jl *= 1.25
             continue

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-from lbrtrack.control.runtime import A1_LIMITS, make_controller
+from lbrtrack.control.runtime import A1_LIMITS, ControllerSettings, make_controller
 from lbrtrack.core.reference import Reference
 from lbrtrack.experiments.runner import friction_from_simulation
 from lbrtrack.simulation import JointSimConfig, JointSimulator
@@ -72,15 +72,14 @@ def push_probe(
     params = cfg.observable_params()
     limits = replace(A1_LIMITS, torque_rate=cfg.nonideal.slew.rate)
     sensors = cfg.nonideal.sensors
-    ctrl = make_controller(
-        law,
-        params,
+    settings = ControllerSettings(
         dt=cfg.dt,
         limits=limits,
         friction=friction_from_simulation(cfg),
         measurement_delay=sensors.delay_samples if sensors.enabled else 0,
         recovery=recovery,
     )
+    ctrl = make_controller(law, params, settings)
     sim = JointSimulator(cfg, seed=0)
     sim.reset(0.0)
     ref = Reference()

@@ -21,6 +21,7 @@ import numpy as np
 
 from lbrtrack.control.runtime.controller import TrackingController
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
+from lbrtrack.control.runtime.settings import ControllerSettings
 from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
@@ -234,7 +235,8 @@ def run_tracking(
     simulated joint's observable parameters; ``friction`` (default
     :func:`friction_from_simulation`) feeds the model-based controller, which also knows the
     simulated sensor delay (FRI's latency is measurable); ``controller_options``
-    go to ``make_controller``; ``pushes`` act on A1's link in every run
+    (fields of :class:`~lbrtrack.control.runtime.ControllerSettings`) go to
+    ``make_controller``; ``pushes`` act on A1's link in every run
     (:mod:`lbrtrack.simulation.disturbance`). Every run uses the same simulator seed.
     """
     unknown = [n for n in names if n not in EXPERIMENT_CONTROLLERS]
@@ -249,19 +251,13 @@ def run_tracking(
     fr = friction if friction is not None else friction_from_simulation(config)
     sensors = config.nonideal.sensors
     delay = sensors.delay_samples if sensors.enabled else 0
+    settings = ControllerSettings(dt=config.dt, friction=fr, measurement_delay=delay).updated(
+        controller_options
+    )
     runs = []
     for name in names:
         ctrl: TrackingController | str = (
-            POSITION_MODE
-            if is_position_mode(name)
-            else make_controller(
-                name,
-                params,
-                dt=config.dt,
-                friction=fr,
-                measurement_delay=delay,
-                **controller_options,  # type: ignore[arg-type]
-            )
+            POSITION_MODE if is_position_mode(name) else make_controller(name, params, settings)
         )
         runs.append(
             run_controller(

@@ -69,6 +69,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 from lbrtrack.control.runtime import (
+    DEFAULT_CONTROLLER_SETTINGS,
     FAULT_REF_NONFINITE,
     IIWA14_LIMITS,
     ControllerState,
@@ -207,7 +208,8 @@ def build_controllers(
     ripple_compensation: str = "none",
     **kwargs: object,
 ) -> tuple[TrackingController, ...]:
-    """``make_controller(name, params[i])`` for the seven joints, limits from the guard; A1
+    """``make_controller(name, params[i])`` for the seven joints (``kwargs``: fields of
+    :class:`~lbrtrack.control.runtime.ControllerSettings`), limits from the guard; A1
     (``params[0]``) with the ripple model and compensation (the ripple is A1's, identified on
     it), A2-A7 uncompensated. The PD controllers (``pd``, ``pd-stiffness``) run the paper's
     gains on A1 and, unless ``pd_gains`` is given, the same gains carried over to each of
@@ -216,13 +218,14 @@ def build_controllers(
     if len(params) != N_JOINTS:
         raise ParameterError(f"need {N_JOINTS} joint parameter sets, got {len(params)}")
     limits = guarded_limits(guard or GuardLimits())
-    a1_ripple = {"ripple": ripple, "ripple_compensation": ripple_compensation}
+    base = DEFAULT_CONTROLLER_SETTINGS.updated(kwargs)
+    a1 = replace(base, ripple=ripple, ripple_compensation=ripple_compensation)
     out = []
     for i, (p, lim) in enumerate(zip(params, limits, strict=True)):
-        extra: dict[str, object] = dict(a1_ripple) if i == 0 else {}
+        settings = replace(a1 if i == 0 else base, limits=lim)
         if i > 0 and "pd_gains" not in kwargs:
-            extra["pd_gains"] = joint_pd_gains(p)
-        out.append(make_controller(name, p, limits=lim, **extra, **kwargs))  # type: ignore[arg-type]
+            settings = replace(settings, pd_gains=joint_pd_gains(p))
+        out.append(make_controller(name, p, settings))
     return tuple(out)
 
 

@@ -32,7 +32,12 @@ from typing import Any
 import numpy as np
 
 from lbrtrack.control.design import FSFDesign
-from lbrtrack.control.runtime import IIWA14_LIMITS, TrackingController, make_controller
+from lbrtrack.control.runtime import (
+    DEFAULT_CONTROLLER_SETTINGS,
+    IIWA14_LIMITS,
+    TrackingController,
+    make_controller,
+)
 from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
 from lbrtrack.core.modes import POSITION_MODE, command_mode, is_position_mode
 from lbrtrack.core.vocabulary import EndReason
@@ -135,9 +140,10 @@ def _a1_controller(
     extra: dict[str, Any] = dict(options or {}) | dict(ripple or {})
     if friction is not None:
         extra["friction"] = friction
+    settings = DEFAULT_CONTROLLER_SETTINGS.updated(extra)
     if design is None:
         limits = guarded_limits(guard)[0]
-        return make_controller(controller, params, limits=limits, **extra)
+        return make_controller(controller, params, replace(settings, limits=limits))
     if controller not in DESIGN_CONTROLLERS:
         raise ParameterError(
             f"an FSF design (--poles-hz or [design]) applies to {list(DESIGN_CONTROLLERS)},"
@@ -149,7 +155,7 @@ def _a1_controller(
             f" parameters {params.name!r}"
         )
     limits = guarded_limits(guard)[0]
-    return make_controller(controller, params, limits=limits, design=design, **extra)
+    return make_controller(controller, params, replace(settings, limits=limits, design=design))
 
 
 class _A1Feed:

@@ -7,7 +7,9 @@
     tau_d = ctrl.step(state, t, theta_m, tau_J, ref)
 
 Modules: :mod:`.controller` (the common step), :mod:`.laws` (PD eq. 11,
-PD-stiffness eq. 12-13, FSF eq. 14, model-based), :mod:`.feedforward` (the reference
+PD-stiffness eq. 12-13, FSF eq. 14, model-based), :mod:`.settings`
+(:class:`ControllerSettings`, what :func:`make_controller` builds with),
+:mod:`.feedforward` (the reference
 feedforward every law takes: none, inertial, model, model-following), :mod:`.factory`
 (by name; FSF pole sets checked against a stuck link, :func:`fsf_poles_for`),
 :mod:`.limits` (joint limits, fault
@@ -19,7 +21,9 @@ behind FRI's session in :class:`lbrtrack.live.client.TrackingClient`.
 from lbrtrack.control.runtime.controller import ControllerState, TrackingController
 from lbrtrack.control.runtime.factory import (
     CONTROLLER_NAMES,
+    DEFAULT_CONTROLLER_SETTINGS,
     STUCK_LINK_STIFFNESS_FRACTION,
+    ControllerSettings,
     fsf_poles_for,
     joint_pd_gains,
     make_controller,
@@ -45,6 +49,7 @@ from lbrtrack.core.reference import Reference
 __all__ = [
     "A1_LIMITS",
     "CONTROLLER_NAMES",
+    "DEFAULT_CONTROLLER_SETTINGS",
     "DEFAULT_FOLLOWING_POLES_HZ",
     "FAULT_MEASUREMENT",
     "FAULT_NONE",
@@ -54,6 +59,7 @@ __all__ = [
     "FAULT_REF_VELOCITY",
     "IIWA14_LIMITS",
     "STUCK_LINK_STIFFNESS_FRACTION",
+    "ControllerSettings",
     "ControllerState",
     "Feedforward",
     "FullStateFeedback",

@@ -13,7 +13,6 @@ from typing import Any
 
 from lbrtrack.control.design import FSFDesign
 from lbrtrack.control.fsf import (
-    DEFAULT_DESIGN_CUTOFF_HZ,
     MAX_FILTERED_POLE_SCALE,
     MAX_POLE_SCALE,
     STUCK_LINK_STIFFNESS_FRACTION,
@@ -22,7 +21,6 @@ from lbrtrack.control.fsf import (
     stuck_link_stiffness,
 )
 from lbrtrack.control.gains import (
-    PAPER_DERIVATIVE_CUTOFF_HZ,
     PAPER_PD,
     FSFGains,
     PDGains,
@@ -30,21 +28,21 @@ from lbrtrack.control.gains import (
 from lbrtrack.control.runtime.controller import TrackingController
 from lbrtrack.control.runtime.feedforward import Feedforward
 from lbrtrack.control.runtime.laws import FullStateFeedback, ModelBased, PDInertial, PDStiffness
-from lbrtrack.control.runtime.limits import A1_LIMITS, JointLimits
 from lbrtrack.control.runtime.own import own_law
+from lbrtrack.control.runtime.settings import DEFAULT_CONTROLLER_SETTINGS, ControllerSettings
 from lbrtrack.core.modes import BUILTIN_CONTROLLERS
 from lbrtrack.errors import ParameterError
-from lbrtrack.model.friction import LinkFriction
 from lbrtrack.model.params import PAPER_A1, JointParams
-from lbrtrack.model.ripple import RippleModel
 
 __all__ = [
     "CONTROLLER_NAMES",
+    "DEFAULT_CONTROLLER_SETTINGS",
     "DESIGN_CONTROLLERS",
     "FSF_CONTROLLERS",
     "MAX_FILTERED_POLE_SCALE",
     "MAX_POLE_SCALE",
     "STUCK_LINK_STIFFNESS_FRACTION",
+    "ControllerSettings",
     "fsf_poles_for",
     "joint_pd_gains",
     "make_controller",
@@ -114,87 +112,50 @@ def _fsf_gains(
 def make_controller(
     name: str,
     params: JointParams,
-    *,
-    dt: float = 1e-3,
-    limits: JointLimits = A1_LIMITS,
-    pd_gains: PDGains = PAPER_PD,
-    fsf_poles_hz: tuple[float | complex, ...] | None = None,
-    aggressive_poles_hz: tuple[float | complex, ...] | None = None,
-    design_model: str = "table1",
-    design_cutoff_hz: float | None = DEFAULT_DESIGN_CUTOFF_HZ,
-    design: FSFDesign | None = None,
-    friction: LinkFriction | None = None,
-    velocity_cutoff_hz: float = PAPER_DERIVATIVE_CUTOFF_HZ,
-    torque_rate_cutoff_hz: float = PAPER_DERIVATIVE_CUTOFF_HZ,
-    measurement_delay: int = 0,
-    stuck_link_fraction: float | None = STUCK_LINK_STIFFNESS_FRACTION,
-    ripple: RippleModel | None = None,
-    ripple_compensation: str = "none",
-    **description: Any,
+    settings: ControllerSettings = DEFAULT_CONTROLLER_SETTINGS,
 ) -> TrackingController:
-    """The controller ``name`` (one of :data:`CONTROLLER_NAMES`) for the joint ``params``.
+    """The controller ``name`` (one of :data:`CONTROLLER_NAMES`) for the joint ``params``
+    (Table I parameters), built as ``settings`` (:class:`ControllerSettings`) say.
 
-    Parameters
-    ----------
-    name, params : str, JointParams
-        Controller name; the joint (Table I parameters).
-    design : FSFDesign, optional
-        An FSF design to run with (``fsf`` and ``model-based`` then use its gains unchanged;
-        ``fsf-aggressive`` keeps its own pole set). Otherwise the FSF gains are
-        :func:`~lbrtrack.control.fsf.fsf_design` of ``fsf_poles_hz`` (``aggressive_poles_hz``
-        for ``fsf-aggressive``; None: the named design's defaults) with ``design_method`` (the
-        named design, :class:`~lbrtrack.control.design.DesignMethod`; None: ``sampled``, or
-        ``ideal-derivative`` when ``design_cutoff_hz`` is None), ``design_model``,
-        ``design_cutoff_hz`` (Hz, default 50) and ``stuck_link_fraction`` (None: poles
-        placed as given).
-    friction : LinkFriction, optional
-        The link friction the model feedforwards invert (default: the linear ``bl``).
-    measurement_delay : int
-        Samples of sensor delay the model feedforwards compensate (``none`` and ``inertial``,
-        the paper's, do not).
-    dt, limits, pd_gains, velocity_cutoff_hz, torque_rate_cutoff_hz
-        Sample period (s), joint limits, PD gains (eq. 11-12), derivative filters (Hz).
-    ripple, ripple_compensation
-        The identified ripple (referred to ``tau_d``) and ``"none"``, ``"feedforward"`` or
-        ``"spatial"`` (:mod:`lbrtrack.control.runtime.controller`).
-    description
-        ``design_method`` (above) and the description's other fields, as
-        :class:`TrackingController` takes them: ``ripple_delay`` (samples, default 1),
-        ``recovery`` and ``recovery_bandwidth_hz`` (the rate-saturation-aware governed offset
-        and its return bandwidth, Hz; None: half the loop's rigid-body bandwidth),
-        ``feedforward`` (:mod:`lbrtrack.control.runtime.feedforward`; None or absent: the
-        law's own, ``inertial`` for the paper's laws, ``model`` for ``model-based``) and
-        ``following_poles_hz`` (the ``model-following`` internal poles, Hz).
+    FSF gains: ``settings.design``'s when given (``fsf`` and ``model-based`` run its gains
+    unchanged; ``fsf-aggressive`` keeps its own pole set), else
+    :func:`~lbrtrack.control.fsf.fsf_design` of ``fsf_poles_hz`` (``aggressive_poles_hz``
+    for ``fsf-aggressive``) with ``design_method``, ``design_model``, ``design_cutoff_hz``
+    (Hz) and ``stuck_link_fraction``. The PD laws take ``pd_gains`` (eq. 11-12); every law
+    takes the sample period, limits, derivative filters, friction, measurement delay, ripple
+    compensation, recovery and ``feedforward`` (None: the law's own).
 
     Returns a :class:`TrackingController` whose ``gains`` are those the 1 kHz loop uses.
     """
-    design_method = description.pop("design_method", None)
-    common = {
-        **{"params": params, "dt": dt, "limits": limits, "friction": friction},
-        **{
-            "velocity_cutoff_hz": velocity_cutoff_hz,
-            "torque_rate_cutoff_hz": torque_rate_cutoff_hz,
-        },
-        **{"ripple": ripple, "ripple_compensation": ripple_compensation},
-        "measurement_delay": measurement_delay,
-        **{k: v for k, v in description.items() if not (k == "feedforward" and v is None)},
+    if not isinstance(settings, ControllerSettings):
+        raise ParameterError(f"{name}: 'settings' must be a ControllerSettings, got {settings!r}")
+    s = settings
+    common: dict[str, Any] = {
+        **{"params": params, "dt": s.dt, "limits": s.limits, "friction": s.friction},
+        **{"velocity_cutoff_hz": s.velocity_cutoff_hz},
+        **{"torque_rate_cutoff_hz": s.torque_rate_cutoff_hz},
+        **{"ripple": s.ripple, "ripple_compensation": s.ripple_compensation},
+        **{"ripple_delay": s.ripple_delay, "notch_bandwidth_hz": s.notch_bandwidth_hz},
+        **{"recovery": s.recovery, "recovery_bandwidth_hz": s.recovery_bandwidth_hz},
+        **{"measurement_delay": s.measurement_delay},
+        **{"following_poles_hz": s.following_poles_hz},
     }
-    if "feedforward" in common:
-        common["feedforward"] = Feedforward.parse(common["feedforward"], name)
+    if s.feedforward is not None:
+        common["feedforward"] = Feedforward.parse(s.feedforward, name)
     own = own_law(name)  # a user's law (register_law), on the Python path, with any feedforward
     if own is not None:
-        return own(**common)  # type: ignore[arg-type]
+        return own(**common)
     if name == "pd":
-        return PDInertial(gains=pd_gains, **common)
+        return PDInertial(gains=s.pd_gains, **common)
     if name == "pd-stiffness":
-        return PDStiffness(gains=pd_gains, **common)
+        return PDStiffness(gains=s.pd_gains, **common)
     if name not in FSF_CONTROLLERS:
         raise ParameterError(
             f"unknown controller {name!r}; expected one of {list(CONTROLLER_NAMES)}"
         )
-    poles = aggressive_poles_hz if name == "fsf-aggressive" else fsf_poles_hz
-    gains = _fsf_gains(name, params, design, poles, design_model, design_cutoff_hz,
-                       stuck_link_fraction, design_method)  # fmt: skip
+    poles = s.aggressive_poles_hz if name == "fsf-aggressive" else s.fsf_poles_hz
+    gains = _fsf_gains(name, params, s.design, poles, s.design_model, s.design_cutoff_hz,
+                       s.stuck_link_fraction, s.design_method)  # fmt: skip
     if name == "model-based":
         return ModelBased(gains=gains, **common)
     return FullStateFeedback(gains=gains, label=name, **common)
