@@ -237,7 +237,7 @@ def arm_pair(
     """Both sessions on the coupled arm with a ``mass`` kg tool (centre of mass 6 cm out);
     the Python client's ``g(q)`` (and with ``schedule`` its ``M_ii(q)`` of the live gain
     schedule) is the core's own (bit-identical loops) with ``core_gravity``, else pinocchio's
-    (as ``run_arm_session`` gives it). ``options`` go to every joint's ``make_controller``."""
+    (as ``run_arm_session`` gives it). ``options``: ``ControllerSettings`` fields of every joint."""
     import numpy as np
 
     from lbrtrack import _core

@@ -66,7 +66,8 @@ def add_feedforward_arguments(
 
 
 def feedforward_options(args: argparse.Namespace) -> dict[str, object]:
-    """``make_controller`` keyword arguments of the parsed ``--feedforward`` options.
+    """The :class:`~lbrtrack.control.runtime.ControllerSettings` fields of the parsed
+    ``--feedforward`` options.
 
     ``args``: the parsed arguments of a command that took :func:`add_feedforward_arguments`.
     """

@@ -127,7 +127,7 @@ class RunSettings:
     handle_sigint : bool
         Ctrl-C ends the run cleanly.
     controller_options : mapping or None
-        Extra keyword arguments of :func:`~lbrtrack.control.runtime.make_controller` (all joints).
+        Fields of :class:`~lbrtrack.control.runtime.ControllerSettings` (all joints).
     design : FSFDesign or None
         A1's FSF design (``fsf``, ``model-based``; default each joint's
         :func:`~lbrtrack.control.fsf.fsf_design`).
