@@ -28,7 +28,7 @@ import time
 import warnings
 from pathlib import Path
 
-from lbrtrack.identification.pipeline import identify_logs
+from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.testing.greybox_bench import BENCH_JOINTS, bench_log
 
@@ -71,7 +71,7 @@ def main() -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", LowCoherenceWarning)
             t0 = time.perf_counter()
-            linear = identify_logs(log, greybox=False)
+            linear = identify_logs(log, options=IdentificationOptions(greybox=False))
             base = baseline_greybox.fit_greybox(log, linear.fit.params, linear.fit.delay)
             t1 = time.perf_counter()
             result = identify_logs(log)

@@ -18,9 +18,7 @@ MAX_PARAMETERS = 12
 
 #: ``module:function`` -> (lines, parameters) of the functions still over a limit.
 KNOWN: dict[str, tuple[int, int]] = {
-    "lbrtrack.cli.emulate:register": (174, 1),
     "lbrtrack.control.runtime.factory:make_controller": (89, 18),
-    "lbrtrack.identification.pipeline:identify_logs": (93, 13),
 }
 
 

@@ -7,7 +7,7 @@ import warnings
 
 import pytest
 
-from lbrtrack.identification.pipeline import identify_logs
+from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 from lbrtrack.model import PAPER_A1
 from tests.identification.conftest import simulate
 
@@ -22,7 +22,7 @@ def test_the_clamped_parameters_do_not_depend_on_the_refinement(paper_logs):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         refined = identify_logs(free, fixed_log=fixed)
-        linear = identify_logs(free, fixed_log=fixed, greybox=False)
+        linear = identify_logs(free, fixed, options=IdentificationOptions(greybox=False))
     assert refined.refined  # the paper's friction is not negligible: the refinement is used
     assert refined.params.bl != pytest.approx(linear.params.bl, rel=0.05)
     # before: Jl_fixed ~ 6e-7 kg m^2 with the refined start; now the linear clamped fit's value

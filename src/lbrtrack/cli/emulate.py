@@ -396,9 +396,9 @@ def _add_fault_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``emulate`` subcommand."""
-    p = sub.add_parser("emulate", help="run the FRI robot emulator (an LBR iiwa on UDP)")
+def _add_link_arguments(p: argparse.ArgumentParser) -> None:
+    """The FRI link: ports, addresses, FRI version, send period, the clock (lockstep or
+    wall time) and its busy-wait."""
     p.add_argument("--port", type=int, default=30200, help="FRI port to bind and send from (30200)")
     p.add_argument("--bind", default="0.0.0.0", metavar="HOST", help="address to bind (0.0.0.0)")
     p.add_argument(
@@ -450,6 +450,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="US",
         help="busy-wait before each deadline, us (0)",
     )
+
+
+def _add_arm_arguments(p: argparse.ArgumentParser) -> None:
+    """The emulated arm: command mode, joint model, robot model, payload, pushes, load-data
+    error, start pose, torque sign and the torque-mode position-offset limit."""
     p.add_argument(
         "--mode",
         choices=("torque", "position"),
@@ -502,6 +507,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="RAD",
         help="largest commanded-minus-measured joint position accepted in torque mode, rad (0.2)",
     )
+
+
+def _add_program_arguments(p: argparse.ArgumentParser) -> None:
+    """The robot program and the run's length: duration, cycles, when and how long it
+    commands, re-arming and whose commands it accepts."""
     p.add_argument(
         "--duration",
         type=positive_float,
@@ -533,6 +543,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="accept commands from any address (default: only from --client)",
     )
+
+
+def _add_fault_and_restart_arguments(p: argparse.ArgumentParser) -> None:
+    """Injected faults: the datagram faults, program restarts and their seed."""
     _add_fault_arguments(p)
     p.add_argument(
         "--restart-at",
@@ -544,6 +558,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--seed", type=seed_arg, default=0, help="seed of the faults and joint noise (0)"
     )
+
+
+def _add_trace_and_realtime_arguments(p: argparse.ArgumentParser) -> None:
+    """The ground-truth log (file, joint, capacity) and the real-time options (SCHED_FIFO,
+    CPU pinning)."""
     add_output_argument(
         p,
         metavar="FILE.csv",
@@ -567,6 +586,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--fifo", type=int, default=None, metavar="PRIO", help="SCHED_FIFO 1-99")
     p.add_argument("--cpu", type=int, action="append", default=None, help="pin to this CPU")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``emulate`` subcommand."""
+    p = sub.add_parser("emulate", help="run the FRI robot emulator (an LBR iiwa on UDP)")
+    _add_link_arguments(p)
+    _add_arm_arguments(p)
+    _add_program_arguments(p)
+    _add_fault_and_restart_arguments(p)
+    _add_trace_and_realtime_arguments(p)
     add_progress_argument(p)
     add_json_argument(p)
     p.set_defaults(func=run)

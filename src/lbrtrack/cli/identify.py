@@ -31,7 +31,11 @@ from lbrtrack.cli.common import (
 )
 from lbrtrack.errors import LbrtrackError, LogError
 from lbrtrack.identification.logkind import LogClassification, LogKind, require_kind
-from lbrtrack.identification.pipeline import identify_logs, save_identified
+from lbrtrack.identification.pipeline import (
+    IdentificationOptions,
+    identify_logs,
+    save_identified,
+)
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import resolve_params
 from lbrtrack.recording import DEFAULT_SAMPLING_TOLERANCE, Log, read_log
@@ -144,20 +148,17 @@ def run(args: argparse.Namespace) -> int:
     kinds = _check_kinds(args.any_kind, free=free, fixed=fixed, steps=steps, added=added)
     with progress(args, "identify"), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LowCoherenceWarning)
-        result = identify_logs(
-            free,
-            fixed,
-            steps,
+        options = IdentificationOptions(
             ke=args.ke,
             band_hz=args.band,
             fixed_band_hz=args.fixed_band,
             min_coherence=args.min_coherence,
             start=resolve_params(args.start),
             joint=args.joint,
-            added_log=added,
             added_inertia=args.added_inertia,
             greybox=args.greybox,
         )
+        result = identify_logs(free, fixed, steps, added_log=added, options=options)
     notes = [str(w.message) for w in caught if issubclass(w.category, LowCoherenceWarning)]
     if result.nonlinearity is not None and result.nonlinearity.warning():
         notes.append(result.nonlinearity.warning())

@@ -237,7 +237,7 @@ def identify_at_pose(
     from lbrtrack.harness.emulated import default_emulator
     from lbrtrack.identification.arm_pose import predict_pose_identification
     from lbrtrack.identification.excitation import ChirpSpec, SafetyBounds, WeakPositionLoop
-    from lbrtrack.identification.pipeline import identify_logs
+    from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
     from lbrtrack.live.session import run_excitation_session
     from lbrtrack.model.rigid import ArmDynamics, Payload
     from lbrtrack.model.robot import load_robot_model
@@ -283,7 +283,8 @@ def identify_at_pose(
         warnings.simplefilter("ignore")  # low coherence at the chirp's edges
         # the frequency-domain Table I fit; the time-domain refinement is left out: on the
         # coupled arm its friction terms absorb the other joints' modes (docs/arm.md)
-        result = identify_logs(log, band_hz=(chirp.f0_hz, f1), start=start, greybox=False)
+        options = IdentificationOptions(band_hz=(chirp.f0_hz, f1), start=start, greybox=False)
+        result = identify_logs(log, options=options)
     params = result.params
     sensors = template.arm.joints[joint].nonideal.sensors
     delay = sensors.delay_samples if sensors.enabled else 0

@@ -195,17 +195,18 @@ def identify_joint_log(
     (the wrist, :data:`WRIST_CARRIER`), which keeps the motor out of its friction's deadzone:
     the drive is then the frequency-domain fit's (A6: ``K`` -0.9 % against -39 % refined
     without the carrier). Returns the parameters and what was chosen."""
-    from lbrtrack.identification.pipeline import identify_logs
+    from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 
     failed = None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # low coherence at the chirp's edges
         try:
-            result = identify_logs(log, band_hz=band_hz, start=start, greybox=greybox)
+            options = IdentificationOptions(band_hz=band_hz, start=start, greybox=greybox)
+            result = identify_logs(log, options=options)
         except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
             # a refinement that cannot succeed: the frequency-domain fit, and why
             failed = f"time-domain refinement failed: {type(exc).__name__}: {exc}"
-            result = identify_logs(log, band_hz=band_hz, start=start, greybox=False)
+            result = identify_logs(log, options=replace(options, greybox=False))
     linear = result.linear.params if result.linear is not None else result.params
     if result.greybox is None:
         choice = {"drive": "frequency-domain fit", "bl": "frequency-domain fit"}

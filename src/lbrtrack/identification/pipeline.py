@@ -22,6 +22,7 @@ final free-space parameters. The file then also has ``[motor_friction]`` (referr
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -29,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from lbrtrack.errors import LogError
+from lbrtrack.errors import LogError, ParameterError
 from lbrtrack.identification.fit import (
     FitResult,
     fit_fixed,
@@ -56,6 +57,7 @@ __all__ = [
     "DEFAULT_BAND_HZ",
     "NEGLIGIBLE_SHARE",
     "Identification",
+    "IdentificationOptions",
     "IllDeterminedWarning",
     "identify_logs",
     "save_identified",
@@ -66,6 +68,71 @@ __all__ = [
 NEGLIGIBLE_SHARE = 0.01
 #: Default analysis band, Hz (the default chirp sweeps 0.5-50 Hz).
 DEFAULT_BAND_HZ: tuple[float, float] = (0.5, 50.0)
+
+
+@dataclass(frozen=True)
+class IdentificationOptions:
+    """How :func:`identify_logs` analyses and fits its logs (immutable; checked when made).
+
+    Attributes:
+        ke: clamped environment stiffness ``Ke``, N m/rad, held in the clamped fit; None fits it.
+        band_hz: analysis band ``(f_lo, f_hi)`` of the free-space (and added-inertia) log, Hz,
+            ``0 < f_lo < f_hi`` (the upper edge is checked against each log's Nyquist frequency).
+        fixed_band_hz: band of the clamped log, Hz; None uses ``band_hz``.
+        min_coherence: coherence (dimensionless, in [0, 1)) below which frequency bins are
+            excluded.
+        start: start of the fit (None: the paper's A1, ``PAPER_A1``).
+        joint: fit the free and clamped logs together with shared ``Jc, bc, bl, K`` (default:
+            the clamped log fitted beside the free-space fit, module docstring).
+        added_inertia: link inertia added in the added-inertia log, kg m^2 (> 0).
+        greybox: refine the free-space fit in the time domain (module docstring).
+        greybox_options: the refinement's options (None: :class:`GreyBoxOptions` defaults).
+    """
+
+    ke: float | None = None
+    band_hz: tuple[float, float] = DEFAULT_BAND_HZ
+    fixed_band_hz: tuple[float, float] | None = None
+    min_coherence: float = 0.8
+    start: JointParams | None = None
+    joint: bool = False
+    added_inertia: float = 3.09
+    greybox: bool = True
+    greybox_options: GreyBoxOptions | None = None
+
+    def __post_init__(self) -> None:
+        if self.ke is not None and (not math.isfinite(self.ke) or self.ke <= 0):
+            raise ParameterError(
+                f"IdentificationOptions: ke must be a positive stiffness in N m/rad or None,"
+                f" got {self.ke!r}"
+            )
+        _check_band("band_hz", self.band_hz)
+        if self.fixed_band_hz is not None:
+            _check_band("fixed_band_hz", self.fixed_band_hz)
+        if not 0.0 <= self.min_coherence < 1.0:
+            raise ParameterError(
+                "IdentificationOptions: min_coherence must be in [0, 1), got"
+                f" {self.min_coherence!r}"
+            )
+        if not math.isfinite(self.added_inertia) or self.added_inertia <= 0:
+            raise ParameterError(
+                "IdentificationOptions: added_inertia must be a positive inertia in kg m^2, got"
+                f" {self.added_inertia!r}"
+            )
+
+
+def _check_band(name: str, band: tuple[float, float]) -> None:
+    """Refuse a band that is not two finite frequencies ``0 < f_lo < f_hi`` in Hz."""
+    try:
+        lo, hi = (float(f) for f in band)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"IdentificationOptions: {name} must be two frequencies (f_lo, f_hi) in Hz,"
+            f" got {band!r}"
+        ) from None
+    if not (0.0 < lo < hi < math.inf):
+        raise ParameterError(
+            f"IdentificationOptions: {name} must satisfy 0 < f_lo < f_hi (Hz), got {band!r}"
+        )
 
 
 @dataclass(frozen=True)
@@ -141,32 +208,30 @@ def identify_logs(
     free_log: Log,
     fixed_log: Log | None = None,
     steps_log: Log | None = None,
-    ke: float | None = None,
-    band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
-    fixed_band_hz: tuple[float, float] | None = None,
-    min_coherence: float = 0.8,
-    start: JointParams | None = None,
-    joint: bool = False,
+    *,
     added_log: Log | None = None,
-    added_inertia: float = 3.09,
-    greybox: bool = True,
-    greybox_options: GreyBoxOptions | None = None,
+    options: IdentificationOptions | None = None,
 ) -> Identification:
     """Identify the joint from a free-space chirp log and optional clamped / step logs.
 
-    ``added_log``: a free-space chirp with ``added_inertia`` kg m^2 on the link; the identified
-    parameters predict it (nothing refitted) and :attr:`Identification.validation` reports the
-    error. ``greybox``: refine in the time domain (module docstring).
+    ``free_log``: the free-space chirp (Sec. IV); ``fixed_log``: a chirp with the flange clamped
+    (fits ``Jl_fixed`` and ``Ke``); ``steps_log``: torque steps for the friction curve (Fig. 4);
+    ``added_log``: a free-space chirp with ``options.added_inertia`` kg m^2 on the link, which
+    the identified parameters predict (nothing refitted) and :attr:`Identification.validation`
+    reports the error of. ``options``: the band, coherence threshold, start, fit choices and
+    refinement (:class:`IdentificationOptions`; None: its defaults).
     """
-    start = start or PAPER_A1
+    o = options if options is not None else IdentificationOptions()
+    ke, band_hz, min_coherence, joint = o.ke, o.band_hz, o.min_coherence, o.joint
+    start = o.start or PAPER_A1
     free = estimate_responses(free_log, band_hz, min_coherence=min_coherence)
     fit = _plausible(fit_free(free, start), free_log)
     linear = fit
     refinement = None
     report = None
     refined = False
-    if greybox:
-        refinement = fit_greybox(free_log, fit.params, fit.delay, greybox_options)
+    if o.greybox:
+        refinement = fit_greybox(free_log, fit.params, fit.delay, o.greybox_options)
         e = refinement.estimates
         nonlinear = [
             e["link_coulomb"].value + e["link_stribeck"].value,
@@ -189,7 +254,9 @@ def identify_logs(
             fit = _refined_fit(fit, refinement, free)
     fixed = None
     if fixed_log is not None:
-        fixed = estimate_responses(fixed_log, fixed_band_hz or band_hz, min_coherence=min_coherence)
+        fixed = estimate_responses(
+            fixed_log, o.fixed_band_hz or band_hz, min_coherence=min_coherence
+        )
         if not joint:
             # the clamped responses are a best linear approximation like the free ones: they are
             # fitted beside the free-space linear fit (the refined, friction-free bl and K made
@@ -218,7 +285,7 @@ def identify_logs(
     validation = None
     if added_log is not None:
         measured = estimate_responses(added_log, band_hz, min_coherence=min_coherence)
-        validation = validate_added_inertia(fit.params, measured, added_inertia, fit.delay)
+        validation = validate_added_inertia(fit.params, measured, o.added_inertia, fit.delay)
     return Identification(
         fit=fit,
         free=free,
