@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lbrtrack.identification.pipeline import identify_logs
+from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import JointParams
 from lbrtrack.recording import REQUIRED_COLUMNS, Log
@@ -206,7 +206,7 @@ def report(args: argparse.Namespace, baseline: Baseline) -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", LowCoherenceWarning)
             t0 = time.perf_counter()
-            linear = identify_logs(log, greybox=False)
+            linear = identify_logs(log, options=IdentificationOptions(greybox=False))
             t1 = time.perf_counter()
             b: dict[str, float] | None = None
             try:

@@ -17,10 +17,7 @@ MAX_LINES = 150
 MAX_PARAMETERS = 12
 
 #: ``module:function`` -> (lines, parameters) of the functions still over a limit.
-KNOWN: dict[str, tuple[int, int]] = {
-    "lbrtrack.cli.emulate:register": (174, 1),
-    "lbrtrack.identification.pipeline:identify_logs": (93, 13),
-}
+KNOWN: dict[str, tuple[int, int]] = {}
 
 
 def _parameters(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
