@@ -52,3 +52,11 @@ def test_target_status_codes_and_labels():
 def test_position_mode_strategy():
     assert POSITION_MODE == "position-mode" and is_position_mode(POSITION_MODE)
     assert command_mode(POSITION_MODE) == "position" and command_mode("fsf") == "torque"
+
+
+def test_command_mode_is_an_enum_that_reads_as_its_name():
+    from lbrtrack.core.modes import SessionCommandMode
+
+    assert command_mode(POSITION_MODE) is SessionCommandMode.POSITION
+    assert command_mode("model-based") is SessionCommandMode.TORQUE
+    assert f"{SessionCommandMode.TORQUE}" == "torque"  # configuration and JSON keep the name

@@ -8,7 +8,24 @@ robot's own interpolator and stiff joint loop, the paper's Fig. 2 baseline).
 
 from __future__ import annotations
 
-__all__ = ["BUILTIN_CONTROLLERS", "POSITION_MODE", "command_mode", "is_position_mode"]
+from enum import StrEnum
+
+__all__ = [
+    "BUILTIN_CONTROLLERS",
+    "POSITION_MODE",
+    "SessionCommandMode",
+    "command_mode",
+    "is_position_mode",
+]
+
+
+class SessionCommandMode(StrEnum):
+    """The FRI client command mode a session runs in (its value the configuration's name, so
+    that it reads as the string it replaces)."""
+
+    POSITION = "position"
+    TORQUE = "torque"
+
 
 #: The ``controller`` name of the robot's built-in position mode.
 POSITION_MODE = "position-mode"
@@ -23,8 +40,8 @@ def is_position_mode(controller: str) -> bool:
     return controller == POSITION_MODE
 
 
-def command_mode(controller: str) -> str:
-    """FRI command mode of a controller name: ``"position"`` or ``"torque"``.
+def command_mode(controller: str) -> SessionCommandMode:
+    """FRI command mode of a controller name.
 
     Parameters
     ----------
@@ -33,7 +50,9 @@ def command_mode(controller: str) -> str:
 
     Returns
     -------
-    str
-        ``"position"`` for the built-in position mode, ``"torque"`` otherwise.
+    SessionCommandMode
+        ``POSITION`` for the built-in position mode, ``TORQUE`` otherwise.
     """
-    return "position" if is_position_mode(controller) else "torque"
+    if is_position_mode(controller):
+        return SessionCommandMode.POSITION
+    return SessionCommandMode.TORQUE

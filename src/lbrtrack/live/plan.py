@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Protocol
 
+from lbrtrack.core.modes import SessionCommandMode
 from lbrtrack.fri.guard import GuardLimits
 from lbrtrack.fri.rt import RealtimeOptions, realtime
 from lbrtrack.live.link import LinkSettings, OpenLink, SessionError, open_link
@@ -70,8 +71,8 @@ class SessionPlan:
         Where the robot is (an emulated link with its emulator template filled in).
     client : object
         The cycle's Python client, or a factory ``ClientConfig -> native session``.
-    mode : str
-        The command mode, ``"torque"`` or ``"position"``.
+    mode : SessionCommandMode
+        The FRI command mode (torque or position).
     guard : GuardLimits
         The FRI guard of this session.
     backend : LoopBackend
@@ -109,7 +110,7 @@ class SessionPlan:
 
     link: LinkSettings
     client: Any
-    mode: str
+    mode: SessionCommandMode
     guard: GuardLimits
     backend: LoopBackend
     run_s: float

@@ -39,7 +39,12 @@ from lbrtrack.control.runtime import (
     make_controller,
 )
 from lbrtrack.control.runtime.factory import DESIGN_CONTROLLERS
-from lbrtrack.core.modes import POSITION_MODE, command_mode, is_position_mode
+from lbrtrack.core.modes import (
+    POSITION_MODE,
+    SessionCommandMode,
+    command_mode,
+    is_position_mode,
+)
 from lbrtrack.core.vocabulary import EndReason
 from lbrtrack.errors import ParameterError
 from lbrtrack.fri.client import ClientConfig, ControllerClient, FriSession
@@ -546,7 +551,7 @@ def run_excitation_session(
     plan = SessionPlan(
         link=link,
         client=client,
-        mode="torque",
+        mode=SessionCommandMode.TORQUE,
         guard=link.guard,
         backend=backend,
         run_s=seconds,
