@@ -50,3 +50,13 @@ def test_the_tip_error_is_scored_while_the_tracker_sees_the_hand():
 def test_a_bad_filter_bandwidth_is_refused(value):
     with pytest.raises(ParameterError, match="filter_bandwidth_hz"):
         DemoConfig(filter_bandwidth_hz=value)
+
+
+def test_the_design_line_names_each_pole_pair_by_frequency_and_damping():
+    from lbrtrack.demo.pipeline import _poles_text
+
+    pair = complex(-3.25, 3.799671038392666)  # 5 Hz, zeta 0.65 (the default's slow pair)
+    assert _poles_text([pair, pair.conjugate(), -72 + 96j, -72 - 96j]) == (
+        "5 Hz zeta 0.65, 120 Hz zeta 0.60"
+    )
+    assert _poles_text([-9.5, -7.0]) == "9.5 Hz, 7 Hz"

@@ -139,6 +139,19 @@ def record_steps(config: DemoConfig) -> tuple[Log | None, str]:
     return write_log(config.out_dir / "steps.csv", log.columns, log.metadata), ""
 
 
+def _poles_text(poles_hz: Sequence[complex | float]) -> str:
+    """Closed-loop poles given in Hz (``s / 2 pi``) as their natural frequency and damping:
+    ``"5 Hz zeta 0.65, 120 Hz zeta 0.60"`` (one entry per conjugate pair)."""
+    parts = []
+    for p in poles_hz:
+        c = complex(p)
+        if c.imag < 0.0:
+            continue  # the pair's other half
+        f = abs(c)
+        parts.append(f"{f:.3g} Hz" if c.imag == 0.0 else f"{f:.3g} Hz zeta {-c.real / f:.2f}")
+    return ", ".join(parts)
+
+
 def conditioning_config(config: DemoConfig) -> Any:
     """The hand's :class:`~lbrtrack.targets.ConditioningConfig` in the demo.
 
@@ -422,7 +435,7 @@ def run_demo(
         if fsf.derivative_cutoff_hz is None
         else f"{fsf.derivative_cutoff_hz:g} Hz filter"
     )
-    say(f"[3/{steps}] full-state-feedback design at {list(fsf.poles_hz)} Hz ({filt})")
+    say(f"[3/{steps}] full-state-feedback design at {_poles_text(fsf.poles_hz)} ({filt})")
     g = fsf.gains
     say(f"        Cp={g.Cp:.4g} Cd={g.Cd:.4g} Ct={g.Ct:.4g} Cu={g.Cu:.4g}")
     result = DemoResult(
