@@ -364,9 +364,8 @@ class ArmPositionClient(_ArmMixin, PositionClient):
                 self._q_cmd[i] = refs[i].pos
             q_cmd[i] = self._q_cmd[i]
             self._des[i] = self._q_cmd[i]
-        self._continuing = True
-        for i in range(N_JOINTS):
             self._est[i] = st.theta_m[i] - st.tau_J[i] * self._inv_K[i]
+        self._continuing = True
         self.active_cycles += 1
         est = self._est[0]
         pos = self._q_cmd[0]
