@@ -10,12 +10,16 @@ reported per case). Exit 0 when every case keeps the nominal ranking: the same o
 laws (ties kept) and the groups (each law's own feedforward: pd laws > position mode > FSF
 laws; ``--defaults``: position mode > pd laws > FSF laws).
 
-``--defaults`` runs every law as ``lbrtrack experiment tracking`` does by default: the
-model-following feedforward and the gearing ripple cancelled (identified once from a simulated
-ramp on the nominal joint, position-indexed feedforward, internal poles
-:data:`lbrtrack.cli.feedforwardargs.RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ`); without it each law
-runs its own feedforward (the paper's laws ``inertial``, model-based ``model``).
-Run: ``python benchmarks/robustness_tracking.py [--defaults] [--json FILE]`` (about 10 s).
+``--defaults`` runs every law as ``lbrtrack experiment tracking`` does by default: the gearing
+ripple cancelled (identified once from a simulated ramp on the nominal joint, position-indexed
+feedforward) and the per-law defaults (:mod:`lbrtrack.experiments.lawdefaults`: pd and
+pd-stiffness their own feedforward, fsf model-following at
+:data:`lbrtrack.cli.feedforwardargs.RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ`, fsf-aggressive and
+model-based the model inverse, model-based on its robust design); ``--shared`` (with
+``--defaults``) the previous defaults instead: model-following for every law. Without either
+each law runs its own feedforward (the paper's laws ``inertial``, model-based ``model``).
+Run: ``python benchmarks/robustness_tracking.py [--defaults [--shared]] [--json FILE]``
+(about 10 s).
 """
 
 from __future__ import annotations
@@ -44,6 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--defaults", action="store_true", help="every law with experiment tracking's defaults"
     )
+    ap.add_argument(
+        "--shared",
+        action="store_true",
+        help="with --defaults: model-following for every law (the previous defaults)",
+    )
     args = ap.parse_args(argv)
     nominal = JointSimConfig(params=PAPER_A1, nonideal=NonIdealities.paper())
     p = nominal.observable_params()
@@ -59,14 +68,14 @@ def main(argv: list[str] | None = None) -> int:
             "ripple_compensation": "feedforward",
             "following_poles_hz": RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ,
         }
+    per_law: dict[str, dict[str, object]] = {}
+    if args.defaults and not args.shared:
+        from lbrtrack.experiments.lawdefaults import tracking_law_options
+
+        per_law = tracking_law_options(p)
+    base = ControllerSettings(friction=fr, measurement_delay=1, **options)
     laws = {
-        n: (
-            n
-            if n == "position-mode"
-            else make_controller(
-                n, p, ControllerSettings(friction=fr, measurement_delay=1, **options)
-            )
-        )
+        n: n if n == "position-mode" else make_controller(n, p, base.updated(per_law.get(n)))
         for n in EXPERIMENT_CONTROLLERS
     }
     traj = sec5_reference()
@@ -85,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         pm = err["position-mode"]
         ratios = {k: err[k] / pm for k in GOALS}
         pd_laws = (err["pd"], err["pd-stiffness"])
-        if args.defaults:
+        if args.defaults and args.shared:
             groups = max(err[k] for k in GOALS) < min(pd_laws) and max(pd_laws) < pm
         else:
             groups = max(err[k] for k in GOALS) < pm < min(pd_laws)

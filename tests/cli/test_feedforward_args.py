@@ -13,7 +13,7 @@ SHORT = ["experiment", "tracking", "--controllers", "fsf", "--half-period", "0.2
 
 def test_defaults_by_use():
     parser = build_parser()
-    assert parser.parse_args(["experiment", "tracking"]).feedforward == "model-following"
+    assert parser.parse_args(["experiment", "tracking"]).feedforward == "per-law"
     assert parser.parse_args(["run"]).feedforward == "model-following"
     assert parser.parse_args(["track"]).feedforward == "model"
     assert parser.parse_args(["demo"]).feedforward == "model"

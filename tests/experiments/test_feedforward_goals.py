@@ -70,17 +70,34 @@ def test_fsf_band_velocity_not_above_its_own_with_model_following(runs):
     )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the ripple uncancelled model-based's remaining 0.77 mrad (0.205x, its own model"
-    " inverse with the sampled default design; 0.88 mrad with model-following) is the ripple at"
-    " low speed: a disturbance for the feedback, not a reference for the feedforward; cancelled"
-    " (experiment tracking's default) it is 0.695 mrad = 0.185x (test_tracking.py)",
-)
 def test_model_based_at_a_fifth_of_the_position_mode(runs):
+    """Each law's own feedforward and the ripple left in (the paper's choice): with the shared
+    default design model-based stays at 0.205x (its model inverse on the soft 5 Hz loop; the
+    ripple at low speed is a disturbance only the feedback can fight); on its robust design
+    (``ROBUST_POLES_HZ``, 9 Hz zeta 0.5 and 112 Hz zeta 0.7, the per-law default of
+    ``experiment tracking``) the same law reaches 0.126x (0.471 against 3.749 mrad)."""
+    from lbrtrack.experiments.lawdefaults import robust_design
+
+    source = resolve_param_file(None)
+    config = sim_config_from_param_file(source)
+    traj = AccelSquareWave(1.2, 0.5, cycles=1, start=0.2)
     pm = runs["law"]["position-mode"].max_error
-    best = min(runs[ff]["model-based"].max_error for ff in runs)
-    assert best <= 0.2 * pm
+    assert runs["law"]["model-based"].max_error > 0.2 * pm  # the shared soft design: 0.205x
+    got = run_tracking(
+        ("model-based",),
+        traj,
+        config,
+        seed=0,
+        tracker=OpticalTracker(),
+        friction=source.friction,
+        law_options={"model-based": {"design": robust_design(config.observable_params())}},
+    )
+    mb = got.run("model-based").metrics
+    assert mb.faults == 0
+    assert mb.max_error <= 0.2 * pm
+    assert mb.max_error / pm == pytest.approx(0.126, abs=0.006)
+    # at a 15-32 Hz band velocity below the law's own at the start (4.30 mrad/s)
+    assert mb.velocity_oscillation <= 4.304e-3
 
 
 def test_with_the_ripple_cancelled_every_goal_is_met():

@@ -6,6 +6,7 @@ Where the simulator contradicts the paper, the paper's claim is kept as a strict
 reason gives the measured numbers and the physics; it turns into a failure the day it holds.
 """
 
+import itertools
 import json
 import math
 
@@ -158,28 +159,65 @@ def test_fsf_link_error_against_pd_and_position_mode(runs, ideal_placement, filt
 
 
 def test_goals_with_the_experiment_defaults(capsys):
-    """``lbrtrack experiment tracking`` as shipped (model-following, the gearing ripple
-    identified from a simulated ramp and cancelled): fsf 0.695, fsf-aggressive 0.689,
-    model-based 0.695 mrad against the position mode's 3.749 (0.185x, 0.184x, 0.185x; goals
-    0.33x, 0.25x, 0.2x), and no law's 15-32 Hz band velocity above its value with the previous
-    defaults (model-following alone: pd 4.38, FSF laws 2.80 mrad/s; measured pd 2.65, fsf
-    2.59, fsf-aggressive 2.60)."""
+    """``lbrtrack experiment tracking`` as shipped (the per-law defaults, the gearing ripple
+    identified from a simulated ramp and cancelled): fsf 0.695, fsf-aggressive 0.526,
+    model-based 0.453 mrad against the position mode's 3.749 (0.185x, 0.140x, 0.121x; goals
+    0.33x, 0.25x, 0.2x); every law's row its own (pd 5.53, pd-stiffness 4.53 mrad: the paper's
+    laws), the order model-based < fsf-aggressive < fsf < position mode < pd-stiffness < pd
+    with at least 10 % between neighbours, and no law's 15-32 Hz band velocity above its value
+    when the sampled-loop work began (each law's own feedforward, the filter-aware design: pd
+    4.564, pd-stiffness 4.912, fsf 4.032, fsf-aggressive 4.286, model-based 4.304 mrad/s;
+    measured 2.58, 2.93, 2.59, 2.97, 3.32)."""
     assert main(["experiment", "tracking", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["feedforward"] == "model-following" and out["ripple_compensation"] == "feedforward"
+    assert out["feedforward"] == "per-law" and out["ripple_compensation"] == "feedforward"
+    assert out["law_feedforward"] == {
+        "pd": "inertial",
+        "pd-stiffness": "inertial",
+        "fsf": "model-following",
+        "fsf-aggressive": "model",
+        "model-based": "model",
+    }
     c = out["controllers"]
     pm = c["position-mode"]["max_error"]
     for name, goal in (("fsf", 0.33), ("fsf-aggressive", 0.25), ("model-based", 0.2)):
         assert c[name]["max_error"] <= goal * pm, name
         assert c[name]["faults"] == 0
-    assert c["model-based"]["max_error"] / pm == pytest.approx(0.185, abs=0.006)
-    for name, before in (("pd", 4.375e-3), ("pd-stiffness", 4.375e-3), ("fsf", 2.801e-3)):
-        assert c[name]["velocity_oscillation"] <= before, name
-    for name in ("fsf-aggressive", "model-based"):
-        assert c[name]["velocity_oscillation"] <= 2.801e-3, name
-    # the design each FSF law ran: the default (fsf, model-based) and the aggressive one
+    assert c["model-based"]["max_error"] / pm == pytest.approx(0.121, abs=0.006)
+    assert c["fsf"]["max_error"] / pm == pytest.approx(0.185, abs=0.006)
+    order = ("model-based", "fsf-aggressive", "fsf", "position-mode", "pd-stiffness", "pd")
+    for better, worse in itertools.pairwise(order):
+        assert c[better]["max_error"] < 0.9 * c[worse]["max_error"], (better, worse)
+    before = {"pd": 4.564, "pd-stiffness": 4.912, "fsf": 4.032, "fsf-aggressive": 4.286}
+    for name, cap in (before | {"model-based": 4.304}).items():
+        assert c[name]["velocity_oscillation"] <= cap * 1e-3, name
+    # fsf keeps the shared defaults' band velocity (model-following, 2.801 mrad/s before the
+    # ripple was cancelled)
+    assert c["fsf"]["velocity_oscillation"] <= 2.801e-3
+    # the design each FSF law ran: the default (fsf), the aggressive one, the robust one
     assert c["fsf-aggressive"]["description"]["gains"]["Cp"] == pytest.approx(15266.3, rel=1e-4)
     assert c["fsf"]["description"]["gains"]["Cp"] == pytest.approx(6537.88, rel=1e-5)
+    assert c["model-based"]["description"]["gains"]["Cp"] == pytest.approx(17486, rel=1e-3)
+    loops = out["sampled_loops"]
+    for name in ("fsf", "fsf-aggressive", "model-based"):
+        loop = loops[name]
+        assert loop["gain_margin_db"] >= 6.0 and loop["phase_margin_deg"] >= 35.0, name
+        assert loop["delay_margin_samples"] >= 2.0, name
+
+
+def test_the_shared_feedforward_defaults_stay_available(capsys):
+    """``--feedforward model-following`` (the previous default, every law on one feedforward):
+    the laws within 6 % of each other (pd 0.729, fsf 0.695, fsf-aggressive 0.689 mrad), pd and
+    pd-stiffness identical, fsf and model-based identical: the reason for the per-law default."""
+    assert main(["experiment", "tracking", "--feedforward", "model-following", "--json"]) == 0
+    c = json.loads(capsys.readouterr().out)["controllers"]
+    errs = {n: c[n]["max_error"] for n in ("pd", "fsf", "fsf-aggressive", "model-based")}
+    assert max(errs.values()) < 1.06 * min(errs.values())
+    assert c["pd"]["max_error"] == c["pd-stiffness"]["max_error"]
+    assert c["fsf"]["max_error"] == c["model-based"]["max_error"]
+    assert c["model-based"]["max_error"] / c["position-mode"]["max_error"] == pytest.approx(
+        0.185, abs=0.006
+    )
 
 
 def test_model_based_beats_every_paper_controller_at_equal_smoothness(runs, filter_aware):

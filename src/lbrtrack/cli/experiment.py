@@ -28,6 +28,7 @@ from lbrtrack.control.zdesign import sampled_loop_report
 from lbrtrack.core.modes import is_position_mode
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments import EXPERIMENT_CONTROLLERS, OpticalTracker, run_tracking
+from lbrtrack.experiments.lawdefaults import LAW_FEEDFORWARD, PER_LAW, tracking_law_options
 from lbrtrack.model.paramfile import resolve_param_file
 from lbrtrack.simulation import NonIdealities
 from lbrtrack.simulation.config import sim_config_from_param_file
@@ -105,7 +106,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         " ripple identified from a simulated constant-velocity ramp first; default"
         " feedforward, measured best: docs/controllers.md; none: uncompensated)",
     )
-    add_feedforward_arguments(p)
+    add_feedforward_arguments(
+        p,
+        default=PER_LAW,
+        extra=(
+            (
+                PER_LAW,
+                "each law its measured best: pd and pd-stiffness their own, fsf model-following,"
+                " fsf-aggressive model, model-based model on its robust design",
+            ),
+        ),
+    )
     add_progress_argument(p)
     add_params_argument(p)
     add_design_arguments(p)
@@ -163,6 +174,16 @@ def run(args: argparse.Namespace) -> int:
     config = sim_config_from_param_file(source)
     if args.ideal:
         config = replace(config, nonideal=NonIdealities.off())
+    law_options = None
+    if args.feedforward == PER_LAW:
+        # a design asked for (--poles-hz, a [design] table, a named design) runs as it is on
+        # fsf and model-based; else model-based takes its robust design
+        asked = bool(args.poles_hz) or source.design is not None
+        asked = asked or options["method"] not in (None, "sampled")
+        asked = asked or options["derivative_cutoff_hz"] is None
+        law_options = tracking_law_options(
+            config.observable_params(), design=design if asked else None
+        )
     with progress(args, "experiment tracking"):
         ripple, ripple_info = _ripple_model(args, source, config, names)
         result = run_tracking(
@@ -178,10 +199,14 @@ def run(args: argparse.Namespace) -> int:
             friction=source.friction,
             ripple=ripple,
             ripple_compensation=args.ripple_compensation,
+            law_options=law_options,
             **feedforward_options(args),
         )
     summary = result.summary()
     summary["feedforward"] = args.feedforward
+    summary["law_feedforward"] = {
+        r.name: r.description["feedforward"] for r in result.runs if "feedforward" in r.description
+    }
     summary["ripple_compensation"] = args.ripple_compensation
     summary["ripple"] = ripple_info
     summary["gains"] = {
@@ -220,10 +245,18 @@ def run(args: argparse.Namespace) -> int:
     print(f"trajectory: {shown}")
     print(f"band: {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz")
     print(f"feedforward: {args.feedforward}")
+    if law_options is not None:
+        print(
+            "  per law: "
+            + ", ".join(f"{n} {LAW_FEEDFORWARD[n] or 'own'}" for n in names if n in LAW_FEEDFORWARD)
+        )
     if design is not None:
         d = summary["design"]
         gains_text = ", ".join(f"{k} {v:.5g}" for k, v in d["gains"].items())
-        print(f"design {d['name']} (fsf, model-based): poles {d['poles_hz']} Hz; {gains_text}")
+        which = "fsf, model-based"
+        if law_options is not None and law_options["model-based"]["design"] is not design:
+            which = "fsf; model-based: its robust design"
+        print(f"design {d['name']} ({which}): poles {d['poles_hz']} Hz; {gains_text}")
     for name, loop in summary["sampled_loops"].items():
         print(
             f"  {name:15s} sampled loop: GM {loop['gain_margin_db']:.2f} dB, PM"

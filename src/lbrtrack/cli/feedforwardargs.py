@@ -38,19 +38,25 @@ RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ = (8.5, 8.5, 8.5, 8.5)
 
 
 def add_feedforward_arguments(
-    parser: argparse.ArgumentParser, *, default: str = DEFAULT_FEEDFORWARD
+    parser: argparse.ArgumentParser,
+    *,
+    default: str = DEFAULT_FEEDFORWARD,
+    extra: tuple[tuple[str, str], ...] = (),
 ) -> None:
-    """Add ``--feedforward`` (default ``default``) and ``--following-poles-hz`` to ``parser``."""
+    """Add ``--feedforward`` (default ``default``) and ``--following-poles-hz`` to ``parser``;
+    ``extra``: further ``(choice, help text)`` pairs a command offers (``experiment tracking``'s
+    ``per-law``)."""
     from lbrtrack.control.runtime.feedforward import DEFAULT_FOLLOWING_POLES_HZ
 
     parser.add_argument(
         "--feedforward",
-        choices=FEEDFORWARD_CHOICES,
+        choices=FEEDFORWARD_CHOICES + tuple(c for c, _ in extra),
         default=default,
         help="reference feedforward of every torque controller: none, inertial (Jl q''),"
         " model (the series-elastic inverse of the identified joint), model-following (that"
-        " inverse driving an internal joint within the torque and torque-rate limits), or"
-        f" law (each law's own); default {default}",
+        " inverse driving an internal joint within the torque and torque-rate limits),"
+        + "".join(f" {c} ({h})," for c, h in extra)
+        + f" or law (each law's own); default {default}",
     )
     parser.add_argument(
         "--following-poles-hz",
@@ -73,10 +79,13 @@ def feedforward_options(args: argparse.Namespace) -> dict[str, object]:
     """
     out: dict[str, object] = {}
     choice = getattr(args, "feedforward", "law")
-    if choice != "law":
+    if choice in FEEDFORWARD_CHOICES and choice != "law":
         from lbrtrack.control.runtime.feedforward import Feedforward
 
         out["feedforward"] = Feedforward(choice)
+    if choice not in FEEDFORWARD_CHOICES:  # a command's own choice (``per-law``)
+        choice = "model-following"
+        out["feedforward"] = _model_following()
     poles = getattr(args, "following_poles_hz", None)
     if poles is not None and choice != "model-following":
         from lbrtrack.errors import ParameterError
@@ -89,3 +98,9 @@ def feedforward_options(args: argparse.Namespace) -> dict[str, object]:
     elif getattr(args, "ripple_compensation", "none") != "none":
         out["following_poles_hz"] = RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ
     return out
+
+
+def _model_following() -> object:
+    from lbrtrack.control.runtime.feedforward import Feedforward
+
+    return Feedforward.MODEL_FOLLOWING

@@ -63,6 +63,7 @@ __all__ = [
     "DEFAULT_POLES_HZ",
     "MAX_FILTERED_POLE_SCALE",
     "MAX_POLE_SCALE",
+    "ROBUST_POLES_HZ",
     "STUCK_LINK_STIFFNESS_FRACTION",
     "default_poles_hz",
     "design_from_table",
@@ -100,6 +101,19 @@ DEFAULT_POLES_HZ: tuple[float | complex, ...] = (
 DEFAULT_AGGRESSIVE_POLES_HZ: tuple[float | complex, ...] = (
     *pole_pair_hz(9.0, 0.4),
     *pole_pair_hz(115.0, 0.7),
+)
+
+#: The model-based law's poles under ``experiment tracking``'s per-law defaults (Hz): chosen
+#: on the worst max error over the nominal joint and each of ``Jc, bc, Jl, bl, K`` 20 % off,
+#: with the model inverse feedforward and the ripple cancelled
+#: (``benchmarks/robustness_tracking.py``,
+#: ``docs/design.md``): 9 Hz zeta 0.5 and 112 Hz zeta 0.7, Cp 17486 on A1 (gain margin
+#: 9.16 dB, phase margin 56.2 deg, delay margin 2.52 samples; the sweep's large-signal checks
+#: passed). Placed as the aggressive set is: fast pair lowered where needed, the default design
+#: on a joint where it misses :data:`AGGRESSIVE_MARGINS`.
+ROBUST_POLES_HZ: tuple[float | complex, ...] = (
+    *pole_pair_hz(9.0, 0.5),
+    *pole_pair_hz(112.0, 0.7),
 )
 
 #: Least static stiffness ``Cp + (1 + Ct) K`` of the FSF loop with the link stuck, as a
@@ -349,6 +363,7 @@ def fsf_design(
     stuck_link_fraction: float | None = STUCK_LINK_STIFFNESS_FRACTION,
     method: DesignMethod | str | None = None,
     aggressive: bool = False,
+    stiff_poles_hz: Sequence[float | complex] | None = None,
 ) -> FSFDesign:
     """The FSF design (eq. 14) of a joint: stuck-link check, then exact placement.
 
@@ -373,6 +388,9 @@ def fsf_design(
         when ``derivative_cutoff_hz`` is None).
     aggressive : bool
         Default poles of the aggressive variant (Sec. V.D) when ``poles_hz`` is None.
+    stiff_poles_hz : sequence or None
+        With ``aggressive`` and ``poles_hz`` None: the stiff set placed as the aggressive
+        default is (Hz; None: :data:`DEFAULT_AGGRESSIVE_POLES_HZ`; e.g. :data:`ROBUST_POLES_HZ`).
 
     Returns
     -------
@@ -382,7 +400,10 @@ def fsf_design(
     method = _resolve_method(method, derivative_cutoff_hz)
     default = poles_hz is None
     if default and aggressive and method in (DesignMethod.SAMPLED, DesignMethod.LQR):
-        return _aggressive_default(params, method, model, derivative_cutoff_hz, stuck_link_fraction)
+        asked = DEFAULT_AGGRESSIVE_POLES_HZ if stiff_poles_hz is None else tuple(stiff_poles_hz)
+        return _aggressive_default(
+            params, method, model, derivative_cutoff_hz, stuck_link_fraction, asked
+        )
     if poles_hz is None:
         poles_hz = default_poles_hz(method, aggressive=aggressive)
     requested = tuple(poles_hz)
@@ -415,8 +436,10 @@ def _aggressive_default(
     model: str,
     derivative_cutoff_hz: float | None,
     stuck_link_fraction: float | None,
+    asked: tuple[float | complex, ...] = DEFAULT_AGGRESSIVE_POLES_HZ,
 ) -> FSFDesign:
-    """The aggressive variant's default design on ``params``: :data:`DEFAULT_AGGRESSIVE_POLES_HZ`
+    """The aggressive variant's default design on ``params``: ``asked``
+    (:data:`DEFAULT_AGGRESSIVE_POLES_HZ` or another stiff set, :data:`ROBUST_POLES_HZ`)
     (its fast pair lowered in 5 % steps where the placement needs it, as the default's) where it
     can be placed and its sampled loop keeps :data:`AGGRESSIVE_MARGINS`, else the default
     design (:data:`DEFAULT_POLES_HZ`), reported against the aggressive poles asked.
@@ -427,7 +450,6 @@ def _aggressive_default(
     """
     from lbrtrack.control.zdesign import sampled_loop_report
 
-    asked = DEFAULT_AGGRESSIVE_POLES_HZ
     common = {
         "model": model,
         "derivative_cutoff_hz": derivative_cutoff_hz,

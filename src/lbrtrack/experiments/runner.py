@@ -14,7 +14,7 @@ The link error is measured externally (:class:`~.tracker.OpticalTracker` on the 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -227,6 +227,7 @@ def run_tracking(
     band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
     friction: LinkFriction | None = None,
     pushes: PushSchedule = NO_PUSHES,
+    law_options: Mapping[str, Mapping[str, object]] | None = None,
     **controller_options: object,
 ) -> TrackingResult:
     """Run every controller in ``names`` (see :data:`EXPERIMENT_CONTROLLERS`) on ``trajectory``.
@@ -236,7 +237,9 @@ def run_tracking(
     :func:`friction_from_simulation`) feeds the model-based controller, which also knows the
     simulated sensor delay (FRI's latency is measurable); ``controller_options``
     (fields of :class:`~lbrtrack.control.runtime.ControllerSettings`) go to
-    ``make_controller``; ``pushes`` act on A1's link in every run
+    ``make_controller``; ``law_options`` maps a controller name to further fields for that
+    law alone (applied after ``controller_options``: :func:`~.lawdefaults.tracking_law_options`,
+    ``experiment tracking``'s per-law defaults); ``pushes`` act on A1's link in every run
     (:mod:`lbrtrack.simulation.disturbance`). Every run uses the same simulator seed.
     """
     unknown = [n for n in names if n not in EXPERIMENT_CONTROLLERS]
@@ -254,10 +257,18 @@ def run_tracking(
     settings = ControllerSettings(dt=config.dt, friction=fr, measurement_delay=delay).updated(
         controller_options
     )
+    per_law = dict(law_options or {})
+    stray = sorted(set(per_law) - set(CONTROLLER_NAMES))
+    if stray:
+        raise ParameterError(
+            f"law_options: unknown controller(s) {stray}; expected some of {list(CONTROLLER_NAMES)}"
+        )
     runs = []
     for name in names:
         ctrl: TrackingController | str = (
-            POSITION_MODE if is_position_mode(name) else make_controller(name, params, settings)
+            POSITION_MODE
+            if is_position_mode(name)
+            else make_controller(name, params, settings.updated(per_law.get(name)))
         )
         runs.append(
             run_controller(

@@ -1,0 +1,87 @@
+"""``experiment tracking``'s per-law defaults: each law with the feedforward (and, for the
+model-based law, the feedback design) measured best and most robust for it.
+
+With one feedforward shared by every law (``--feedforward model-following``) the laws command
+nearly the same torque: their max link errors on the Sec. V square wave lie within 5 % of each
+other (pd 0.729, fsf 0.695, fsf-aggressive 0.689 mrad on A1), ``pd`` and ``pd-stiffness`` are
+identical (the stiffness terms are reference terms the feedforward replaces), so are ``fsf``
+and ``model-based``, and a parameter 20 % off reorders them (three of ten cases). The per-law
+defaults (``--feedforward per-law``, ``docs/design.md``):
+
+==================  ==================================================================
+law                 feedforward (design)
+==================  ==================================================================
+``pd``              its own, ``inertial`` (eq. 11, Fig. 8a)
+``pd-stiffness``    its own, ``inertial`` with the stiffness terms (eq. 12-13, Fig. 8b)
+``fsf``             ``model-following`` (two degrees of freedom on the soft default design,
+                    whose feedback alone is too slow for the corners)
+``fsf-aggressive``  ``model``: the inverse, the corners recovered by its stiff feedback (the
+                    internal loop of ``model-following`` only adds its 8.5 Hz lag there)
+``model-based``     ``model`` (its own) with :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ`,
+                    the design chosen on the worst case of the +-20 % set
+==================  ==================================================================
+
+On A1 (every non-ideality, ripple cancelled) this gives model-based 0.121x, fsf-aggressive
+0.140x, fsf 0.185x the position mode, and the same order of the six laws in every case with
+one parameter 20 % off (``benchmarks/robustness_tracking.py --defaults``).
+"""
+
+from __future__ import annotations
+
+from lbrtrack.control.design import DesignMethod, FSFDesign
+from lbrtrack.control.fsf import ROBUST_POLES_HZ, fsf_design
+from lbrtrack.control.runtime.feedforward import Feedforward
+from lbrtrack.model.params import JointParams
+
+__all__ = ["PER_LAW", "robust_design", "tracking_law_options"]
+
+#: The ``--feedforward`` choice of ``experiment tracking`` that selects these defaults.
+PER_LAW = "per-law"
+
+#: Each law's feedforward under the per-law defaults (None: the law's own).
+LAW_FEEDFORWARD: dict[str, Feedforward | None] = {
+    "pd": None,
+    "pd-stiffness": None,
+    "fsf": Feedforward.MODEL_FOLLOWING,
+    "fsf-aggressive": Feedforward.MODEL,
+    "model-based": Feedforward.MODEL,
+}
+
+
+def robust_design(
+    params: JointParams,
+    *,
+    model: str = "table1",
+    derivative_cutoff_hz: float | None = 50.0,
+    method: DesignMethod | str | None = None,
+) -> FSFDesign:
+    """The model-based law's design under the per-law defaults on ``params``:
+    :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ` placed in z as the aggressive default is
+    (fast pair lowered where the placement needs it; the default design on a joint where it
+    misses the margins 6 dB / 35 deg / 2 samples)."""
+    return fsf_design(
+        params,
+        None,
+        model=model,
+        derivative_cutoff_hz=derivative_cutoff_hz,
+        method=method,
+        aggressive=True,
+        stiff_poles_hz=ROBUST_POLES_HZ,
+    )
+
+
+def tracking_law_options(
+    params: JointParams, design: FSFDesign | None = None
+) -> dict[str, dict[str, object]]:
+    """Per-law :class:`~lbrtrack.control.runtime.ControllerSettings` fields of the per-law
+    defaults (for :func:`~lbrtrack.experiments.runner.run_tracking`'s ``law_options``).
+
+    ``params``: the joint the controllers are built for; ``design``: a design asked for
+    explicitly (``--poles-hz``, a ``[design]`` table), which ``fsf`` and ``model-based`` then
+    run as it is; None: model-based gets :func:`robust_design`.
+    """
+    out: dict[str, dict[str, object]] = {
+        law: {"feedforward": ff} for law, ff in LAW_FEEDFORWARD.items()
+    }
+    out["model-based"]["design"] = design if design is not None else robust_design(params)
+    return out
