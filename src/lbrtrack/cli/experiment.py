@@ -87,6 +87,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--csv", type=Path, metavar="FILE", help="recorded path to replay (--trajectory csv)"
     )
+    p.add_argument(
+        "--joint",
+        choices=JOINT_CHOICES,
+        default=None,
+        help="the simulated arm's joint to run on: A1 (the paper's, the default) or A2-A7 of"
+        " the emulated arm (its parameters, sim-A2..A7, and its non-idealities scaled to its"
+        " drive); not with --params",
+    )
     p.add_argument("--ideal", action="store_true", help="simulate without non-idealities")
     p.add_argument("--seed", type=seed_arg, default=0, help="simulator noise seed (0)")
     add_output_argument(
@@ -149,6 +157,27 @@ def _trajectory(args: argparse.Namespace):
     return load_csv_trajectory(args.csv)
 
 
+#: ``--joint`` choices: the simulated arm's joints (``lbrtrack.simulation.arm``).
+JOINT_CHOICES = ("A1", "A2", "A3", "A4", "A5", "A6", "A7")
+
+
+def _joint_source(args: argparse.Namespace):
+    """The parameter file (or preset) and the simulator configuration the run uses."""
+    if args.joint is None or args.joint == "A1":
+        if args.joint is not None and args.params != "paper-a1":
+            raise ParameterError("--joint and --params name the joint twice; give one of them")
+        source = resolve_param_file(args.params)
+        return source, sim_config_from_param_file(source)
+    if args.params != "paper-a1":
+        raise ParameterError("--joint and --params name the joint twice; give one of them")
+    from lbrtrack.model.paramfile import ParamFile
+    from lbrtrack.simulation.arm import default_arm_configs
+
+    config = default_arm_configs()[JOINT_CHOICES.index(args.joint)]
+    source = ParamFile(joint=config.params, source=f"simulated arm joint {args.joint}")
+    return source, config
+
+
 def _ripple_model(args: argparse.Namespace, source, config, names):
     """The ripple model the compensation runs with, and a JSON record of where it came from
     (none without a torque controller among ``names``: the position mode is not compensated)."""
@@ -158,7 +187,12 @@ def _ripple_model(args: argparse.Namespace, source, config, names):
         return source.ripple, {"source": source.source, "model": source.ripple.as_dict()}
     from lbrtrack.experiments.ripple_compensation import identify_simulated_ripple
 
-    fit = identify_simulated_ripple(config, seed=args.seed)
+    try:
+        fit = identify_simulated_ripple(config, seed=args.seed)
+    except ParameterError as exc:
+        # the ramp's torque levels are A1's: a light joint (sim-A7) runs through them too fast
+        # for the fit; the run goes on uncompensated and says so
+        return None, {"source": None, "model": None, "refused": str(exc)}
     return fit.model, {
         "source": "identified from a simulated ramp",
         "model": fit.model.as_dict(),
@@ -168,10 +202,9 @@ def _ripple_model(args: argparse.Namespace, source, config, names):
 
 def run(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
-    source = resolve_param_file(args.params)
+    source, config = _joint_source(args)
     design = design_from_args(args, source)
     options = design_options(args)
-    config = sim_config_from_param_file(source)
     if args.ideal:
         config = replace(config, nonideal=NonIdealities.off())
     law_options = None
@@ -186,6 +219,7 @@ def run(args: argparse.Namespace) -> int:
         )
     with progress(args, "experiment tracking"):
         ripple, ripple_info = _ripple_model(args, source, config, names)
+        compensation = args.ripple_compensation if ripple is not None else "none"
         result = run_tracking(
             names,
             _trajectory(args),
@@ -198,7 +232,7 @@ def run(args: argparse.Namespace) -> int:
             design=design,
             friction=source.friction,
             ripple=ripple,
-            ripple_compensation=args.ripple_compensation,
+            ripple_compensation=compensation,
             law_options=law_options,
             **feedforward_options(args),
         )
@@ -207,7 +241,8 @@ def run(args: argparse.Namespace) -> int:
     summary["law_feedforward"] = {
         r.name: r.description["feedforward"] for r in result.runs if "feedforward" in r.description
     }
-    summary["ripple_compensation"] = args.ripple_compensation
+    summary["ripple_compensation"] = compensation
+    summary["joint"] = args.joint or "A1"
     summary["ripple"] = ripple_info
     summary["gains"] = {
         r.name: r.description.get("gains") for r in result.runs if "gains" in r.description
@@ -265,7 +300,12 @@ def run(args: argparse.Namespace) -> int:
             + ", ".join(f"{p['hz']:.1f}/{p['zeta']:.2f}" for p in loop["sampled_poles_hz"])
             + " Hz/zeta"
         )
-    if ripple_info is not None:
+    if ripple_info is not None and ripple_info["model"] is None:
+        print(
+            f"ripple compensation: none (asked {args.ripple_compensation}; the simulated ramp"
+            f" could not be fitted: {ripple_info['refused']})"
+        )
+    elif ripple_info is not None:
         m = ripple_info["model"]
         print(
             f"ripple compensation: {args.ripple_compensation} ({ripple_info['source']}):"

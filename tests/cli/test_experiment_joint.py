@@ -1,0 +1,42 @@
+"""``experiment tracking --joint``: the simulated arm's joints A1-A7 (their parameters and their
+drive-scaled non-idealities), refused beside ``--params``; a ripple the simulated ramp cannot
+fit runs uncompensated and says so."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from lbrtrack.cli.main import main
+from lbrtrack.simulation.arm import ARM_PARAMS
+
+SHORT = ["experiment", "tracking", "--half-period", "0.2", "--json"]
+
+
+def test_a_joint_of_the_arm_runs_on_its_own_parameters(capsys):
+    assert main([*SHORT, "--joint", "A3", "--controllers", "fsf,position-mode"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["joint"] == "A3"
+    a3 = ARM_PARAMS[2]
+    # the design placed on sim-A3 (Cp 2037 against A1's 6538), the ripple identified on it
+    assert out["gains"]["fsf"]["Cp"] == pytest.approx(2037, rel=2e-3)
+    assert out["design"]["joint"] == a3.name
+    assert out["ripple"]["model"]["amplitude"][0] == pytest.approx(0.97, abs=0.05)  # 0.55 x A1
+    c = out["controllers"]
+    assert c["fsf"]["faults"] == 0 and c["fsf"]["max_error"] < c["position-mode"]["max_error"]
+
+
+def test_joint_and_params_together_are_refused(capsys):
+    assert main([*SHORT, "--joint", "A2", "--params", "joint.toml"]) == 2
+    assert "--joint and --params name the joint twice" in capsys.readouterr().err
+    assert main(["experiment", "tracking", "--joint", "A9"]) == 2
+    assert "argument --joint: invalid choice: 'A9'" in capsys.readouterr().err
+
+
+def test_a7_runs_uncompensated_when_the_ramp_cannot_be_fitted(capsys):
+    assert main([*SHORT, "--joint", "A7", "--controllers", "pd,position-mode"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["ripple_compensation"] == "none"
+    assert "move faster than" in out["ripple"]["refused"]
+    assert out["controllers"]["pd"]["description"]["ripple_compensation"] == "none"
