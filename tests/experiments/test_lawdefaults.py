@@ -15,7 +15,13 @@ from lbrtrack.control.runtime.feedforward import Feedforward
 from lbrtrack.control.zdesign import sampled_loop_report
 from lbrtrack.errors import ParameterError
 from lbrtrack.experiments import EXPERIMENT_CONTROLLERS, OpticalTracker, run_tracking
-from lbrtrack.experiments.lawdefaults import LAW_FEEDFORWARD, robust_design, tracking_law_options
+from lbrtrack.experiments.lawdefaults import (
+    LAW_FEEDFORWARD,
+    MAX_STIFF_CP_PER_K,
+    STIFF_CANDIDATES_HZ,
+    robust_design,
+    tracking_law_options,
+)
 from lbrtrack.experiments.ripple_compensation import identify_simulated_ripple
 from lbrtrack.model.params import PAPER_A1
 from lbrtrack.simulation import NonIdealities
@@ -37,13 +43,20 @@ def test_robust_design_places_its_poles_in_z_with_the_margins():
         assert np.min(np.abs(report.z - z)) < 0.01 * abs(np.log(z))
 
 
-def test_robust_design_on_the_arm_joints_keeps_the_margins_or_falls_back():
-    for p in ARM_PARAMS:
+def test_robust_design_on_the_arm_joints_keeps_the_margins_and_stiffens_the_light_ones():
+    """A1-A4 keep the set validated on A1 (the stiffer candidates there ask Cp > K); sim-A5..A7
+    take 15 Hz zeta 0.7 + 100 Hz zeta 0.7, placed exactly, with Cp <= K and the margins."""
+    for i, p in enumerate(ARM_PARAMS):
         d = robust_design(p)
         report = sampled_loop_report(p, d.gains)
         assert report.meets(gain_margin_db=6.0, phase_margin_deg=35.0, delay_margin_samples=2.0)
-        if d.poles_hz != ROBUST_POLES_HZ:  # lowered fast pair or the default design
-            assert d.requested_poles_hz == ROBUST_POLES_HZ, p.name
+        want = ROBUST_POLES_HZ if i < 4 else STIFF_CANDIDATES_HZ[0]
+        assert d.poles_hz == want, p.name
+        assert d.gains.Cp <= MAX_STIFF_CP_PER_K * p.K or i == 0, p.name
+        for z in np.exp(poles_hz_to_s(want) * 1e-3):
+            assert np.min(np.abs(report.z - z)) < 0.01 * abs(np.log(z)), p.name
+    # a stiffer candidate on A1 would ask 2.2 K (Cp 40982): beyond what the sweep validated
+    assert fsf_design(PAPER_A1, STIFF_CANDIDATES_HZ[0]).gains.Cp > 2.0 * PAPER_A1.K
 
 
 def test_law_options_reach_each_law_and_a_design_asked_wins():

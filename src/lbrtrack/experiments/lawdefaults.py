@@ -17,8 +17,9 @@ law                 feedforward (design)
                     whose feedback alone is too slow for the corners)
 ``fsf-aggressive``  ``model``: the inverse, the corners recovered by its stiff feedback (the
                     internal loop of ``model-following`` only adds its 8.5 Hz lag there)
-``model-based``     ``model`` (its own) with :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ`,
-                    the design chosen on the worst case of the +-20 % set
+``model-based``     ``model`` (its own) on :func:`robust_design`:
+                    :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ`, chosen on the worst case
+                    of the +-20 % set (stiffer on the light wrist joints)
 ==================  ==================================================================
 
 On A1 (every non-ideality, ripple cancelled) this gives model-based 0.121x, fsf-aggressive
@@ -28,12 +29,19 @@ one parameter 20 % off (``benchmarks/robustness_tracking.py --defaults``).
 
 from __future__ import annotations
 
-from lbrtrack.control.design import DesignMethod, FSFDesign
+from lbrtrack.control.design import DesignError, DesignMethod, FSFDesign, pole_pair_hz
 from lbrtrack.control.fsf import ROBUST_POLES_HZ, fsf_design
 from lbrtrack.control.runtime.feedforward import Feedforward
 from lbrtrack.model.params import JointParams
 
-__all__ = ["PER_LAW", "robust_design", "tracking_law_options"]
+__all__ = [
+    "LAW_FEEDFORWARD",
+    "MAX_STIFF_CP_PER_K",
+    "PER_LAW",
+    "STIFF_CANDIDATES_HZ",
+    "robust_design",
+    "tracking_law_options",
+]
 
 #: The ``--feedforward`` choice of ``experiment tracking`` that selects these defaults.
 PER_LAW = "per-law"
@@ -48,6 +56,25 @@ LAW_FEEDFORWARD: dict[str, Feedforward | None] = {
 }
 
 
+#: Stiffer pole sets (Hz) :func:`robust_design` tries first on a joint, stiffest first: on the
+#: light wrist joints (sim-A5, A6: the gearing ripple and friction large against the link's
+#: inertia) the A1 set is too soft (sim-A6: model-based 0.479x the position mode with it,
+#: 0.194x with 15 Hz zeta 0.7 + 100 Hz zeta 0.7).
+STIFF_CANDIDATES_HZ: tuple[tuple[float | complex, ...], ...] = (
+    (*pole_pair_hz(15.0, 0.7), *pole_pair_hz(100.0, 0.7)),
+    (*pole_pair_hz(12.0, 0.6), *pole_pair_hz(100.0, 0.7)),
+)
+
+#: The largest ``Cp / K`` a stiffer candidate may have: that of the A1 design the sweep's
+#: large-signal checks passed (``ROBUST_POLES_HZ`` on A1: Cp 17486 = 0.945 K). The candidates
+#: on A1-A4 exceed it (A1: Cp 40982 = 2.2 K, sim-A4: 1.05 K), so those joints keep the set
+#: validated on A1; sim-A5, A6, A7 take 15 Hz zeta 0.7 + 100 Hz zeta 0.7 (0.50, 0.36, 0.21 K).
+MAX_STIFF_CP_PER_K = 1.0
+
+#: Margins a candidate must keep (gain dB, phase deg, delay samples).
+_MARGINS = (6.0, 35.0, 2.0)
+
+
 def robust_design(
     params: JointParams,
     *,
@@ -55,18 +82,35 @@ def robust_design(
     derivative_cutoff_hz: float | None = 50.0,
     method: DesignMethod | str | None = None,
 ) -> FSFDesign:
-    """The model-based law's design under the per-law defaults on ``params``:
-    :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ` placed in z as the aggressive default is
-    (fast pair lowered where the placement needs it; the default design on a joint where it
-    misses the margins 6 dB / 35 deg / 2 samples)."""
+    """The model-based law's design under the per-law defaults on ``params``.
+
+    The stiffest of :data:`STIFF_CANDIDATES_HZ` placed exactly in z (sampled design) whose
+    ``Cp`` is at most :data:`MAX_STIFF_CP_PER_K` times ``K`` and whose sampled loop keeps
+    6 dB / 35 deg / 2 samples; else :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ` placed as the
+    aggressive default is (fast pair lowered where the placement needs it; the default design
+    on a joint where it misses the margins).
+    """
+    from lbrtrack.control.zdesign import sampled_loop_report
+
+    common = {"model": model, "derivative_cutoff_hz": derivative_cutoff_hz, "method": method}
+    if method in (None, DesignMethod.SAMPLED, "sampled") and derivative_cutoff_hz is not None:
+        gm, pm, dm = _MARGINS
+        for poles in STIFF_CANDIDATES_HZ:
+            try:
+                d = fsf_design(params, poles, **common)  # type: ignore[arg-type]
+            except DesignError:
+                continue
+            if d.poles_hz != poles or d.gains.Cp > MAX_STIFF_CP_PER_K * params.K:
+                continue
+            report = sampled_loop_report(params, d.gains)
+            if report.meets(gain_margin_db=gm, phase_margin_deg=pm, delay_margin_samples=dm):
+                return d
     return fsf_design(
         params,
         None,
-        model=model,
-        derivative_cutoff_hz=derivative_cutoff_hz,
-        method=method,
         aggressive=True,
         stiff_poles_hz=ROBUST_POLES_HZ,
+        **common,  # type: ignore[arg-type]
     )
 
 
