@@ -89,6 +89,18 @@ def robust_design(
     6 dB / 35 deg / 2 samples; else :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ` placed as the
     aggressive default is (fast pair lowered where the placement needs it; the default design
     on a joint where it misses the margins).
+
+    Parameters
+    ----------
+    params : JointParams
+        The joint (Table I parameters) the poles are placed on.
+    model : str
+        The plant model of the placement (``"table1"``).
+    derivative_cutoff_hz : float or None
+        The derivative filters' cut-off the placement accounts for, Hz (None: ideal
+        derivatives; the stiffer candidates then are not tried).
+    method : DesignMethod, str or None
+        The named design (None: ``sampled``); the stiffer candidates are tried for ``sampled``.
     """
     from lbrtrack.control.zdesign import sampled_loop_report
 
