@@ -7,8 +7,8 @@ on the same perturbed joint. Prints one row per case: each law's max link error 
 order of the laws, whether it is the nominal order, and each FSF law's error as a fraction of the
 position mode's (the nominal goals: fsf <= 0.33, fsf-aggressive <= 0.25, model-based <= 0.2,
 reported per case). Exit 0 when every case keeps the nominal ranking: the same order of the six
-laws (ties kept) and the groups (each law's own feedforward: pd laws > position mode > FSF
-laws; ``--defaults``: position mode > pd laws > FSF laws).
+laws (ties kept) and the groups (the FSF laws better than the pd laws and the position mode;
+``--defaults --shared``: position mode > pd laws > FSF laws).
 
 ``--defaults`` runs every law as ``lbrtrack experiment tracking`` does by default: the gearing
 ripple cancelled (identified once from a simulated ramp on the nominal joint, position-indexed
@@ -18,7 +18,9 @@ pd-stiffness their own feedforward, fsf model-following at
 model-based the model inverse, model-based on its robust design); ``--shared`` (with
 ``--defaults``) the previous defaults instead: model-following for every law. Without either
 each law runs its own feedforward (the paper's laws ``inertial``, model-based ``model``).
-Run: ``python benchmarks/robustness_tracking.py [--defaults [--shared]] [--json FILE]``
+``--joint N`` runs it on the simulated arm's joint N (sim-A2..A7, non-idealities scaled to the
+drive). Run: ``python benchmarks/robustness_tracking.py [--defaults [--shared]] [--joint N]
+[--json FILE]``
 (about 10 s).
 """
 
@@ -53,8 +55,22 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="with --defaults: model-following for every law (the previous defaults)",
     )
+    ap.add_argument(
+        "--joint",
+        type=int,
+        choices=range(1, 8),
+        default=1,
+        help="the simulated arm's joint (1: the paper's A1; 2-7: sim-A2..A7 with their"
+        " drive-scaled non-idealities, as experiment tracking --joint)",
+    )
     args = ap.parse_args(argv)
-    nominal = JointSimConfig(params=PAPER_A1, nonideal=NonIdealities.paper())
+    if args.joint == 1:
+        nominal = JointSimConfig(params=PAPER_A1, nonideal=NonIdealities.paper())
+    else:
+        from lbrtrack.simulation.arm import default_arm_configs
+
+        nominal = default_arm_configs()[args.joint - 1]
+    joint = nominal.params
     p = nominal.observable_params()
     fr = friction_from_simulation(nominal)
     options: dict[str, object] = {}
@@ -82,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     rows = []
     for name, factor in CASES:
-        params = PAPER_A1 if name is None else PAPER_A1.scaled(**{name: factor})
+        params = joint if name is None else joint.scaled(**{name: factor})
         cfg = JointSimConfig(params=params, nonideal=nominal.nonideal)
         err = {}
         band = {}
@@ -97,7 +113,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.defaults and args.shared:
             groups = max(err[k] for k in GOALS) < min(pd_laws) and max(pd_laws) < pm
         else:
-            groups = max(err[k] for k in GOALS) < pm < min(pd_laws)
+            # the FSF laws beat the pd laws and the position mode (pd against the position
+            # mode is joint-dependent: above it on A1, A2, below it on the lighter joints)
+            groups = max(err[k] for k in GOALS) < min(pm, *pd_laws)
         rows.append(
             {
                 "case": "nominal" if name is None else f"{name} x{factor:g}",
