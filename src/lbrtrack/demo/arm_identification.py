@@ -34,6 +34,8 @@ __all__ = [
     "at_pose",
     "design_params",
     "drive_guess",
+    "friction_summary",
+    "friction_sweep",
     "identification_hold",
     "identification_link",
     "identify_arm",
@@ -138,6 +140,7 @@ class JointIdentification:
     truth: JointParams
     seconds: float
     choice: dict[str, Any] | None = None
+    friction: dict[str, Any] | None = None
 
     @property
     def rows(self) -> list[Any]:
@@ -159,6 +162,7 @@ class JointIdentification:
             "true": {n: float(getattr(self.truth, n)) for n in PARAMETERS},
             "rows": [r.as_dict() for r in self.rows],
             "fit": self.choice,
+            "link_friction": self.friction,
             "seconds": self.seconds,
         }  # fmt: skip
 
@@ -177,6 +181,7 @@ def identify_joint_log(
     *,
     greybox: bool = True,
     carrier: bool = False,
+    link_friction: Any = None,
 ) -> tuple[JointParams, dict[str, Any]]:
     """Identify one joint's chirp ``log`` at its chosen pose: the frequency-domain Table I fit
     from ``start`` (the rigid model's ``M_jj`` its link inertia) on ``band_hz``, then the
@@ -194,7 +199,12 @@ def identify_joint_log(
     friction as damping: +100-240 %). ``carrier``: the log rides on a bias-velocity carrier
     (the wrist, :data:`WRIST_CARRIER`), which keeps the motor out of its friction's deadzone:
     the drive is then the frequency-domain fit's (A6: ``K`` -0.9 % against -39 % refined
-    without the carrier). Returns the parameters and what was chosen."""
+    without the carrier). ``link_friction``: the link's friction from steady-state velocities
+    (:func:`friction_sweep`'s :class:`~lbrtrack.identification.friction.FrictionFit`); when
+    given, ``bl`` is its viscous slope, not the refinement's (whose link Coulomb and viscous
+    terms the chirp does not tell apart on A2, A6 and A7, ``docs/arm.md``), and the refinement's
+    link terms are kept in the choice for comparison. Returns the parameters and what was
+    chosen."""
     from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 
     failed = None
@@ -208,9 +218,12 @@ def identify_joint_log(
             failed = f"time-domain refinement failed: {type(exc).__name__}: {exc}"
             result = identify_logs(log, options=replace(options, greybox=False))
     linear = result.linear.params if result.linear is not None else result.params
+    steady = None if link_friction is None else float(link_friction.curve.viscous)
+    bl_from = "steady-state velocities" if steady is not None else None
     if result.greybox is None:
-        choice = {"drive": "frequency-domain fit", "bl": "frequency-domain fit"}
-        return linear, choice if failed is None else {**choice, "refinement": failed}
+        choice = {"drive": "frequency-domain fit", "bl": bl_from or "frequency-domain fit"}
+        params = linear if steady is None else replace(linear, bl=steady)
+        return params, choice if failed is None else {**choice, "refinement": failed}
     refined = result.greybox.params
     e = result.greybox.estimates
     drive_nl = sum(abs(e[n].value) for n in ("motor_coulomb", "motor_stribeck", "ripple_amplitude"))
@@ -222,12 +235,61 @@ def identify_joint_log(
     choice = {
         "drive": "frequency-domain fit" if drive is linear else "time-domain refinement",
         "carrier": carrier,
-        "bl": "time-domain refinement",
+        "bl": bl_from or "time-domain refinement",
         "drive_nonlinear_Nm": drive_nl,
         "chirp_at_antiresonance_Nm": at_anti,
         "nonlinear_share": share,
+        "refined_link": {
+            "bl": refined.bl,
+            "coulomb": e["link_coulomb"].value,
+            "stribeck": e["link_stribeck"].value,
+        },
     }
-    return replace(drive, bl=refined.bl), choice
+    return replace(drive, bl=refined.bl if steady is None else steady), choice
+
+
+def friction_sweep(
+    joint: int,
+    template: Any,
+    inertia: float,
+    link_inertia: float,
+    robot_model: str = "iiwa14",
+    sweep: Any = None,
+) -> tuple[Any, str]:
+    """The link friction of ``joint`` (0-based) from steady-state velocities at its pose
+    (:class:`~lbrtrack.identification.arm.FrictionSweep`, default :data:`~lbrtrack.
+    identification.arm.FRICTION_SWEEP`): one session per speed through FRI on the emulator of
+    ``template`` (the pose its initial position), the other motors held, the carrier's gain on
+    ``inertia`` (``Jc + M_jj`` of the guess, kg m^2), the inertial correction on
+    ``link_inertia`` (the model's ``M_jj``), ``robot_model`` the arm. Returns
+    ``(FrictionFit, completed)``: the fit of :func:`~lbrtrack.identification.arm.
+    fit_link_friction`, and whether every session ran whole (``"yes"`` or the first one's
+    reason)."""
+    from lbrtrack.identification.arm import FRICTION_SWEEP, fit_link_friction
+    from lbrtrack.identification.excitation import SafetyBounds
+    from lbrtrack.live.session import run_excitation_session
+    from lbrtrack.model.robot import load_robot_model
+
+    sweep = sweep or FRICTION_SWEEP
+    robot = load_robot_model(robot_model)
+    runs: list[tuple[Any, float]] = []
+    completed = "yes"
+    bounds = SafetyBounds()
+    for speed in sweep.speeds_for(robot.velocity_limits[joint], inertia, bounds.max_torque):
+        log = run_excitation_session(
+            np.zeros(round(sweep.seconds(speed) / 1e-3)),
+            link=identification_link(template),
+            bounds=bounds,
+            loop=sweep.loop(speed, inertia),
+            joint=joint,
+            handle_sigint=False,
+            hold=identification_hold(robot_model).pair(),
+        )
+        done = log.metadata.get("completed", "no")
+        if done != "yes" and completed == "yes":
+            completed = f"{speed} rad/s: {done}"
+        runs.append((log, speed))
+    return fit_link_friction(sweep.points(runs, link_inertia)), completed
 
 
 def identify_joint(
@@ -292,14 +354,39 @@ def identify_joint(
         hold=identification_hold(robot_model).pair(),
     )
     completed = log.metadata.get("completed") == "yes"
+    fit, friction = None, None
+    if not ideal:  # the linear joints' bl is the frequency-domain fit's
+        fit, swept = friction_sweep(joint, template, start.Jc + m_jj, m_jj, robot_model)
+        completed = completed and swept == "yes"
+        friction = friction_summary(joint, fit, swept)
     params, choice = identify_joint_log(
-        log, start, (f0, f1), chirp_args, greybox=not ideal, carrier=carrier
+        log, start, (f0, f1), chirp_args, greybox=not ideal, carrier=carrier, link_friction=fit
     )
     return JointIdentification(
         joint, pose, m_jj, decoupling(M, joint), chirp_args, completed,
         replace(params, name=f"identified-A{joint + 1}"), true_params(joint, m_jj, ideal),
-        time.perf_counter() - t0, choice,
+        time.perf_counter() - t0, choice, friction,
     )  # fmt: skip
+
+
+def friction_summary(joint: int, fit: Any, completed: str) -> dict[str, Any]:
+    """What :func:`friction_sweep` found for ``joint`` (0-based) beside the emulated link's
+    friction (its Coulomb, viscous and static levels; for the report only, never for the fit):
+    N m, N m s/rad, rad/s."""
+    from lbrtrack.simulation import default_arm_configs
+
+    true = default_arm_configs()[joint].nonideal.link_friction
+    return {
+        "method": "steady-state velocities",
+        "completed": completed,
+        "speeds": sorted({round(abs(p.omega), 3) for p in fit.points}),
+        "points": len(fit.points),
+        "coulomb": float(fit.curve.coulomb),
+        "viscous": float(fit.curve.viscous),
+        "offset": fit.torque_offset,
+        "rms_residual": fit.rms_residual,
+        "true": {"coulomb": true.coulomb, "viscous": true.viscous, "static": true.static},
+    }
 
 
 def at_pose(identified: JointIdentification, mass_matrix: Any) -> JointParams:

@@ -32,6 +32,7 @@ Units SI: rad, kg m^2, N m, N m/rad, N m s/rad, s, Hz.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -44,14 +45,17 @@ from lbrtrack.model.params import JointParams
 
 __all__ = [
     "ARM_IDENTIFICATION_POSES",
+    "FRICTION_SWEEP",
     "IDENTIFICATION_TOOL",
     "PARAMETER_GOAL",
+    "FrictionSweep",
     "ParameterRow",
     "PoseScore",
     "arm_chirp",
     "choose_pose",
     "compare_parameters",
     "decoupling",
+    "fit_link_friction",
     "fit_with_inertia_prior",
     "format_parameter_table",
     "score_pose",
@@ -237,6 +241,175 @@ def fit_with_inertia_prior(free: Any, start: JointParams, m_jj: float) -> Any:
     if not (math.isfinite(m_jj) and m_jj > 0.0):
         raise ParameterError(f"inertia prior: M_jj must be > 0 kg m^2, got {m_jj}")
     return fit_subset(free, replace(start, Jl=m_jj), ("Jc", "bc", "bl", "K"), DEFAULT_DELAYS)
+
+
+@dataclass(frozen=True)
+class FrictionSweep:
+    """The link's friction from steady-state velocities (paper Sec. III, Fig. 4) on the held arm.
+
+    The paper commands torques and records the velocities they settle at; on the arm the weak
+    position loop's bias-velocity carrier (:class:`~lbrtrack.identification.excitation.
+    WeakPositionLoop`, no chirp) moves the joint back and forth over ``+-travel`` rad at each of
+    ``speeds`` (rad/s) in turn, one session each, and every leg of one sign of velocity after
+    its first ``settle`` share is one :class:`~lbrtrack.identification.friction.SteadyPoint`:
+    at a constant link velocity eq. 2 leaves ``tau_J = f(omega)``, and ``bc`` (which acts on the
+    spring's deflection rate, eq. 6) and the motor's own friction (compensated by the drive,
+    eq. 4) do not enter it. The legs of both signs cover the same positions, so what gravity
+    leaves of ``tau_J`` at a position is the same in both and goes into the fit's offset.
+    :func:`fit_link_friction` fits Coulomb, viscous and that offset to the points.
+
+    Why (measured, ``docs/arm.md``): under the chirp's one-speed carrier the link's viscous and
+    Coulomb torques are the same signal (``bl |v| + Fc`` with ``|v|`` = 0.3 rad/s), and the
+    refinement split the sum wrongly (A6: ``Fc`` 0.71 and ``bl`` 0.23 against 0.6 and 0.6,
+    A7: 0.34 and 0.014 against 0.3 and 0.15); A2's chirp on its 6.7 kg m^2 link moves it at a
+    median 0.03 rad/s, inside its Stribeck region, where the refinement's ``bl`` came out -34 %.
+    Several constant speeds well above the Stribeck velocity (0.05 rad/s) separate the two.
+
+    Attributes:
+        speeds: carrier speeds, rad/s (each at most ``velocity_share`` of the axis's limit).
+        travel: carrier half range, rad (inside the safety bound's 0.6 rad with the loop's lag).
+        gain: the carrier's velocity gain per kg m^2 of ``Jc + M_jj``, N m s/rad per kg m^2.
+        stiffness: the loop's position gain on the carrier per kg m^2 of ``Jc + M_jj``,
+            N m/rad per kg m^2 (with ``gain`` a pole pair near 2 Hz, damping 1: the joint held
+            to the carrier's speed against its friction; the chirp's weak loop, 10 N m/rad
+            whatever the joint, let A4 stick and slip at 0.15 rad/s).
+        legs: whole legs of each speed's session after its first half leg (half of them of
+            each sign).
+        settle: share of the travel at each end left out (the reversal's transient): the
+            points average over ``+-(1 - 2 settle) travel``.
+        velocity_share: largest share of the axis's velocity limit a speed may take.
+    """
+
+    speeds: tuple[float, ...] = (0.15, 0.3, 0.45, 0.6)
+    travel: float = 0.3
+    gain: float = 25.0
+    stiffness: float = 150.0
+    legs: int = 4
+    settle: float = 0.25
+    velocity_share: float = 0.5
+
+    def __post_init__(self) -> None:
+        if len(self.speeds) < 2 or not all(math.isfinite(v) and v > 0.0 for v in self.speeds):
+            raise ParameterError(
+                f"friction sweep: at least two speeds > 0 rad/s, got {self.speeds!r}"
+            )
+        if isinstance(self.legs, bool) or not isinstance(self.legs, int) or self.legs < 2:
+            raise ParameterError(f"friction sweep: legs must be an integer >= 2, got {self.legs!r}")
+        for name in ("travel", "gain", "stiffness", "velocity_share"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ParameterError(f"friction sweep: {name} must be > 0, got {value!r}")
+        if not 0.0 <= self.settle < 0.45:
+            raise ParameterError(f"friction sweep: settle must be in [0, 0.45), got {self.settle}")
+
+    def speeds_for(
+        self, velocity_limit: float, inertia: float, max_torque: float
+    ) -> tuple[float, ...]:
+        """The speeds (rad/s) for an axis whose velocity limit is ``velocity_limit`` rad/s and
+        whose motor and link weigh ``inertia`` kg m^2 (``Jc + M_jj``) under a torque bound of
+        ``max_torque`` N m: each at most ``velocity_share`` of the limit, and none whose
+        reversal (a momentum change of ``2 v inertia``, at the torque bound) takes more than a
+        quarter of the time the leg spends before its window (``2 settle travel / v``):
+        ``v^2 <= settle travel max_torque / (4 inertia)`` (A2, 7.7 kg m^2: 0.31 rad/s; its
+        0.45 and 0.74 rad/s windows were not yet steady, the points 0.5-0.8 N m off). Refused
+        when fewer than two remain."""
+        top = self.velocity_share * velocity_limit
+        settled = math.sqrt(self.settle * self.travel * max_torque / (4.0 * inertia))
+        speeds = tuple(sorted({min(v, top) for v in self.speeds if v <= settled}))
+        if len(speeds) < 2:
+            raise ParameterError(
+                f"friction sweep: a velocity limit of {velocity_limit} rad/s and"
+                f" {inertia} kg m^2 at {max_torque} N m leave fewer than two speeds of"
+                f" {self.speeds!r} (steady up to {settled:.3g} rad/s)"
+            )
+        return speeds
+
+    def loop(self, speed: float, inertia: float) -> Any:
+        """The weak loop with the carrier at ``speed`` rad/s for ``inertia`` (``Jc + M_jj``,
+        kg m^2)."""
+        from lbrtrack.identification.excitation import WeakPositionLoop
+
+        return WeakPositionLoop(
+            Kp=self.stiffness * inertia,
+            bias_velocity=speed,
+            bias_range=self.travel,
+            bias_gain=self.gain * inertia,
+        )
+
+    def seconds(self, speed: float) -> float:
+        """Duration of the session at ``speed`` rad/s: the first half leg, ``legs`` whole ones
+        and a tenth of one (the loop's lag), s."""
+        return (1.0 + 2.0 * self.legs + 0.2) * self.travel / speed
+
+    def windows(self, log: Any, speed: float) -> list[tuple[int, int]]:
+        """``(start, stop)`` rows of each whole leg of ``log`` (one speed's session; its rows are
+        the loop's cycles from the start) whose motor position lies within ``+-(1 - 2 settle)
+        travel`` of the start: the same band for both signs, the reversal's transient outside
+        it. The first, half leg is left out, as is a leg the log cut short."""
+        loop = self.loop(speed, 1.0)
+        dt, n = log.dt, len(log.t)
+        sign = np.array([loop.carrier(k, dt)[1] > 0.0 for k in range(n)])
+        edges = np.flatnonzero(np.diff(sign)) + 1
+        leg = round(2.0 * self.travel / speed / dt)
+        band = (1.0 - 2.0 * self.settle) * self.travel
+        x = log.theta_m - log.theta_m[0]
+        out = []
+        for a, b in itertools.pairwise(edges):
+            idx = a + np.flatnonzero(np.abs(x[a:b]) <= band)
+            if b - a >= 0.9 * leg and len(idx) >= 10:
+                out.append((int(idx[0]), int(idx[-1]) + 1))
+        return out
+
+    def points(
+        self, runs: Sequence[tuple[Any, float]], link_inertia: float, degree: int = 3
+    ) -> list[Any]:
+        """One :class:`~lbrtrack.identification.friction.SteadyPoint` per window
+        (:meth:`windows`) of the ``runs`` (``(log, speed)`` of each session, all from the same
+        start): its velocity from a parabola through ``theta_m`` (rad/s), its friction torque
+        the window's constant in one least-squares fit of every window's ``tau_J`` to a
+        constant per window plus a polynomial of ``degree`` in the position shared by all
+        (gravity's part of ``tau_J``, which the robot compensates on the motor, not in the
+        spring: on A2 at its pose 8 N m RMS over the band, against a friction of 2-11 N m),
+        less the window's inertial torque ``link_inertia * alpha`` (kg m^2)."""
+        from lbrtrack.identification.friction import SteadyPoint
+
+        wins, xs, ys = [], [], []
+        for log, speed in runs:
+            x0 = log.theta_m[0]
+            for s, e in self.windows(log, speed):
+                t = log.t[s:e] - 0.5 * (log.t[s] + log.t[e - 1])
+                c2, c1, _ = np.polyfit(t, log.theta_m[s:e], 2)
+                wins.append((float(c1), s, e))
+                xs.append(log.theta_m[s:e] - x0)
+                ys.append(log.tau_J[s:e] - link_inertia * 2.0 * float(c2))
+        if not wins:
+            return []
+        x = np.concatenate(xs) / self.travel
+        A = np.zeros((len(x), len(wins) + degree))
+        row = 0
+        for i, xi in enumerate(xs):
+            A[row : row + len(xi), i] = 1.0
+            row += len(xi)
+        for d in range(1, degree + 1):
+            A[:, len(wins) + d - 1] = x**d
+        coef, *_ = np.linalg.lstsq(A, np.concatenate(ys), rcond=None)
+        return [
+            SteadyPoint(0.0, w, float(c), abs(w) < 0.01, s, e)
+            for (w, s, e), c in zip(wins, coef[: len(wins)], strict=True)
+        ]
+
+
+#: The sweep ``demo --arm`` runs on each of A2-A7.
+FRICTION_SWEEP = FrictionSweep()
+
+
+def fit_link_friction(points: Sequence[Any]) -> Any:
+    """Coulomb, viscous and offset of the link friction fitted to the sweep's steady points
+    (:func:`lbrtrack.identification.friction.fit_friction`, linear least squares on the moving
+    points of both signs); the :class:`~lbrtrack.identification.friction.FrictionFit`."""
+    from lbrtrack.identification.friction import fit_friction
+
+    return fit_friction(list(points))
 
 
 @dataclass(frozen=True)
