@@ -255,16 +255,16 @@ def friction_sweep(
     link_inertia: float,
     robot_model: str = "iiwa14",
     sweep: Any = None,
-) -> tuple[Any, str]:
+) -> tuple[Any, str, tuple[float, ...]]:
     """The link friction of ``joint`` (0-based) from steady-state velocities at its pose
     (:class:`~lbrtrack.identification.arm.FrictionSweep`, default :data:`~lbrtrack.
     identification.arm.FRICTION_SWEEP`): one session per speed through FRI on the emulator of
     ``template`` (the pose its initial position), the other motors held, the carrier's gain on
     ``inertia`` (``Jc + M_jj`` of the guess, kg m^2), the inertial correction on
     ``link_inertia`` (the model's ``M_jj``), ``robot_model`` the arm. Returns
-    ``(FrictionFit, completed)``: the fit of :func:`~lbrtrack.identification.arm.
-    fit_link_friction`, and whether every session ran whole (``"yes"`` or the first one's
-    reason)."""
+    ``(FrictionFit, completed, speeds)``: the fit of :func:`~lbrtrack.identification.arm.
+    fit_link_friction`, whether every session ran whole (``"yes"`` or the first one's
+    reason) and the carrier speeds run (rad/s)."""
     from lbrtrack.identification.arm import FRICTION_SWEEP, fit_link_friction
     from lbrtrack.identification.excitation import SafetyBounds
     from lbrtrack.live.session import run_excitation_session
@@ -275,7 +275,8 @@ def friction_sweep(
     runs: list[tuple[Any, float]] = []
     completed = "yes"
     bounds = SafetyBounds()
-    for speed in sweep.speeds_for(robot.velocity_limits[joint], inertia, bounds.max_torque):
+    speeds = sweep.speeds_for(robot.velocity_limits[joint], inertia, bounds.max_torque)
+    for speed in speeds:
         log = run_excitation_session(
             np.zeros(round(sweep.seconds(speed) / 1e-3)),
             link=identification_link(template),
@@ -289,7 +290,7 @@ def friction_sweep(
         if done != "yes" and completed == "yes":
             completed = f"{speed} rad/s: {done}"
         runs.append((log, speed))
-    return fit_link_friction(sweep.points(runs, link_inertia)), completed
+    return fit_link_friction(sweep.points(runs, link_inertia)), completed, speeds
 
 
 def identify_joint(
@@ -299,12 +300,19 @@ def identify_joint(
     quick: bool = False,
     ideal: bool = False,
     repeats: int = CHIRP_REPEATS,
+    refine: bool = True,
+    sweep: Any = None,
 ) -> JointIdentification:
     """Chirp ``joint`` (1..6: A2-A7) at its chosen pose through FRI on the coupled emulated arm
-    (module doc) and fit it. ``robot_model``: the arm; ``quick``: the chirp's shorter period
-    (:func:`~lbrtrack.identification.arm.arm_chirp`); ``ideal``: the emulated joints without
-    their non-idealities (the frequency-domain fit alone, the truth's ``bl`` the linear one);
-    ``repeats``: chirp periods (8 s each)."""
+    (module doc), sweep its carrier's speeds for the link friction (:func:`friction_sweep`,
+    ``sweep`` a :class:`~lbrtrack.identification.arm.FrictionSweep`, default :data:`~lbrtrack.
+    identification.arm.FRICTION_SWEEP`) and fit it. ``robot_model``: the arm; ``quick``: the
+    chirp's shorter period (:func:`~lbrtrack.identification.arm.arm_chirp`); ``ideal``: the
+    emulated joints without their non-idealities (the frequency-domain fit alone, no sweep, the
+    truth's ``bl`` the linear one); ``repeats``: chirp periods (8 s each); ``refine``: the
+    time-domain refinement after the frequency-domain fit (it decides the drive only when the
+    drive's nonlinear torques are large against the chirp, and gives ``bl`` only without the
+    sweep; off, the drive is the frequency-domain fit's)."""
     from lbrtrack.harness.emulated import default_emulator
     from lbrtrack.identification.arm import (
         ARM_IDENTIFICATION_POSES,
@@ -356,11 +364,19 @@ def identify_joint(
     completed = log.metadata.get("completed") == "yes"
     fit, friction = None, None
     if not ideal:  # the linear joints' bl is the frequency-domain fit's
-        fit, swept = friction_sweep(joint, template, start.Jc + m_jj, m_jj, robot_model)
+        fit, swept, speeds = friction_sweep(
+            joint, template, start.Jc + m_jj, m_jj, robot_model, sweep
+        )
         completed = completed and swept == "yes"
-        friction = friction_summary(joint, fit, swept)
+        friction = friction_summary(joint, fit, swept, speeds)
     params, choice = identify_joint_log(
-        log, start, (f0, f1), chirp_args, greybox=not ideal, carrier=carrier, link_friction=fit
+        log,
+        start,
+        (f0, f1),
+        chirp_args,
+        greybox=refine and not ideal,
+        carrier=carrier,
+        link_friction=fit,
     )
     return JointIdentification(
         joint, pose, m_jj, decoupling(M, joint), chirp_args, completed,
@@ -369,8 +385,11 @@ def identify_joint(
     )  # fmt: skip
 
 
-def friction_summary(joint: int, fit: Any, completed: str) -> dict[str, Any]:
-    """What :func:`friction_sweep` found for ``joint`` (0-based) beside the emulated link's
+def friction_summary(
+    joint: int, fit: Any, completed: str, speeds: tuple[float, ...]
+) -> dict[str, Any]:
+    """What :func:`friction_sweep` found for ``joint`` (0-based) at ``speeds`` (rad/s) beside
+    the emulated link's
     friction (its Coulomb, viscous and static levels; for the report only, never for the fit):
     N m, N m s/rad, rad/s."""
     from lbrtrack.simulation import default_arm_configs
@@ -379,7 +398,7 @@ def friction_summary(joint: int, fit: Any, completed: str) -> dict[str, Any]:
     return {
         "method": "steady-state velocities",
         "completed": completed,
-        "speeds": sorted({round(abs(p.omega), 3) for p in fit.points}),
+        "speeds": list(speeds),
         "points": len(fit.points),
         "coulomb": float(fit.curve.coulomb),
         "viscous": float(fit.curve.viscous),
