@@ -3,9 +3,12 @@
 For every joint (lockstep emulator, every non-ideality, the identification tool on the flange)
 the chirp at its pose (:data:`lbrtrack.identification.arm.ARM_IDENTIFICATION_POSES`) through
 FRI, the fit (:func:`lbrtrack.demo.arm_identification.identify_joint`), and one row per
-parameter: joint, parameter, true, identified, error, goal (10 %). The baseline, measured in
-the same run: A4 identified the old way at the tracking start pose (frequency-domain fit,
-no tool), its ``Jl`` against ``M_44`` there.
+parameter: joint, parameter, true, identified, error, goal (10 %), and the link friction's
+Coulomb and viscous terms from the steady-state velocity sweep against the emulated link's and
+against the chirp's time-domain refinement (what ``bl`` was taken from before). Baselines,
+measured in the same run: A4 identified the old way at the tracking start pose
+(frequency-domain fit, no tool), its ``Jl`` against ``M_44`` there; per joint, the refinement's
+``bl`` error against the sweep's.
 
 Usage: ``python benchmarks/bench_arm_identification.py [JOINTS]`` (1-based, comma separated,
 default ``2,3,4,5,6,7``). Exits 1 when a parameter misses its goal or a chirp did not complete.
@@ -41,13 +44,30 @@ def main(argv: list[str]) -> int:
             cells = f"A{j + 1:<5}{r.name:<7}{r.true:>11.4g}{r.identified:>12.4g}"
             print(f"{cells}{100 * r.error:>+8.1f}%{100 * r.goal:>6.0f}%  {fit}")
         missed += not row.completed
+        friction = row.friction or {}
+        refined = choice.get("refined_link")
+        if friction and refined:
+            true = friction["true"]
+            for name, key in (("Coulomb", "coulomb"), ("viscous", "viscous")):
+                ref = refined["bl" if key == "viscous" else key]
+                print(
+                    f"A{j + 1} link {name}: true {true[key]:.4g}, steady velocities"
+                    f" {friction[key]:.4g} ({100 * (friction[key] / true[key] - 1):+.1f} %),"
+                    f" chirp refinement {ref:.4g} ({100 * (ref / true[key] - 1):+.1f} %)"
+                )
+            e_sweep = abs(friction["viscous"] / true["viscous"] - 1.0)
+            e_ref = abs(refined["bl"] / true["viscous"] - 1.0)
+            print(
+                f"A{j + 1}: bl error {e_sweep / e_ref:.3f}x the refinement's"
+                f" (speeds {friction['speeds']} rad/s)"
+            )
         ratio = next(r.identified / r.true for r in row.rows if r.name == "Jl")
         vs_base = abs(ratio - 1.0) / abs(base_ratio - 1.0)
         print(
             f"A{j + 1}: pose decoupling {row.decoupling:.4f}, Jl / M_jj {ratio:.3f}"
             f" ({vs_base:.2f}x the baseline's error), {row.seconds:.0f} s"
         )
-    print(f"{missed} parameter(s) outside the goal")
+    print(f"{missed} parameter(s) outside the goal, {time.perf_counter() - t0:.0f} s in all")
     return 1 if missed else 0
 
 

@@ -510,19 +510,40 @@ def report_section(summary: dict[str, Any]) -> Any:
         f" {j['decoupling']:.4f}, M_jj {j['M_jj']:.4g} kg m^2"
         for j in summary["joints"]
     )
+    friction = [
+        [j["joint"], name, f["true"][key], f[key], f"{100 * (f[key] / f['true'][key] - 1):+.1f} %",
+         "-" if ref is None else f"{ref:.4g} ({100 * (ref / f['true'][key] - 1):+.1f} %)"]
+        for j in summary["joints"]
+        if (f := j.get("link_friction"))
+        for name, key in (("Coulomb", "coulomb"), ("viscous", "viscous"))
+        for ref in [((j.get("fit") or {}).get("refined_link") or {}).get(
+            "bl" if key == "viscous" else key)]
+    ]  # fmt: skip
+    tables = [
+        Table(
+            "Identified against the emulator's parameters",
+            ["joint", "parameter", "true", "identified", "error", "goal"],
+            rows,
+        )
+    ]
+    if friction:
+        tables.append(
+            Table(
+                "The link friction from steady-state velocities (bl above) and from the chirp",
+                ["joint", "term", "true", "steady velocities", "error", "chirp refinement"],
+                friction,
+            )
+        )
     return Section(
         "A2-A7 identified at their chosen poses",
         "Each joint chirped through FRI on the coupled emulated arm (the other motors held),"
         " at a pose where no other joint shares its link (decoupling 1/(M_jj (M^-1)_jj) near 1)"
         " and gravity is light, with a 2 kg tool 0.1 m off the flange axis; the fit starts"
         " from the drive sizes and the rigid model's M_jj, then the time-domain refinement."
+        " The link's viscous slope bl from steady-state velocities (paper Fig. 4): the joint"
+        " moved back and forth at several constant speeds, the friction the measured torque"
+        " there with gravity's position dependence fitted out."
         " True: the emulated joint's Jc, bc, K, Jl = M_jj at the pose, bl its link friction's"
         f" viscous slope. Poses: {poses}. The tracking sessions design A2-A7 on these.",
-        tables=[
-            Table(
-                "Identified against the emulator's parameters",
-                ["joint", "parameter", "true", "identified", "error", "goal"],
-                rows,
-            )
-        ],
+        tables=tables,
     )

@@ -205,7 +205,7 @@ ARM_IDENTIFICATION_POSES: dict[int, tuple[float, ...]] = {
 }
 
 
-#: The chirp's rate taper as a share of the drive's slew limit (:func:`arm_chirp`).
+#: The wrist's chirp's rate taper as a share of the drive's slew limit (:func:`arm_chirp`).
 SLEW_SHARE = 0.5
 
 
@@ -220,22 +220,26 @@ def arm_chirp(
     ``Jc + M_jj`` (at most 30 N m); the wrist (A5-A7) 3-150 Hz (antiresonances at 35-120 Hz),
     20 N m per kg m^2. Either way the motor's speed at the lowest frequency is about 1.6 and
     1.1 rad/s (the safety bound is 2) and its travel 0.17 and 0.06 rad, and the chirp is as
-    large against the joint's friction and ripple as the drive allows. The rate taper is
-    :data:`SLEW_SHARE` of the drive's slew limit ``slew_rate`` N m/s: the drive limits the
-    command's rate in each of its 0.5 ms sub-steps (``docs/simulation.md``), so a 1 ms sample's
-    step above half of what the limit allows per sample is spread over two sub-steps, and the
-    command acts later than logged by a fraction of a sub-step, a phase that the fit reads as a
-    lower torque-loop zero ``K / bc`` (A7: ``bc`` -10.6 % at a 75 % taper, +1.4 % with the
-    slew limit off, -2.7 % at 50 %; A5 -8.8 to -2.3 %, A6 -8.2 to -3.1 %, A3 -5.8 to -4.1 %;
-    below 45 % the high band's chirp is too small against the friction and ripple: A7 at 40 %
-    -32 %). The chirp starts above the link's viscous pole ``bl / Jl`` (0.5-1 Hz):
+    large against the joint's friction and ripple as the drive allows. The rate taper of A2-A4
+    is 90 % of the drive's slew limit ``slew_rate`` N m/s (at most 1500): a chirp whose rate the
+    drive clips acts otherwise than its logged command (A4, slew 1100 N m/s, a 1500 N m/s
+    taper: ``Jc`` +17 %). The wrist's, on its bias-velocity carrier, is :data:`SLEW_SHARE` of
+    it: the drive limits the command's rate in each of its 0.5 ms sub-steps
+    (``docs/simulation.md``), so a 1 ms sample's step above half of what the limit allows per
+    sample is spread over two sub-steps and acts later than logged by a fraction of a
+    sub-step, a phase that the fit reads as a lower torque-loop zero ``K / bc`` (A7: ``bc``
+    -10.6 % at a 75 % taper, +1.4 % with the slew limit off, -2.7 % at 50 %; A5 -8.8 to -2.3 %,
+    A6 -8.2 to -3.1 %; below 45 % the high band's chirp is too small against the friction and
+    ripple: A7 at 40 % -32 %). A2-A4 without a carrier keep 90 %: at 50 % their ``bc`` came out
+    -12.5, -20 and -16 % (the smaller chirp against the motor's friction at its reversals).
+    The chirp starts above the link's viscous pole ``bl / Jl`` (0.5-1 Hz):
     ``bl`` is not taken from the low bins (:class:`FrictionSweep`).
     ``quick`` keeps the same chirp: the refinement costs the same on a shorter log (its
     segments are what it simulates), and shorter ones were not shown to identify as well."""
     period = 8.0
-    rate = SLEW_SHARE * slew_rate
+    rate = min(1500.0, 0.9 * slew_rate)
     if joint >= 4:
-        return 3.0, 150.0, 20.0 * (jc + m_jj), rate, period
+        return 3.0, 150.0, 20.0 * (jc + m_jj), SLEW_SHARE * slew_rate, period
     return 1.5, 100.0, min(15.0 * (jc + m_jj), 30.0), rate, period
 
 
