@@ -90,7 +90,7 @@ def test_a5_identified_at_its_pose_and_the_design_uses_it(demo) -> None:
     _, s = demo
     rows = _a5_rows(s)
     # the wrist at its chosen pose on its bias-velocity carrier, every non-ideality, lockstep:
-    # Jc -4.3, bc -8.8, Jl +1.0, K +0.6 %
+    # Jc -4.1, bc -2.3, Jl +1.7, K +3.1 % (bc -8.8 % at the earlier 75 % rate taper)
     for name in ("Jc", "bc", "Jl", "K"):
         assert abs(rows[name]["error"]) <= 0.10, rows[name]
     assert rows["Jl"]["true"] == pytest.approx(0.1109, rel=0.01)  # M_55 at the pose, tool on
@@ -101,8 +101,9 @@ def test_a5_identified_at_its_pose_and_the_design_uses_it(demo) -> None:
 
 
 def test_a5_bl_within_ten_percent(demo) -> None:
-    """The wrist's link viscous slope from the refinement with each side's friction model
-    chosen on held-back segments: +0.5 % on A5 (+10.6 % with a fixed Stribeck term on both)."""
+    """The wrist's link viscous slope from steady-state velocities (the carrier sweep): +0.4 %
+    on A5 (the chirp's refinement with its friction model chosen on held-back segments +0.5 %,
+    with a fixed Stribeck term on both sides +10.6 %)."""
     _, s = demo
     assert abs(_a5_rows(s)["bl"]["error"]) <= 0.10
 
