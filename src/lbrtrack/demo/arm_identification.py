@@ -261,7 +261,8 @@ def friction_sweep(
     identification.arm.FRICTION_SWEEP`): one session per speed through FRI on the emulator of
     ``template`` (the pose its initial position), the other motors held, the carrier's gain on
     ``inertia`` (``Jc + M_jj`` of the guess, kg m^2), the inertial correction on
-    ``link_inertia`` (the model's ``M_jj``), ``robot_model`` the arm. Returns
+    ``link_inertia`` (the model's ``M_jj``), ``robot_model`` the arm, ``sweep`` the speeds
+    and legs (None: the default). Returns
     ``(FrictionFit, completed, speeds)``: the fit of :func:`~lbrtrack.identification.arm.
     fit_link_friction`, whether every session ran whole (``"yes"`` or the first one's
     reason) and the carrier speeds run (rad/s)."""
@@ -388,10 +389,10 @@ def identify_joint(
 def friction_summary(
     joint: int, fit: Any, completed: str, speeds: tuple[float, ...]
 ) -> dict[str, Any]:
-    """What :func:`friction_sweep` found for ``joint`` (0-based) at ``speeds`` (rad/s) beside
-    the emulated link's
-    friction (its Coulomb, viscous and static levels; for the report only, never for the fit):
-    N m, N m s/rad, rad/s."""
+    """What :func:`friction_sweep` found for ``joint`` (0-based) at ``speeds`` (rad/s), its
+    ``fit`` and whether its sessions ``completed`` (``"yes"`` or the reason), beside the emulated
+    link's friction (its Coulomb, viscous and static levels; for the report only, never for the
+    fit): N m, N m s/rad, rad/s."""
     from lbrtrack.simulation import default_arm_configs
 
     true = default_arm_configs()[joint].nonideal.link_friction
