@@ -46,7 +46,7 @@ def main(argv: list[str]) -> int:
         missed += not row.completed
         friction = row.friction or {}
         refined = choice.get("refined_link")
-        if friction and refined:
+        if "coulomb" in friction and refined:
             true = friction["true"]
             for name, key in (("Coulomb", "coulomb"), ("viscous", "viscous")):
                 ref = refined["bl" if key == "viscous" else key]

@@ -45,3 +45,25 @@ def test_a7_link_coulomb_and_viscous_apart_from_steady_velocities(a7) -> None:
     assert friction["coulomb"] == pytest.approx(true["coulomb"], rel=0.05)
     assert friction["viscous"] == pytest.approx(true["viscous"], rel=0.05)
     assert friction["rms_residual"] < 0.01  # N m: the line through the points
+
+
+def test_a_sweep_that_would_leave_the_joint_range_is_refused_before_any_session() -> None:
+    from dataclasses import replace
+
+    from lbrtrack.demo.arm_identification import friction_sweep
+    from lbrtrack.errors import ParameterError
+    from lbrtrack.harness.emulated import default_emulator
+
+    template = default_emulator(arm_dynamics="coupled", robot_model="iiwa14")
+    pose = (0.0, 0.0, 0.0, 0.0, 0.0, 1.9, 0.0)  # A6 0.19 rad inside its 2.094 rad limit
+    template = replace(template, arm=replace(template.arm, initial_position=pose))
+    with pytest.raises(ParameterError, match=r"A6 at 1.900 rad \+- 0.3 rad leaves less than"):
+        friction_sweep(5, template, 0.4, 0.1)
+
+
+def test_a_sweep_without_a_fit_reports_why_and_no_terms() -> None:
+    from lbrtrack.demo.arm_identification import friction_summary
+
+    s = friction_summary(6, None, "no: friction fit needs >= 3 moving steady states", (0.15, 0.6))
+    assert s["completed"].startswith("no: ") and "coulomb" not in s and "viscous" not in s
+    assert s["true"] == pytest.approx({"coulomb": 0.3, "viscous": 0.15, "static": 0.45})

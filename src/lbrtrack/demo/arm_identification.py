@@ -264,8 +264,12 @@ def friction_sweep(
     ``link_inertia`` (the model's ``M_jj``), ``robot_model`` the arm, ``sweep`` the speeds
     and legs (None: the default). Returns
     ``(FrictionFit, completed, speeds)``: the fit of :func:`~lbrtrack.identification.arm.
-    fit_link_friction`, whether every session ran whole (``"yes"`` or the first one's
-    reason) and the carrier speeds run (rad/s)."""
+    fit_link_friction` (None when the sessions gave too few steady points, ``completed`` then
+    says why), whether every session ran whole (``"yes"`` or the first one's
+    reason) and the carrier speeds run (rad/s). A pose that leaves less than 0.05 rad between
+    the sweep's travel and the joint's range is refused (:class:`~lbrtrack.errors.
+    ParameterError`) before any session."""
+    from lbrtrack.errors import LogError, ParameterError
     from lbrtrack.identification.arm import FRICTION_SWEEP, fit_link_friction
     from lbrtrack.identification.excitation import SafetyBounds
     from lbrtrack.live.session import run_excitation_session
@@ -276,6 +280,13 @@ def friction_sweep(
     runs: list[tuple[Any, float]] = []
     completed = "yes"
     bounds = SafetyBounds()
+    q = float(template.arm.initial_position[joint])
+    lo, hi = robot.position_min[joint], robot.position_max[joint]
+    if not (lo + 0.05 <= q - sweep.travel and q + sweep.travel <= hi - 0.05):
+        raise ParameterError(
+            f"friction sweep: A{joint + 1} at {q:.3f} rad +- {sweep.travel} rad leaves less than"
+            f" 0.05 rad to its range [{lo:.3f}, {hi:.3f}] rad"
+        )
     speeds = sweep.speeds_for(robot.velocity_limits[joint], inertia, bounds.max_torque)
     for speed in speeds:
         log = run_excitation_session(
@@ -291,7 +302,11 @@ def friction_sweep(
         if done != "yes" and completed == "yes":
             completed = f"{speed} rad/s: {done}"
         runs.append((log, speed))
-    return fit_link_friction(sweep.points(runs, link_inertia)), completed, speeds
+    try:
+        fit = fit_link_friction(sweep.points(runs, link_inertia))
+    except LogError as exc:  # too few steady points: no fit, and why
+        return None, f"no: {exc}" if completed == "yes" else completed, speeds
+    return fit, completed, speeds
 
 
 def identify_joint(
@@ -368,7 +383,7 @@ def identify_joint(
         fit, swept, speeds = friction_sweep(
             joint, template, start.Jc + m_jj, m_jj, robot_model, sweep
         )
-        completed = completed and swept == "yes"
+        completed = completed and swept == "yes" and fit is not None
         friction = friction_summary(joint, fit, swept, speeds)
     params, choice = identify_joint_log(
         log,
@@ -390,22 +405,28 @@ def friction_summary(
     joint: int, fit: Any, completed: str, speeds: tuple[float, ...]
 ) -> dict[str, Any]:
     """What :func:`friction_sweep` found for ``joint`` (0-based) at ``speeds`` (rad/s), its
-    ``fit`` and whether its sessions ``completed`` (``"yes"`` or the reason), beside the emulated
+    ``fit`` (None: no fitted terms) and whether its sessions ``completed`` (``"yes"`` or the
+    reason), beside the emulated
     link's friction (its Coulomb, viscous and static levels; for the report only, never for the
     fit): N m, N m s/rad, rad/s."""
     from lbrtrack.simulation import default_arm_configs
 
     true = default_arm_configs()[joint].nonideal.link_friction
-    return {
+    head = {
         "method": "steady-state velocities",
         "completed": completed,
         "speeds": list(speeds),
+        "true": {"coulomb": true.coulomb, "viscous": true.viscous, "static": true.static},
+    }
+    if fit is None:
+        return head
+    return {
+        **head,
         "points": len(fit.points),
         "coulomb": float(fit.curve.coulomb),
         "viscous": float(fit.curve.viscous),
         "offset": fit.torque_offset,
         "rms_residual": fit.rms_residual,
-        "true": {"coulomb": true.coulomb, "viscous": true.viscous, "static": true.static},
     }
 
 
@@ -515,7 +536,7 @@ def report_section(summary: dict[str, Any]) -> Any:
         [j["joint"], name, f["true"][key], f[key], f"{100 * (f[key] / f['true'][key] - 1):+.1f} %",
          "-" if ref is None else f"{ref:.4g} ({100 * (ref / f['true'][key] - 1):+.1f} %)"]
         for j in summary["joints"]
-        if (f := j.get("link_friction"))
+        if (f := j.get("link_friction")) and "coulomb" in f
         for name, key in (("Coulomb", "coulomb"), ("viscous", "viscous"))
         for ref in [((j.get("fit") or {}).get("refined_link") or {}).get(
             "bl" if key == "viscous" else key)]
