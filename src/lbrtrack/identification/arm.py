@@ -262,13 +262,13 @@ class FrictionSweep:
     The paper commands torques and records the velocities they settle at; on the arm the weak
     position loop's bias-velocity carrier (:class:`~lbrtrack.identification.excitation.
     WeakPositionLoop`, no chirp) moves the joint back and forth over ``+-travel`` rad at each of
-    ``speeds`` (rad/s) in turn, one session each, and every leg of one sign of velocity after
-    its first ``settle`` share is one :class:`~lbrtrack.identification.friction.SteadyPoint`:
-    at a constant link velocity eq. 2 leaves ``tau_J = f(omega)``, and ``bc`` (which acts on the
-    spring's deflection rate, eq. 6) and the motor's own friction (compensated by the drive,
-    eq. 4) do not enter it. The legs of both signs cover the same positions, so what gravity
-    leaves of ``tau_J`` at a position is the same in both and goes into the fit's offset.
-    :func:`fit_link_friction` fits Coulomb, viscous and that offset to the points.
+    ``speeds`` (rad/s) in turn, one session each, and each leg's part inside a band about the
+    start (:meth:`windows`, the same band for both signs) is one :class:`~lbrtrack.
+    identification.friction.SteadyPoint` (:meth:`points`: gravity's position dependence fitted
+    out): at a constant link velocity eq. 2 leaves ``tau_J = f(omega)``, and ``bc`` (which acts
+    on the spring's deflection rate, eq. 6) and the motor's own friction (compensated by the
+    drive, eq. 4) do not enter it. :func:`fit_link_friction` fits Coulomb, viscous and an
+    offset to the points.
 
     Why (measured, ``docs/arm.md``): under the chirp's one-speed carrier the link's viscous and
     Coulomb torques are the same signal (``bl |v| + Fc`` with ``|v|`` = 0.3 rad/s), and the
