@@ -34,6 +34,8 @@ __all__ = [
     "at_pose",
     "design_params",
     "drive_guess",
+    "friction_summary",
+    "friction_sweep",
     "identification_hold",
     "identification_link",
     "identify_arm",
@@ -138,6 +140,7 @@ class JointIdentification:
     truth: JointParams
     seconds: float
     choice: dict[str, Any] | None = None
+    friction: dict[str, Any] | None = None
 
     @property
     def rows(self) -> list[Any]:
@@ -159,6 +162,7 @@ class JointIdentification:
             "true": {n: float(getattr(self.truth, n)) for n in PARAMETERS},
             "rows": [r.as_dict() for r in self.rows],
             "fit": self.choice,
+            "link_friction": self.friction,
             "seconds": self.seconds,
         }  # fmt: skip
 
@@ -177,6 +181,7 @@ def identify_joint_log(
     *,
     greybox: bool = True,
     carrier: bool = False,
+    link_friction: Any = None,
 ) -> tuple[JointParams, dict[str, Any]]:
     """Identify one joint's chirp ``log`` at its chosen pose: the frequency-domain Table I fit
     from ``start`` (the rigid model's ``M_jj`` its link inertia) on ``band_hz``, then the
@@ -194,7 +199,12 @@ def identify_joint_log(
     friction as damping: +100-240 %). ``carrier``: the log rides on a bias-velocity carrier
     (the wrist, :data:`WRIST_CARRIER`), which keeps the motor out of its friction's deadzone:
     the drive is then the frequency-domain fit's (A6: ``K`` -0.9 % against -39 % refined
-    without the carrier). Returns the parameters and what was chosen."""
+    without the carrier). ``link_friction``: the link's friction from steady-state velocities
+    (:func:`friction_sweep`'s :class:`~lbrtrack.identification.friction.FrictionFit`); when
+    given, ``bl`` is its viscous slope, not the refinement's (whose link Coulomb and viscous
+    terms the chirp does not tell apart on A2, A6 and A7, ``docs/arm.md``), and the refinement's
+    link terms are kept in the choice for comparison. Returns the parameters and what was
+    chosen."""
     from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 
     failed = None
@@ -208,9 +218,12 @@ def identify_joint_log(
             failed = f"time-domain refinement failed: {type(exc).__name__}: {exc}"
             result = identify_logs(log, options=replace(options, greybox=False))
     linear = result.linear.params if result.linear is not None else result.params
+    steady = None if link_friction is None else float(link_friction.curve.viscous)
+    bl_from = "steady-state velocities" if steady is not None else None
     if result.greybox is None:
-        choice = {"drive": "frequency-domain fit", "bl": "frequency-domain fit"}
-        return linear, choice if failed is None else {**choice, "refinement": failed}
+        choice = {"drive": "frequency-domain fit", "bl": bl_from or "frequency-domain fit"}
+        params = linear if steady is None else replace(linear, bl=steady)
+        return params, choice if failed is None else {**choice, "refinement": failed}
     refined = result.greybox.params
     e = result.greybox.estimates
     drive_nl = sum(abs(e[n].value) for n in ("motor_coulomb", "motor_stribeck", "ripple_amplitude"))
@@ -222,12 +235,78 @@ def identify_joint_log(
     choice = {
         "drive": "frequency-domain fit" if drive is linear else "time-domain refinement",
         "carrier": carrier,
-        "bl": "time-domain refinement",
+        "bl": bl_from or "time-domain refinement",
         "drive_nonlinear_Nm": drive_nl,
         "chirp_at_antiresonance_Nm": at_anti,
         "nonlinear_share": share,
+        "refined_link": {
+            "bl": refined.bl,
+            "coulomb": e["link_coulomb"].value,
+            "stribeck": e["link_stribeck"].value,
+        },
     }
-    return replace(drive, bl=refined.bl), choice
+    return replace(drive, bl=refined.bl if steady is None else steady), choice
+
+
+def friction_sweep(
+    joint: int,
+    template: Any,
+    inertia: float,
+    link_inertia: float,
+    robot_model: str = "iiwa14",
+    sweep: Any = None,
+) -> tuple[Any, str, tuple[float, ...]]:
+    """The link friction of ``joint`` (0-based) from steady-state velocities at its pose
+    (:class:`~lbrtrack.identification.arm.FrictionSweep`, default :data:`~lbrtrack.
+    identification.arm.FRICTION_SWEEP`): one session per speed through FRI on the emulator of
+    ``template`` (the pose its initial position), the other motors held, the carrier's gain on
+    ``inertia`` (``Jc + M_jj`` of the guess, kg m^2), the inertial correction on
+    ``link_inertia`` (the model's ``M_jj``), ``robot_model`` the arm, ``sweep`` the speeds
+    and legs (None: the default). Returns
+    ``(FrictionFit, completed, speeds)``: the fit of :func:`~lbrtrack.identification.arm.
+    fit_link_friction` (None when the sessions gave too few steady points, ``completed`` then
+    says why), whether every session ran whole (``"yes"`` or the first one's
+    reason) and the carrier speeds run (rad/s). A pose that leaves less than 0.05 rad between
+    the sweep's travel and the joint's range is refused (:class:`~lbrtrack.errors.
+    ParameterError`) before any session."""
+    from lbrtrack.errors import LogError, ParameterError
+    from lbrtrack.identification.arm import FRICTION_SWEEP, fit_link_friction
+    from lbrtrack.identification.excitation import SafetyBounds
+    from lbrtrack.live.session import run_excitation_session
+    from lbrtrack.model.robot import load_robot_model
+
+    sweep = sweep or FRICTION_SWEEP
+    robot = load_robot_model(robot_model)
+    runs: list[tuple[Any, float]] = []
+    completed = "yes"
+    bounds = SafetyBounds()
+    q = float(template.arm.initial_position[joint])
+    lo, hi = robot.position_min[joint], robot.position_max[joint]
+    if not (lo + 0.05 <= q - sweep.travel and q + sweep.travel <= hi - 0.05):
+        raise ParameterError(
+            f"friction sweep: A{joint + 1} at {q:.3f} rad +- {sweep.travel} rad leaves less than"
+            f" 0.05 rad to its range [{lo:.3f}, {hi:.3f}] rad"
+        )
+    speeds = sweep.speeds_for(robot.velocity_limits[joint], inertia, bounds.max_torque)
+    for speed in speeds:
+        log = run_excitation_session(
+            np.zeros(round(sweep.seconds(speed) / 1e-3)),
+            link=identification_link(template),
+            bounds=bounds,
+            loop=sweep.loop(speed, inertia),
+            joint=joint,
+            handle_sigint=False,
+            hold=identification_hold(robot_model).pair(),
+        )
+        done = log.metadata.get("completed", "no")
+        if done != "yes" and completed == "yes":
+            completed = f"{speed} rad/s: {done}"
+        runs.append((log, speed))
+    try:
+        fit = fit_link_friction(sweep.points(runs, link_inertia))
+    except LogError as exc:  # too few steady points: no fit, and why
+        return None, f"no: {exc}" if completed == "yes" else completed, speeds
+    return fit, completed, speeds
 
 
 def identify_joint(
@@ -237,12 +316,19 @@ def identify_joint(
     quick: bool = False,
     ideal: bool = False,
     repeats: int = CHIRP_REPEATS,
+    refine: bool = True,
+    sweep: Any = None,
 ) -> JointIdentification:
     """Chirp ``joint`` (1..6: A2-A7) at its chosen pose through FRI on the coupled emulated arm
-    (module doc) and fit it. ``robot_model``: the arm; ``quick``: the chirp's shorter period
-    (:func:`~lbrtrack.identification.arm.arm_chirp`); ``ideal``: the emulated joints without
-    their non-idealities (the frequency-domain fit alone, the truth's ``bl`` the linear one);
-    ``repeats``: chirp periods (8 s each)."""
+    (module doc), sweep its carrier's speeds for the link friction (:func:`friction_sweep`,
+    ``sweep`` a :class:`~lbrtrack.identification.arm.FrictionSweep`, default :data:`~lbrtrack.
+    identification.arm.FRICTION_SWEEP`) and fit it. ``robot_model``: the arm; ``quick``: the
+    chirp's shorter period (:func:`~lbrtrack.identification.arm.arm_chirp`); ``ideal``: the
+    emulated joints without their non-idealities (the frequency-domain fit alone, no sweep, the
+    truth's ``bl`` the linear one); ``repeats``: chirp periods (8 s each); ``refine``: the
+    time-domain refinement after the frequency-domain fit (it decides the drive only when the
+    drive's nonlinear torques are large against the chirp, and gives ``bl`` only without the
+    sweep; off, the drive is the frequency-domain fit's)."""
     from lbrtrack.harness.emulated import default_emulator
     from lbrtrack.identification.arm import (
         ARM_IDENTIFICATION_POSES,
@@ -292,14 +378,56 @@ def identify_joint(
         hold=identification_hold(robot_model).pair(),
     )
     completed = log.metadata.get("completed") == "yes"
+    fit, friction = None, None
+    if not ideal:  # the linear joints' bl is the frequency-domain fit's
+        fit, swept, speeds = friction_sweep(
+            joint, template, start.Jc + m_jj, m_jj, robot_model, sweep
+        )
+        completed = completed and swept == "yes" and fit is not None
+        friction = friction_summary(joint, fit, swept, speeds)
     params, choice = identify_joint_log(
-        log, start, (f0, f1), chirp_args, greybox=not ideal, carrier=carrier
+        log,
+        start,
+        (f0, f1),
+        chirp_args,
+        greybox=refine and not ideal,
+        carrier=carrier,
+        link_friction=fit,
     )
     return JointIdentification(
         joint, pose, m_jj, decoupling(M, joint), chirp_args, completed,
         replace(params, name=f"identified-A{joint + 1}"), true_params(joint, m_jj, ideal),
-        time.perf_counter() - t0, choice,
+        time.perf_counter() - t0, choice, friction,
     )  # fmt: skip
+
+
+def friction_summary(
+    joint: int, fit: Any, completed: str, speeds: tuple[float, ...]
+) -> dict[str, Any]:
+    """What :func:`friction_sweep` found for ``joint`` (0-based) at ``speeds`` (rad/s), its
+    ``fit`` (None: no fitted terms) and whether its sessions ``completed`` (``"yes"`` or the
+    reason), beside the emulated
+    link's friction (its Coulomb, viscous and static levels; for the report only, never for the
+    fit): N m, N m s/rad, rad/s."""
+    from lbrtrack.simulation import default_arm_configs
+
+    true = default_arm_configs()[joint].nonideal.link_friction
+    head = {
+        "method": "steady-state velocities",
+        "completed": completed,
+        "speeds": list(speeds),
+        "true": {"coulomb": true.coulomb, "viscous": true.viscous, "static": true.static},
+    }
+    if fit is None:
+        return head
+    return {
+        **head,
+        "points": len(fit.points),
+        "coulomb": float(fit.curve.coulomb),
+        "viscous": float(fit.curve.viscous),
+        "offset": fit.torque_offset,
+        "rms_residual": fit.rms_residual,
+    }
 
 
 def at_pose(identified: JointIdentification, mass_matrix: Any) -> JointParams:
@@ -404,19 +532,40 @@ def report_section(summary: dict[str, Any]) -> Any:
         f" {j['decoupling']:.4f}, M_jj {j['M_jj']:.4g} kg m^2"
         for j in summary["joints"]
     )
+    friction = [
+        [j["joint"], name, f["true"][key], f[key], f"{100 * (f[key] / f['true'][key] - 1):+.1f} %",
+         "-" if ref is None else f"{ref:.4g} ({100 * (ref / f['true'][key] - 1):+.1f} %)"]
+        for j in summary["joints"]
+        if (f := j.get("link_friction")) and "coulomb" in f
+        for name, key in (("Coulomb", "coulomb"), ("viscous", "viscous"))
+        for ref in [((j.get("fit") or {}).get("refined_link") or {}).get(
+            "bl" if key == "viscous" else key)]
+    ]  # fmt: skip
+    tables = [
+        Table(
+            "Identified against the emulator's parameters",
+            ["joint", "parameter", "true", "identified", "error", "goal"],
+            rows,
+        )
+    ]
+    if friction:
+        tables.append(
+            Table(
+                "The link friction from steady-state velocities (bl above) and from the chirp",
+                ["joint", "term", "true", "steady velocities", "error", "chirp refinement"],
+                friction,
+            )
+        )
     return Section(
         "A2-A7 identified at their chosen poses",
         "Each joint chirped through FRI on the coupled emulated arm (the other motors held),"
         " at a pose where no other joint shares its link (decoupling 1/(M_jj (M^-1)_jj) near 1)"
         " and gravity is light, with a 2 kg tool 0.1 m off the flange axis; the fit starts"
         " from the drive sizes and the rigid model's M_jj, then the time-domain refinement."
+        " The link's viscous slope bl from steady-state velocities (paper Fig. 4): the joint"
+        " moved back and forth at several constant speeds, the friction the measured torque"
+        " there with gravity's position dependence fitted out."
         " True: the emulated joint's Jc, bc, K, Jl = M_jj at the pose, bl its link friction's"
         f" viscous slope. Poses: {poses}. The tracking sessions design A2-A7 on these.",
-        tables=[
-            Table(
-                "Identified against the emulator's parameters",
-                ["joint", "parameter", "true", "identified", "error", "goal"],
-                rows,
-            )
-        ],
+        tables=tables,
     )
