@@ -448,6 +448,7 @@ NB_MODULE(_core, m) {
              nb::dict d;
              d["saturated_cycles"] = w.saturated_cycles;
              d["longest_run"] = w.longest_run;
+             d["longest_joint"] = w.longest_joint;
              d["trips"] = w.trips;
              d["reason"] = w.reason;
              d["t_trip"] = w.t_trip;

@@ -73,3 +73,36 @@ def test_the_verdict_uses_the_watchdogs_default_time():
     from lbrtrack.live.verdict import SATURATION_TIME_S
 
     assert DEFAULT_WATCHDOG.saturation_time == SATURATION_TIME_S
+
+
+def _masks(cfg, masks, dt=1e-3):
+    """Run ``watch`` over per-cycle joint masks; the cycle index it tripped at and the state."""
+    st = WatchdogState()
+    for k, mask in enumerate(masks):
+        if watch(cfg, st, k * dt, mask, 0.0, 0):
+            return k, st
+    return None, st
+
+
+def test_each_joint_has_its_own_saturation_run():
+    """The arm's case: A2 and A4 limited in turns for 4 cycles each (the slew limit spreading
+    a command step at each 4 ms target tick): some joint is limited in every cycle, but no
+    joint for more than 4 in a row, so no loop is out of control and it never trips; a joint
+    limited for 50 ms trips on its own, the others' runs not counted in."""
+    cfg = WatchdogConfig(saturation_time=0.05)
+    turns = [0b0010 if (k // 4) % 2 == 0 else 0b1000 for k in range(1000)]
+    k, st = _masks(cfg, turns)
+    assert k is None and st.saturated_cycles == 1000
+    assert st.longest_run == 4 and st.summary()["longest_saturation_joint"] == "A2"
+    # A4 limited throughout from cycle 100 beside A2's turns: trips 50 ms later, on A4
+    k, st = _masks(cfg, [m | (0b1000 if i >= 100 else 0) for i, m in enumerate(turns)])
+    first = next(i for i in range(100, 200) if i * 1e-3 - 100 * 1e-3 >= 0.05)  # 150 or 151
+    assert first in (150, 151) and k == first and st.reason == WatchdogReason.SATURATION
+    assert st.joint == 3 and st.value == pytest.approx((first - 100) * 1e-3, abs=1e-12)
+    assert st.summary()["longest_saturation_joint"] == "A4" and st.longest_run == first - 99
+    # a free cycle of that joint restarts its run, whatever the other joints do
+    k, st = _masks(cfg, [0b1 if i % 41 != 40 else 0b1111110 for i in range(400)])
+    assert k is None and st.longest_run == 40 and st.longest_joint == 0
+    # the A1-only callers pass a bool: A1's run
+    k, st = _cycles(cfg, [True] * 60)
+    assert k == 50 and st.joint == 0

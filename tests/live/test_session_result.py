@@ -5,7 +5,8 @@ summary as it was before it was typed (a dict filled key by key). Each must read
 :class:`~lbrtrack.live.result.SessionSummary` and be written again key for key, in order, with
 the same values; the same lockstep runs today must print the same keys in the same order and,
 apart from the figures of the wall clock (wall time, late replies, response and period
-percentiles), the same values.
+percentiles), the same values. (One key was added since: the watchdog's
+``longest_saturation_joint``, written when some joint's command was limited.)
 """
 
 from __future__ import annotations

@@ -232,12 +232,14 @@ def arm_pair(
     *,
     core_gravity: bool,
     schedule: bool = False,
+    replace_joint: tuple[int, object] | None = None,
     **options: object,
 ) -> ArmPair:
     """Both sessions on the coupled arm with a ``mass`` kg tool (centre of mass 6 cm out);
     the Python client's ``g(q)`` (and with ``schedule`` its ``M_ii(q)`` of the live gain
     schedule) is the core's own (bit-identical loops) with ``core_gravity``, else pinocchio's
-    (as ``run_arm_session`` gives it). ``options``: ``ControllerSettings`` fields of every joint."""
+    (as ``run_arm_session`` gives it). ``options``: ``ControllerSettings`` fields of every joint;
+    ``replace_joint``: ``(joint, controller)``, that joint's controller instead (0-based)."""
     import numpy as np
 
     from lbrtrack import _core
@@ -276,6 +278,9 @@ def arm_pair(
     # a live schedule is a continuous placement: its controllers run the filter-aware design
     live = {"design_method": "filter-aware"} if schedule else {}
     controllers = build_controllers(controller, params7, **options, **live)
+    if replace_joint is not None:
+        controllers = list(controllers)
+        controllers[replace_joint[0]] = replace_joint[1]
     gains = None
     mass_diagonal = None
     if schedule:

@@ -219,11 +219,11 @@ struct CycleBase {
   // After the guard (TrackingClient.sent): each controller learns the torque that went out
   // (anti-windup), then the watchdog judges the cycle.
   void sent_controllers(double t, const double* tau) {
-    bool saturated = false;
+    int saturated = 0;  // bit i: joint i's command was limited (each joint's own run)
     int fault = 0;
     for (int i = 0; i < kJoints; ++i) {
       lbrtrack::sent(ctrl[i], st[i], tau[i]);
-      saturated = saturated || st[i].saturated;
+      if (st[i].saturated) saturated |= 1 << i;
       fault |= st[i].fault;
     }
     watch(wd_cfg, wd, t, saturated, last_error, fault);

@@ -363,12 +363,13 @@ class TrackingClient(LBRClient):
         tau = command.joint_torque
         ctrls = self.controllers
         states = self.states
-        saturated = False
+        saturated = 0  # bit i: joint i's command was limited (each joint's own run)
         fault = 0
         for i in range(N_JOINTS):
             s = states[i]
             ctrls[i].sent(s, tau[i])
-            saturated = saturated or s.saturated
+            if s.saturated:
+                saturated |= 1 << i
             fault |= s.fault
         watch(self.watchdog, self.watch, state.t, saturated, self._last_error, fault)
 

@@ -18,7 +18,12 @@ import numpy as np
 
 from lbrtrack.control.runtime import describe_fault
 from lbrtrack.control.runtime.controller import TrackingController
-from lbrtrack.control.runtime.watchdog import DEFAULT_WATCHDOG, WatchdogConfig, WatchdogReason
+from lbrtrack.control.runtime.watchdog import (
+    DEFAULT_WATCHDOG,
+    WatchdogConfig,
+    WatchdogReason,
+    joint_label,
+)
 from lbrtrack.core.vocabulary import (
     LOG_A1,
     LOG_ARM,
@@ -431,6 +436,7 @@ class NativeTrackingSession(_NativeLoop):
         return {
             "saturated_cycles": int(w["saturated_cycles"]),
             "longest_saturation_cycles": int(w["longest_run"]),
+            "longest_saturation_joint": joint_label(int(w["longest_joint"])),
             "trips": int(w["trips"]),
             "reason": WatchdogReason(r).label if r else None,
             "t_trip": float(w["t_trip"]) if r else None,

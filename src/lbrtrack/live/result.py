@@ -154,6 +154,9 @@ class WatchdogFigures:
         Its saturation bound, s (None: not a configured watchdog).
     error_bound : float or None
         Its tracking error bound, rad (None: not a configured watchdog).
+    longest_saturation_joint : str or None
+        The joint of the longest run (``A1``..``A7``; each joint has its own run; None: no
+        saturated cycle, or not reported).
     """
 
     saturated_cycles: int
@@ -164,6 +167,7 @@ class WatchdogFigures:
     value: float | None
     saturation_time: float | None = None
     error_bound: float | None = None
+    longest_saturation_joint: str | None = None
 
     @property
     def tripped(self) -> bool:
@@ -180,6 +184,8 @@ class WatchdogFigures:
             "t_trip": self.t_trip,
             "value": self.value,
         }
+        if self.longest_saturation_joint is not None:
+            out["longest_saturation_joint"] = self.longest_saturation_joint
         if self.saturation_time is not None:
             out["saturation_time"] = self.saturation_time
         if self.error_bound is not None:
@@ -199,6 +205,7 @@ class WatchdogFigures:
             value=_opt(d.get("value")),
             saturation_time=_opt(d.get("saturation_time")),
             error_bound=_opt(d.get("error_bound")),
+            longest_saturation_joint=d.get("longest_saturation_joint"),
         )
 
 

@@ -114,6 +114,11 @@ def saturation_failures(summary: SessionSummary, error_bound: float | None = Non
             f"watchdog tripped ({wd.reason.label}, {wd.value!r} at t = "
             f"{wd.t_trip or 0.0:.3f} s): commanding ended;"
             f" {wd.saturated_cycles} saturated cycles"
+            + (
+                f", longest {wd.longest_saturation_cycles} on {wd.longest_saturation_joint}"
+                if wd.longest_saturation_joint
+                else ""
+            )
         )
     if error_bound is not None:
         err = summary.tracking_error_est.max

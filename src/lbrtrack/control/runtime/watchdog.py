@@ -3,9 +3,12 @@
 Once per commanding cycle, after the command went out (the FRI guard's clamp and slew
 applied), :func:`watch` looks at the seven joints' controllers and A1's link tracking error:
 
-- ``SATURATION``: some joint's command has been limited (torque clamp, slew, or altered by
+- ``SATURATION``: one joint's command has been limited (torque clamp, slew, or altered by
   the guard: ``ControllerState.saturated``) for ``saturation_time`` seconds of robot time
-  without a free cycle in between;
+  without a free cycle of that joint in between. Each joint is its own loop, so each joint
+  has its own run: short limits on different joints in turn (the slew limit spreading a
+  command step over a few cycles, now on A2, then on A4) are no loop out of control, and
+  counted as one run they chained into a trip on the arm (``docs/live.md``);
 - ``TRACKING_ERROR``: ``|theta_l,des - theta_l,est|`` (eq. 3, rad) beyond ``error_bound``, or
   not finite;
 - ``FAULT``: any joint's controller latched a fault (a reference beyond the joint's limits or
@@ -30,7 +33,18 @@ from enum import IntEnum
 from lbrtrack.core.vocabulary import WatchdogCode
 from lbrtrack.errors import ParameterError
 
-__all__ = ["DEFAULT_WATCHDOG", "WatchdogConfig", "WatchdogReason", "WatchdogState", "watch"]
+__all__ = [
+    "DEFAULT_WATCHDOG",
+    "WATCHED_JOINTS",
+    "WatchdogConfig",
+    "WatchdogReason",
+    "WatchdogState",
+    "joint_label",
+    "watch",
+]
+
+#: The joints the watchdog keeps a saturation run of (bits 0..6 of ``watch``'s mask).
+WATCHED_JOINTS = 7
 
 
 class WatchdogReason(IntEnum):
@@ -90,23 +104,32 @@ DEFAULT_WATCHDOG = WatchdogConfig()
 
 
 class WatchdogState:
-    """Run state of the watchdog: ``saturated_cycles`` (commanding cycles with a limited
-    command), ``run`` (cycles of the current uninterrupted saturation), ``longest_run``,
-    ``t_run`` (robot time its current saturation began, s), ``trips`` (0 or 1 per run),
-    ``reason`` (:class:`WatchdogReason` value), ``t_trip`` (robot time of the trip, s),
-    ``value`` (what tripped it: s of saturation, rad of error or the fault bits)."""
+    """Run state of the watchdog: ``saturated_cycles`` (commanding cycles with some joint's
+    command limited), ``runs`` and ``t_runs`` (per joint: cycles of its current uninterrupted
+    saturation and the robot time it began, s), ``run``, ``t_run`` and ``joint`` (the longest
+    current run, its start and its joint, 0-based; -1: none), ``longest_run`` and
+    ``longest_joint`` (the longest run of one joint so far and its joint), ``trips`` (0 or 1
+    per run), ``reason`` (:class:`WatchdogReason` value), ``t_trip`` (robot time of the trip,
+    s), ``value`` (what tripped it: s of saturation, rad of error or the fault bits)."""
 
-    __slots__ = ("longest_run", "reason", "run", "saturated_cycles", "t_run", "t_trip", "trips",
-                 "value")  # fmt: skip
+    __slots__ = ("joint", "longest_joint", "longest_run", "reason", "run", "runs",
+                 "saturated_cycles", "t_run", "t_runs", "t_trip", "trips", "value")  # fmt: skip
 
     def __init__(self) -> None:
+        self.runs = [0] * WATCHED_JOINTS
+        self.t_runs = [0.0] * WATCHED_JOINTS
         self.reset()
 
     def reset(self) -> None:
         self.saturated_cycles = 0
+        for i in range(WATCHED_JOINTS):
+            self.runs[i] = 0
+            self.t_runs[i] = 0.0
         self.run = 0
-        self.longest_run = 0
         self.t_run = 0.0
+        self.joint = -1
+        self.longest_run = 0
+        self.longest_joint = -1
         self.trips = 0
         self.reason = 0
         self.t_trip = 0.0
@@ -117,6 +140,7 @@ class WatchdogState:
         return {
             "saturated_cycles": self.saturated_cycles,
             "longest_saturation_cycles": self.longest_run,
+            "longest_saturation_joint": joint_label(self.longest_joint),
             "trips": self.trips,
             "reason": None if not self.reason else WatchdogReason(self.reason).label,
             "t_trip": self.t_trip if self.reason else None,
@@ -124,30 +148,49 @@ class WatchdogState:
         }
 
 
+def joint_label(joint: int) -> str | None:
+    """``A1``..``A7`` for a 0-based joint, None for -1 (no joint)."""
+    return f"A{joint + 1}" if joint >= 0 else None
+
+
 def watch(
     config: WatchdogConfig,
     state: WatchdogState,
     t: float,
-    saturated: bool,
+    saturated: int,
     error: float,
     fault: int,
 ) -> int:
-    """One commanding cycle at robot time ``t`` (s): whether the command was limited, A1's
-    link tracking error (rad) and the OR of the joints' fault bits -> the reason it is tripped
-    (0: not). See the module doc.
+    """One commanding cycle at robot time ``t`` (s): which joints' commands were limited,
+    A1's link tracking error (rad) and the OR of the joints' fault bits -> the reason it is
+    tripped (0: not). See the module doc.
 
-    ``config``: when it trips; ``state``: its run state (updated); ``saturated``: the command
-    was limited this cycle.
+    ``config``: when it trips; ``state``: its run state (updated); ``saturated``: bit ``i``
+    set when joint ``i``'s command (0-based, of :data:`WATCHED_JOINTS`) was limited this cycle
+    (a bool: A1's).
     """
-    if saturated:
-        if state.run == 0:
-            state.t_run = t
-        state.run += 1
+    mask = int(saturated)
+    if mask:
         state.saturated_cycles += 1
-        if state.run > state.longest_run:
-            state.longest_run = state.run
-    else:
-        state.run = 0
+    runs, t_runs = state.runs, state.t_runs
+    run = 0
+    t_run = t
+    joint = -1
+    for i in range(WATCHED_JOINTS):
+        if (mask >> i) & 1:
+            n = runs[i]
+            if n == 0:
+                t_runs[i] = t
+            n += 1
+            runs[i] = n
+            if n > run:
+                run, t_run, joint = n, t_runs[i], i
+            if n > state.longest_run:
+                state.longest_run = n
+                state.longest_joint = i
+        else:
+            runs[i] = 0
+    state.run, state.t_run, state.joint = run, t_run, joint
     if state.reason or not config.enabled:
         return state.reason
     reason = 0
@@ -158,9 +201,9 @@ def watch(
     elif not (-config.error_bound <= error <= config.error_bound):
         reason = WatchdogReason.TRACKING_ERROR
         value = error
-    elif saturated and t - state.t_run >= config.saturation_time:
+    elif run and t - t_run >= config.saturation_time:
         reason = WatchdogReason.SATURATION
-        value = t - state.t_run
+        value = t - t_run
     if reason:
         state.reason = int(reason)
         state.trips += 1
