@@ -8,7 +8,9 @@ shows the loop kept pace (:func:`_pace_lag`); otherwise they skip that part and 
 claims are checked in simulated time, where the outcome cannot depend on the load: the tracking
 accuracy of the chain (synthetic hand, tracker latency, conditioner, FSF, emulated arm) and the
 watchdog's hold (source and conditioner on the schedule of :mod:`lbrtrack.targets.lockstep`, the
-conditioned target played to the lockstep emulator).
+conditioned target played to the lockstep emulator), and the whole live chain with lockstep
+targets (``TargetSettings(lockstep=True)``: source and conditioner driven from the loop on robot
+time, the join and the NaN hold on both loops).
 """
 
 from __future__ import annotations
@@ -145,26 +147,50 @@ def test_synthetic_hand_conditioned_in_simulated_time_is_tracked_within_a_centim
     assert 2.0 * RADIUS * math.sin(0.5 * e) < 0.01
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="paced (the target pump on the wall clock) the conditioned hand rings after it "
-    "stops (+-0.06 rad/s) while the join follower arrives at speed: it swings 37 mrad below "
-    "the hand and settles only 1.65-1.7 s into the hand's path, ptp 5e-4 rad over the held "
-    "window instead of < 1e-4 (measured at 7-12 ms pace lag; in simulated time the same join "
-    "settles within 28 urad: tests/live/test_join_follower.py; docs/live.md)",
-)
-def test_nan_target_holds_and_the_status_says_why() -> None:
-    t_nan = 1.4
-    source = PathSource(ReachThenNaN(t_nan), rate_hz=120.0, latency=0.012)
-    settings = TargetSettings(source=source, mapping=A1PointingMapping(tip_radius=RADIUS))
+def _nan_hold_session(lockstep: bool, python: bool = False):
+    """``ReachThenNaN`` tracked by FSF through the live target pipeline: paced (the pump on
+    the wall clock) or with lockstep targets (source and conditioner on robot time)."""
+    source = PathSource(ReachThenNaN(NAN_AT), rate_hz=120.0, latency=0.012)
+    settings = TargetSettings(
+        source=source, mapping=A1PointingMapping(tip_radius=RADIUS), lockstep=lockstep
+    )
     out = io.StringIO()
     printer = StatusPrinter(out, tip_radius=RADIUS)
     result = run_tracking_session(
-        "fsf", settings, duration=2.6, status=printer, handle_sigint=False, link=EMULATED_LINK
-    )
+        "fsf", settings, duration=2.6, status=printer, handle_sigint=False,
+        link=LOCKSTEP if lockstep else EMULATED_LINK, native=False if python else None,
+    )  # fmt: skip
+    return source, out, result
+
+
+#: When the tracker loses the hand of :class:`ReachThenNaN` (s of its path).
+NAN_AT = 1.4
+
+
+def test_nan_target_holds_and_the_status_says_why() -> None:
+    """Paced: what does not depend on the machine keeping pace always; the hold's figures
+    when the log shows it kept pace (the lockstep test below checks them always)."""
+    source, out, result = _nan_hold_session(lockstep=False)
+    _check_nan_hold(source, out, result, paced=True)
+
+
+@pytest.mark.parametrize("python", [False, True], ids=["native", "python"])
+def test_nan_target_holds_with_lockstep_targets(python: bool) -> None:
+    """The same chain and the same goals with every clock the robot's: the join from the arm
+    at rest onto the moving hand, the hold after the dropout within 1e-4 rad (measured 28-30
+    urad on both loops; before the join started at the target's acceleration: 1.8-2.0 mrad
+    here, 0.45-4.5 mrad paced, as the hand stopped it swung 44 mrad below)."""
+    source, out, result = _nan_hold_session(lockstep=True, python=python)
+    assert result.as_dict()["loop"] == ("python" if python else "native")
+    _check_nan_hold(source, out, result, paced=False)
+
+
+def _check_nan_hold(source, out, result, *, paced: bool) -> None:
+    t_nan = NAN_AT
     s = result.as_dict()
     assert s["ended"] == "done" and s["faults"] == []  # the NaN never reached the controller
-    assert "stale: nan rejected" in out.getvalue()
+    if paced:  # the status line is printed on the wall clock (a lockstep run may outrun it)
+        assert "stale: nan rejected" in out.getvalue()
     assert s["target"]["counters"]["nan"] > 100  # every NaN sample was seen and rejected
     # the session log keeps everything up to the end; the stream keeps the NaN samples' verdicts
     assert result.log.column("state")[-1] == 4.0  # COMMANDING_ACTIVE to the last row
@@ -172,7 +198,8 @@ def test_nan_target_holds_and_the_status_says_why() -> None:
     assert results.count("nan rejected") == s["target"]["counters"]["nan"]
     assert math.isfinite(s["tracking_error_true"]["max"])
     log = result.log
-    _require_pace(log)
+    if paced:
+        _require_pace(log)
     active = result.active
     code = log.column("target")[active]
     des = log.column("theta_l_des")[active]
@@ -248,3 +275,15 @@ def test_a_dead_target_pump_fails_the_run() -> None:
     assert (
         session_failures(result.summary, planned_s=1.2) == []
     )  # the arm itself held: only the target
+
+
+def test_lockstep_targets_are_a_bool_and_need_an_emulated_link() -> None:
+    from lbrtrack.errors import FieldError, ParameterError
+    from lbrtrack.live import run_session
+    from lbrtrack.live.settings import RunSettings
+
+    with pytest.raises(FieldError, match="TargetSettings: 'lockstep'"):
+        TargetSettings(lockstep=1)  # type: ignore[arg-type]
+    robot = LinkSettings(robot="192.0.2.1")
+    with pytest.raises(ParameterError, match="lockstep targets need the emulated link"):
+        run_session(RunSettings("fsf", TargetSettings(lockstep=True), link=robot))

@@ -512,3 +512,41 @@ def test_feedforward_session_gives_the_same_commands_and_log(name, ff):
     assert np.ptp(cols["theta_l_des"]) > 0.2
     # the feedforward acted (the commands differ from the law's own)
     assert np.max(np.abs(cols["tau_d"] - law["tau_d"])) > 1e-2
+
+
+def test_a_join_starts_from_the_arm_at_rest_on_both_loops():
+    """A live target that accelerates (0.1 sin 5t: up to 2.5 rad/s^2) when commanding starts:
+    the monitoring cycles before it are a one-period "gap" for the rate filters, but the arm
+    held there is at rest, so the join follower starts at zero acceleration on both loops
+    (before: at the target's, which swung the join below a hand that stopped)."""
+    from lbrtrack.live.native_loop import NativeLatestTarget
+
+    controllers = build_controllers("fsf", (PAPER_A1, *ARM_PARAMS[1:]))
+    latest_py = LatestTarget(math.nan)
+    latest_nat = NativeLatestTarget(math.nan)
+
+    def desired(clock):
+        return LiveTarget(latest_py, clock), LiveTarget(latest_nat, clock)
+
+    def publish(k, now, py_desired, native):
+        if k % 4 == 0 and k < 700:  # a 250 Hz target from before commanding starts
+            w = 5.0
+            s, c = math.sin(w * now), math.cos(w * now)
+            seg = (now, 0.1 * s, 0.1 * w * c, -0.1 * w * w * s, -0.1 * w**3 * c, "ok")
+            latest_py.publish(seg)
+            latest_nat.publish(seg)
+
+    _client, _native, cols = _run_both(
+        "1.15", "torque", desired, controllers=controllers, publish=publish, clock=True
+    )
+    active = np.flatnonzero(cols["active"] > 0)
+    k0 = active[0]
+    t0 = cols["t"][k0] + 100.0
+    assert abs(0.1 * 5.0 * 5.0 * math.sin(5.0 * t0)) > 0.5  # the target accelerates there
+    omega = cols["omega_l_des"][k0 : k0 + 5]
+    # from rest: the first cycle's velocity change is the jerk-limited start's, at most
+    # J dt^2 / 2 with J = JOIN_JERK + the target's 12.5 rad/s^3 (16 urad/s), not the target's
+    # acceleration times the period (> 500 urad/s)
+    from lbrtrack.live.desired import JOIN_JERK
+
+    assert abs(omega[1] - omega[0]) <= 0.5 * (JOIN_JERK + 12.5) * 1e-6 * (1.0 + 1e-9)

@@ -263,7 +263,10 @@ struct A1Torque : CycleBase {
       theta_l = ref.pos;
     }
     bool join = !started || (blend.active && blend.joining);  // a start, or during one
-    blend.start(t, theta_l + carried - ref.pos, omega_l - ref.vel, bridge ? 0.0 : -ref.acc, join,
+    // the arm's acceleration: the desired motion's across a gap in commanding, at rest at the
+    // start from the monitoring cycles (TrackingClient._anchor)
+    blend.start(t, theta_l + carried - ref.pos, omega_l - ref.vel,
+                bridge && started ? 0.0 : -ref.acc, join,
                 ctrl[0].lim_velocity, ctrl[0].lim_acceleration, ctrl[0].lim_jerk);
     awaiting_target = !desired.published();
     anchored(t);

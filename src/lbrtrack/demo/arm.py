@@ -39,7 +39,14 @@ from lbrtrack.fri.link import SessionError
 if TYPE_CHECKING:
     from lbrtrack.live.result import SessionSummary
 
-__all__ = ["ARM_DEMO_CONTROLLERS", "ArmDemoConfig", "ArmRun", "pose_grid", "run_arm_demo"]
+__all__ = [
+    "ARM_DEMO_CONTROLLERS",
+    "ArmDemoConfig",
+    "ArmRun",
+    "best_torque_run",
+    "pose_grid",
+    "run_arm_demo",
+]
 
 #: Controllers of ``demo --arm`` (torque mode) and the baseline.
 ARM_DEMO_CONTROLLERS = ("pd", "pd-stiffness", "fsf", "model-based", POSITION_MODE)
@@ -393,8 +400,7 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
 
     arm_id, other = _identify_arm(config)
     runs = [_session(config, c, 0.0, other) for c in config.controllers]
-    torque = [r for r in runs if not is_position_mode(r.name)]
-    best = min(torque, key=lambda r: r.figures()["rms_flange_m"]) if torque else None
+    best = best_torque_run(runs)
     robust = _session(config, best.name, config.load_error, other) if best is not None else None
     dyn = ArmDynamics(load_robot_model(config.robot_model))
 
@@ -437,6 +443,15 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
     if config.report:
         summary["report"] = str(_write_report(config, runs, robust, spread, summary, identified))
     return summary
+
+
+def best_torque_run(runs: list[ArmRun]) -> ArmRun | None:
+    """The torque law with the least RMS flange error among those that ran to the end (None:
+    none did). A session the watchdog stopped has figures over its commanded part only, which
+    say nothing of the law over the hand's whole path: it is left out (``demo --arm`` still
+    exits 1 naming it)."""
+    done = [r for r in runs if not is_position_mode(r.name) and r.summary.done]
+    return min(done, key=lambda r: r.figures()["rms_flange_m"]) if done else None
 
 
 def _identify_arm(config: ArmDemoConfig) -> tuple[Any, Any]:

@@ -443,11 +443,14 @@ class TrackingClient(LBRClient):
             theta_l = ref.pos
         blend = self.blend
         join = not started or (blend.active and blend.joining)  # a start, or during one
+        # the arm's acceleration: across a short gap in commanding the desired motion's (it
+        # was following it); at the start from the monitoring cycles (a "gap" of one period,
+        # bridged for the rates) the arm is held by the robot: at rest, not at the target's
         blend.start(
             t,
             theta_l + carried - ref.pos,
             omega_l - ref.vel,
-            0.0 if bridge else -ref.acc,
+            0.0 if bridge and started else -ref.acc,
             join,
             self._join_limits(),
         )

@@ -165,7 +165,8 @@ def _a1_controller(
 
 class _A1Feed:
     """The run state of A1's live target: the conditioner and its pump thread, started at the
-    first cycle (from the measured link estimate), and the recorder of the received samples."""
+    first cycle (from the measured link estimate), or with lockstep targets ticked on robot
+    time between cycles, and the recorder of the received samples."""
 
     def __init__(self, desired: TargetSettings, latest: Any, open_s: float) -> None:
         from lbrtrack.targets import A1PointingMapping
@@ -178,17 +179,37 @@ class _A1Feed:
         self.recorder = SampleRecorder()
         self.pump: Any = None
         self.conditioner: Any = None
+        self.source: Any = None
+        self.next_tick = 0.0
 
     def cycle(self, client: Any) -> None:
-        """Start the source, conditioner and pump once the robot is heard (``client.t > 0``)."""
-        if self.pump is None and client.t > 0.0:
+        """Start the source, conditioner and pump once the robot is heard (``client.t > 0``);
+        lockstep: then fold in the samples due and tick on robot time, every cycle."""
+        conditioner = self.conditioner
+        if conditioner is not None:
+            if self.desired.lockstep:
+                now = client.t
+                for sample in self.source.pending(now):
+                    self.recorder.add(sample, conditioner.add_sample(sample))
+                if now >= self.next_tick - 1e-9:
+                    conditioner.tick(now, self.source.status)
+                    self.next_tick += conditioner.config.tick_period
+            return
+        if client.t > 0.0:
             from lbrtrack.targets import TargetConditioner, TargetPump
 
-            source = self.desired.open(self.open_s)
+            self.source = source = self.desired.open(self.open_s)
             self.conditioner = TargetConditioner(
                 self.mapping, self.desired.conditioning, output=self.latest,
                 theta0=client.theta_l_est,
             )  # fmt: skip
+            if self.desired.lockstep:
+                if not hasattr(source, "pending"):
+                    raise ParameterError("lockstep targets need a path source (synthetic, csv)")
+                source.start(client.t)
+                self.next_tick = client.t
+                self.cycle(client)  # the first tick at once, as the pump's
+                return
             self.pump = TargetPump(source, self.conditioner, on_sample=self.recorder.add).start()
 
     def stop(self) -> None:
@@ -231,9 +252,12 @@ def _a1_plan(
 ) -> tuple[SessionPlan, tuple[JointParams, ...], str, Any]:
     """The plan of an A1 session (module doc), A1's seven joint parameters, where A2-A7's came
     from, and the live target's feed (None for a trajectory)."""
-    backend = choose_backend(settings.native, on_cycle)
-    use_native = backend.native
     desired, link = settings.desired, settings.link
+    lockstep = isinstance(desired, TargetSettings) and desired.lockstep
+    if lockstep and not link.emulated:
+        raise ParameterError("lockstep targets need the emulated link (--emulate)")
+    backend = choose_backend(settings.native, on_cycle, stepped=lockstep)
+    use_native = backend.native
     params7, other_source = settings.joint_params()
     position = is_position_mode(settings.controller)
     controllers, guard = _a1_controllers(settings, params7, position)
@@ -249,6 +273,7 @@ def _a1_plan(
     if not (run_s > 0.0 and math.isfinite(run_s)):
         raise ParameterError(f"session duration must be > 0 s, got {run_s!r}")
     feed = None
+    robot_clock: list[Any] = [None]  # lockstep targets: the client whose robot time they read
     if live:
         from lbrtrack.targets import LatestTarget
 
@@ -258,10 +283,11 @@ def _a1_plan(
             latest = NativeLatestTarget(math.nan)
         else:
             latest = LatestTarget(math.nan)
-        desired_motion: AnchoredTrajectory | LiveTarget = LiveTarget(latest, time.monotonic)
+        clock = (lambda: robot_clock[0].t) if lockstep else time.monotonic
+        desired_motion: AnchoredTrajectory | LiveTarget = LiveTarget(latest, clock)
     else:
         desired_motion = AnchoredTrajectory(_tabulated(desired, run_s))
-    pace = live if settings.pace is None else settings.pace
+    pace = (live and not lockstep) if settings.pace is None else settings.pace
     if live and link.emulated and link.emulator is None:
         harness = link.require_harness()
         template = harness.default_emulator(command_delay_cycles=harness.live_command_delay_cycles)
@@ -278,12 +304,14 @@ def _a1_plan(
                 cfg, desired_motion, controllers=None if position else controllers,
                 params=params7 if position else None, blend=settings.blend, run_s=run_s,
                 pace=pace, watchdog=settings.watchdog,
+                robot_clock_offset=0.0 if lockstep else None,
             )  # fmt: skip
 
     elif position:
         client = PositionClient(
-            params7, desired_motion, log_capacity=capacity, blend=settings.blend
-        )
+            params7, desired_motion, log_capacity=capacity, blend=settings.blend,
+            **({"clock": clock} if lockstep else {}),
+        )  # fmt: skip
     else:
         client = TrackingClient(
             controllers,
@@ -291,7 +319,10 @@ def _a1_plan(
             log_capacity=capacity,
             blend=settings.blend,
             watchdog=settings.watchdog,
+            **({"clock": clock} if lockstep else {}),
         )
+    if not use_native:
+        robot_clock[0] = client  # the Python client's robot time (the core reads its own)
     plan = SessionPlan(
         link=link,
         client=client,

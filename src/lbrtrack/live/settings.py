@@ -52,7 +52,13 @@ class TargetSettings:
     """``track``'s target pipeline: source spec (``natnet:SERVER``, ``udp:PORT``, ``csv:PATH``,
     ``synthetic[:SEED]``) or a :class:`~lbrtrack.targets.TargetSource`, the NatNet body, the
     mapping (default :class:`~lbrtrack.targets.A1PointingMapping`), conditioning config,
-    ``latency`` of the synthetic/CSV source (s) and ``local`` address for NatNet/UDP."""
+    ``latency`` of the synthetic/CSV source (s) and ``local`` address for NatNet/UDP.
+    ``lockstep``: the source and the conditioner are driven from the loop on robot time (each
+    cycle the samples delivered by then, a tick every tick period) instead of a pump thread on
+    the wall clock: an emulated link and a path source (synthetic, CSV, a
+    :class:`~lbrtrack.targets.sources.paced.PathSource`), deterministic and as fast as the
+    lockstep emulator; the A1 twin of :attr:`lbrtrack.live.arm_session.ArmTargetSettings.
+    lockstep`."""
 
     source: Any = "synthetic:0"
     body: str | None = None
@@ -60,6 +66,7 @@ class TargetSettings:
     conditioning: Any = None
     latency: float = 0.012
     local: str = "0.0.0.0"
+    lockstep: bool = False
 
     def __post_init__(self) -> None:
         lat = self.latency
@@ -71,6 +78,8 @@ class TargetSettings:
             _fail("TargetSettings", "body", f"must be a rigid body's name or id, got {self.body!r}")
         if not (isinstance(self.local, str) and self.local.strip()):
             _fail("TargetSettings", "local", f"must be an address, got {self.local!r}")
+        if not isinstance(self.lockstep, bool):
+            _fail("TargetSettings", "lockstep", f"must be a bool, got {self.lockstep!r}")
 
     def open(self, duration: float) -> Any:
         """The target source: ``source`` itself, or the spec opened (a synthetic or CSV path
