@@ -52,3 +52,30 @@ def test_best_leaves_out_a_law_the_watchdog_stopped() -> None:
     ]
     assert best_torque_run(runs).name == "model-based"  # type: ignore[arg-type, union-attr]
     assert best_torque_run([runs[0], runs[3]]) is None  # type: ignore[list-item]
+
+
+def test_demo_arm_gives_each_law_its_own_feedforward_unless_asked(monkeypatch) -> None:
+    """``demo`` defaults to the model feedforward for A1's live target; passed to every law of
+    ``demo --arm`` it made pd and pd-stiffness (the same PD gains) and fsf and model-based (the
+    same FSF gains) one law each, with identical figures: ``--arm`` without ``--feedforward``
+    runs each law with its own."""
+    import lbrtrack.demo.arm as arm_demo
+    from lbrtrack.cli.main import build_parser
+
+    seen = []
+    monkeypatch.setattr(
+        arm_demo,
+        "run_arm_demo",
+        lambda config: seen.append(config) or {"controllers": {}},
+    )
+    monkeypatch.setattr("lbrtrack.cli.demo.finish", lambda *a, **k: 0)
+    parser = build_parser(["demo"])
+    for argv, expected in (
+        (["demo", "--arm", "--quick"], "law"),
+        (["demo", "--arm", "--quick", "--feedforward", "model"], "model"),
+    ):
+        args = parser.parse_args(argv)
+        args.func(args)
+        assert seen[-1].feedforward == expected
+    args = parser.parse_args(["demo", "--quick"])
+    assert args.feedforward is None  # the A1 demo resolves it to its own default in run()

@@ -98,6 +98,8 @@ def run(args: argparse.Namespace) -> int:
     """Run the demo; progress on stderr, the summary on stdout (text or JSON)."""
     if args.arm:
         return _run_arm(args)
+    if args.feedforward is None:
+        args.feedforward = LIVE_TARGET_FEEDFORWARD
     settings = _design_settings(args)
     _check_options(args, settings)
     config = DemoConfig(
@@ -136,7 +138,7 @@ def _run_arm(args: argparse.Namespace) -> int:
         controllers=names,
         schedule=args.schedule,
         acceleration_feedforward=args.acceleration_feedforward,
-        feedforward=args.feedforward,
+        feedforward="law" if args.feedforward is None else args.feedforward,
         hand_s=args.hand_seconds
         if args.hand_seconds is not None
         else (6.0 if args.quick else 20.0),
@@ -262,7 +264,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="the whole arm: A2-A7 identified at their chosen poses (the table against the"
         " emulator's parameters), then seven joints designed on them follow a 3D hand with the"
-        " flange (report OUT/arm/index.html; --quick: lockstep targets)",
+        " flange (report OUT/arm/index.html; --quick: lockstep targets); each torque law with"
+        " its own reference feedforward unless --feedforward is given",
     )
     p.add_argument("-o", "--output", default="lbrtrack-report", help="report folder")
     add_schedule_argument(p)
@@ -292,6 +295,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     add_design_arguments(p)
     add_feedforward_arguments(p, default=LIVE_TARGET_FEEDFORWARD)
+    # not given: the A1 demo's default above; --arm compares the laws, each with its own
+    # (one feedforward for all makes pd and pd-stiffness, fsf and model-based the same law)
+    p.set_defaults(feedforward=None)
     add_progress_argument(p)
     add_json_argument(p)
     p.set_defaults(func=run)
