@@ -77,5 +77,4 @@ def test_demo_arm_gives_each_law_its_own_feedforward_unless_asked(monkeypatch) -
         args = parser.parse_args(argv)
         args.func(args)
         assert seen[-1].feedforward == expected
-    args = parser.parse_args(["demo", "--quick"])
-    assert args.feedforward is None  # the A1 demo resolves it to its own default in run()
+    assert parser.parse_args(["demo", "--quick"]).feedforward == "model"  # the A1 demo's

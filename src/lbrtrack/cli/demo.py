@@ -94,12 +94,18 @@ def _check_options(args: argparse.Namespace, settings: dict[str, object]) -> Non
             raise ParameterError(f"{option}: {exc}") from None
 
 
+class _DefaultFeedforward(str):
+    """``--feedforward`` not given: the A1 demo's default, told apart from the same name given
+    on the command line (``--arm`` then runs each law with its own)."""
+
+    __slots__ = ()
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the demo; progress on stderr, the summary on stdout (text or JSON)."""
     if args.arm:
         return _run_arm(args)
-    if args.feedforward is None:
-        args.feedforward = LIVE_TARGET_FEEDFORWARD
+    args.feedforward = str(args.feedforward)
     settings = _design_settings(args)
     _check_options(args, settings)
     config = DemoConfig(
@@ -138,7 +144,9 @@ def _run_arm(args: argparse.Namespace) -> int:
         controllers=names,
         schedule=args.schedule,
         acceleration_feedforward=args.acceleration_feedforward,
-        feedforward="law" if args.feedforward is None else args.feedforward,
+        feedforward="law"
+        if isinstance(args.feedforward, _DefaultFeedforward)
+        else str(args.feedforward),
         hand_s=args.hand_seconds
         if args.hand_seconds is not None
         else (6.0 if args.quick else 20.0),
@@ -297,7 +305,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_feedforward_arguments(p, default=LIVE_TARGET_FEEDFORWARD)
     # not given: the A1 demo's default above; --arm compares the laws, each with its own
     # (one feedforward for all makes pd and pd-stiffness, fsf and model-based the same law)
-    p.set_defaults(feedforward=None)
+    p.set_defaults(feedforward=_DefaultFeedforward(LIVE_TARGET_FEEDFORWARD))
     add_progress_argument(p)
     add_json_argument(p)
     p.set_defaults(func=run)

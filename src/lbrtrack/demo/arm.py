@@ -446,10 +446,10 @@ def run_arm_demo(config: ArmDemoConfig) -> dict[str, Any]:
 
 
 def best_torque_run(runs: list[ArmRun]) -> ArmRun | None:
-    """The torque law with the least RMS flange error among those that ran to the end (None:
-    none did). A session the watchdog stopped has figures over its commanded part only, which
-    say nothing of the law over the hand's whole path: it is left out (``demo --arm`` still
-    exits 1 naming it)."""
+    """The torque law with the least RMS flange error among ``runs`` (the demo's sessions, the
+    position mode's too) that ran to the end (None: none did). A session the watchdog stopped
+    has figures over its commanded part only, which say nothing of the law over the hand's
+    whole path: it is left out (``demo --arm`` still exits 1 naming it)."""
     done = [r for r in runs if not is_position_mode(r.name) and r.summary.done]
     return min(done, key=lambda r: r.figures()["rms_flange_m"]) if done else None
 
