@@ -219,11 +219,11 @@ struct CycleBase {
   // After the guard (TrackingClient.sent): each controller learns the torque that went out
   // (anti-windup), then the watchdog judges the cycle.
   void sent_controllers(double t, const double* tau) {
-    bool saturated = false;
+    int saturated = 0;  // bit i: joint i's command was limited (each joint's own run)
     int fault = 0;
     for (int i = 0; i < kJoints; ++i) {
       lbrtrack::sent(ctrl[i], st[i], tau[i]);
-      saturated = saturated || st[i].saturated;
+      if (st[i].saturated) saturated |= 1 << i;
       fault |= st[i].fault;
     }
     watch(wd_cfg, wd, t, saturated, last_error, fault);
@@ -263,7 +263,10 @@ struct A1Torque : CycleBase {
       theta_l = ref.pos;
     }
     bool join = !started || (blend.active && blend.joining);  // a start, or during one
-    blend.start(t, theta_l + carried - ref.pos, omega_l - ref.vel, bridge ? 0.0 : -ref.acc, join,
+    // the arm's acceleration: the desired motion's across a gap in commanding, at rest at the
+    // start from the monitoring cycles (TrackingClient._anchor)
+    blend.start(t, theta_l + carried - ref.pos, omega_l - ref.vel,
+                bridge && started ? 0.0 : -ref.acc, join,
                 ctrl[0].lim_velocity, ctrl[0].lim_acceleration, ctrl[0].lim_jerk);
     awaiting_target = !desired.published();
     anchored(t);
