@@ -1,8 +1,19 @@
-"""``lbrtrack experiment tracking``: the controllers of Sec. V on the simulator (Fig. 8)."""
+"""``lbrtrack experiment tracking``: the controllers of Sec. V on the simulator (Fig. 8).
+
+Before anything runs, the reference is checked against the joint's limits
+(:mod:`lbrtrack.experiments.feasibility`: position range, velocity, acceleration, jerk and snap
+bounds, the torque it needs with the feedback's margin; the data-sheet table ``IIWA14_LIMITS``
+of the chosen joint): a reference beyond them ends with exit 2 and one line naming the option
+(for ``--trajectory csv`` the file and line) and the limit. The controllers run with the
+chosen joint's limits (A7's 40 N m, not A1's 320). A law whose run latched a fault, tripped
+the saturation watchdog or passed a physical limit is shown in the table's ``fault`` column
+and the JSON's ``faulted``, and the command exits 1 naming it (after writing its logs and plot).
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -24,10 +35,23 @@ from lbrtrack.cli.designargs import add_design_arguments, design_from_args, desi
 from lbrtrack.cli.feedforwardargs import add_feedforward_arguments, feedforward_options
 from lbrtrack.control.fsf import design_summary
 from lbrtrack.control.gains import FSFGains
+from lbrtrack.control.runtime.limits import IIWA14_LIMITS, JointLimits
 from lbrtrack.control.zdesign import sampled_loop_report
 from lbrtrack.core.modes import is_position_mode
 from lbrtrack.errors import ParameterError
-from lbrtrack.experiments import EXPERIMENT_CONTROLLERS, OpticalTracker, run_tracking
+from lbrtrack.experiments import (
+    EXPERIMENT_CONTROLLERS,
+    OpticalTracker,
+    friction_from_simulation,
+    run_tracking,
+)
+from lbrtrack.experiments.feasibility import (
+    Demand,
+    Infeasible,
+    InfeasibleReferenceError,
+    check_feasible,
+    reference_demand,
+)
 from lbrtrack.experiments.lawdefaults import LAW_FEEDFORWARD, PER_LAW, tracking_law_options
 from lbrtrack.model.paramfile import resolve_param_file
 from lbrtrack.simulation import NonIdealities
@@ -69,7 +93,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="A1's desired motion (accel-square)",
     )
     p.add_argument(
-        "--amplitude", type=float, default=1.2, help="rad/s^2 (accel-square, default 1.2) or rad"
+        "--amplitude",
+        type=float,
+        default=None,
+        help="accel-square: rad/s^2 (default 1.2, Sec. V); sinusoid: rad (default 0.2)",
     )
     p.add_argument(
         "--half-period", type=half_period, default=0.5, help="accel-square half-period, s (<= 60)"
@@ -132,10 +159,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+#: Each trajectory's default ``--amplitude``: the Sec. V square wave's 1.2 rad/s^2 and the
+#: 0.2 rad (0.5 Hz: 0.63 rad/s, 2.0 rad/s^2) sinusoid of docs/controllers.md.
+DEFAULT_AMPLITUDE = {"accel-square": 1.2, "sinusoid": 0.2}
+
+
+def _amplitude(args: argparse.Namespace) -> float:
+    """``--amplitude``, else the trajectory's own default (:data:`DEFAULT_AMPLITUDE`)."""
+    if args.amplitude is not None:
+        return args.amplitude
+    return DEFAULT_AMPLITUDE.get(args.trajectory, 0.0)
+
+
 def _trajectory(args: argparse.Namespace):
+    amplitude = _amplitude(args)
     if args.trajectory == "accel-square":
         wave = AccelSquareWave(
-            args.amplitude,
+            amplitude,
             args.half_period,
             cycles=args.cycles,
             start=0.2,
@@ -144,10 +184,10 @@ def _trajectory(args: argparse.Namespace):
         return check_trajectory_length(wave, "--half-period/--cycles")
     if args.trajectory == "sinusoid":
         sine = Sinusoid(
-            args.amplitude,
+            amplitude,
             args.frequency,
             phase=-1.5707963267948966,
-            offset=args.amplitude,
+            offset=amplitude,
             start=0.2,
             duration=2.0 / args.frequency,
         )
@@ -176,6 +216,59 @@ def _joint_source(args: argparse.Namespace):
     config = default_arm_configs()[JOINT_CHOICES.index(args.joint)]
     source = ParamFile(joint=config.params, source=f"simulated arm joint {args.joint}")
     return source, config
+
+
+def _joint_limits(args: argparse.Namespace) -> JointLimits:
+    """The chosen joint's data-sheet limits (``IIWA14_LIMITS``; A1's with ``--params``)."""
+    return IIWA14_LIMITS[JOINT_CHOICES.index(args.joint or "A1")]
+
+
+def _csv_line(path: Path, t: float) -> int:
+    """The line of ``path`` (1-based, as the reader counts) whose time is nearest ``t`` s."""
+    best, line_no, column = None, 0, None
+    for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        if column is None:
+            column = cells.index("t") if "t" in cells else 0
+            continue
+        try:
+            gap = abs(float(cells[column]) - t)
+        except (IndexError, ValueError):
+            continue
+        if best is None or gap < best:
+            best, line_no = gap, n
+    return line_no
+
+
+def _where(args: argparse.Namespace, bad: Infeasible) -> str:
+    """The option(s) that set the refused peak, with their values."""
+    a = _amplitude(args)
+    if args.trajectory == "csv":
+        return f"--csv {args.csv}: line {_csv_line(args.csv, bad.t)}"
+    if args.trajectory == "sinusoid":
+        if bad.quantity == "position":
+            return f"--amplitude {a:g} rad"
+        return f"--amplitude {a:g} rad at --frequency {args.frequency:g} Hz"
+    if bad.quantity in ("jerk", "snap"):
+        return f"--rise-time {args.rise_time:g} s at --amplitude {a:g} rad/s^2"
+    if bad.quantity in ("position", "velocity"):
+        return f"--amplitude {a:g} rad/s^2 at --half-period {args.half_period:g} s"
+    return f"--amplitude {a:g} rad/s^2"
+
+
+def check_reference(
+    args: argparse.Namespace, trajectory, params, friction, limits: JointLimits
+) -> Demand:
+    """The reference's :class:`Demand`, or :class:`InfeasibleReferenceError` (exit 2) naming the
+    option and the limit it passes."""
+    demand = reference_demand(trajectory, params, friction)
+    bad = check_feasible(demand, limits)
+    if bad is None:
+        return demand
+    joint = args.joint or "A1"
+    raise InfeasibleReferenceError(f"{_where(args, bad)}: {bad.text(joint)}", bad, demand, joint)
 
 
 def _ripple_model(args: argparse.Namespace, source, config, names):
@@ -207,6 +300,10 @@ def run(args: argparse.Namespace) -> int:
     options = design_options(args)
     if args.ideal:
         config = replace(config, nonideal=NonIdealities.off())
+    limits = _joint_limits(args)
+    trajectory = _trajectory(args)
+    friction = source.friction or friction_from_simulation(config)
+    demand = check_reference(args, trajectory, config.observable_params(), friction, limits)
     law_options = None
     if args.feedforward == PER_LAW:
         # a design asked for (--poles-hz, a [design] table, a named design) runs as it is on
@@ -222,7 +319,7 @@ def run(args: argparse.Namespace) -> int:
         compensation = args.ripple_compensation if ripple is not None else "none"
         result = run_tracking(
             names,
-            _trajectory(args),
+            trajectory,
             config,
             seed=args.seed,
             tracker=OpticalTracker(),
@@ -234,9 +331,18 @@ def run(args: argparse.Namespace) -> int:
             ripple=ripple,
             ripple_compensation=compensation,
             law_options=law_options,
+            limits=limits,
             **feedforward_options(args),
         )
     summary = result.summary()
+    summary["demand"] = demand.as_dict()
+    summary["limits"] = {
+        "position": limits.position,
+        "velocity": limits.velocity,
+        "acceleration": limits.acceleration,
+        "torque": limits.torque,
+    }
+    faulted = result.faulted()
     summary["feedforward"] = args.feedforward
     summary["law_feedforward"] = {
         r.name: r.description["feedforward"] for r in result.runs if "feedforward" in r.description
@@ -274,9 +380,9 @@ def run(args: argparse.Namespace) -> int:
             summary["logs"][r.name] = str(path)
     if args.json:
         emit_json(summary)
-        return 0
-    trajectory = summary["trajectory"]
-    shown = format_mapping(trajectory) if isinstance(trajectory, dict) else trajectory
+        return _outcome(faulted)
+    described = summary["trajectory"]
+    shown = format_mapping(described) if isinstance(described, dict) else described
     print(f"trajectory: {shown}")
     print(f"band: {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz")
     print(f"feedforward: {args.feedforward}")
@@ -315,13 +421,24 @@ def run(args: argparse.Namespace) -> int:
         )
     head = f"{'controller':15s}" + "".join(f"{label:>12s}" for _, label, _, _ in _COLUMNS)
     units = f"{'':15s}" + "".join(f"{'[' + u + ']':>12s}" for *_, u in _COLUMNS)
-    print(head)
+    print(head + "  fault")
     print(units)
     for r in result.runs:
         m = r.metrics.as_dict()
-        print(f"{r.name:15s}" + "".join(f"{m[k] * s:12.3f}" for k, _, s, _ in _COLUMNS))
+        row = f"{r.name:15s}" + "".join(f"{m[k] * s:12.3f}" for k, _, s, _ in _COLUMNS)
+        print(row + "  " + (", ".join(r.outcome) or "-"))
     if "plot" in summary:
         print(f"plot: {summary['plot']}")
     for name, path in summary.get("logs", {}).items():
         print(f"log {name}: {path}")
-    return 0
+    return _outcome(faulted)
+
+
+def _outcome(faulted: dict[str, tuple[str, ...]]) -> int:
+    """0 when every law's run was clean; else 1 with one line naming each law and its faults
+    (on stderr; the table, JSON, logs and plot are already written)."""
+    if not faulted:
+        return 0
+    named = "; ".join(f"{name}: {', '.join(o)}" for name, o in faulted.items())
+    print(f"lbrtrack experiment tracking: error: faulted runs: {named}", file=sys.stderr)
+    return 1

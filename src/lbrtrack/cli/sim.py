@@ -9,11 +9,17 @@ or ``--config`` (TOML with ``[joint]`` and ``[simulation]``, see
 - ``ripple``: slow torque ramp then zero (Fig. 9), against time and motor position;
 - ``ramp``: torque ramps of 2 and 5 N m/s (Fig. 10) and the error at which torque appears;
 - ``link``: motor vs link position in a position-mode square-wave motion (Fig. 6).
+
+``link``'s square wave is checked against A1's limits before it runs
+(:mod:`lbrtrack.experiments.feasibility`: exit 2 naming ``--acceleration``/``--half-period``
+and the limit), and a run whose link passes A1's range or speed or whose joint torque passes
+its torque limit ends with exit 1 naming the limit (the figure and CSV are written first).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +37,7 @@ from lbrtrack.cli.common import (
     run_duration,
     seed_arg,
 )
+from lbrtrack.control.runtime.limits import A1_LIMITS
 from lbrtrack.errors import ParameterError
 from lbrtrack.model.paramfile import resolve_param_file
 from lbrtrack.simulation import JointSimConfig, NonIdealities, figures, load_sim_config
@@ -141,6 +148,26 @@ def _check_out(path: str) -> None:
         raise ParameterError(f"-o {path}: directory {parent} does not exist")
 
 
+def _check_link_wave(args: argparse.Namespace, cfg: JointSimConfig) -> None:
+    """Refuse a ``sim link`` square wave beyond A1's limits (exit 2, the options named)."""
+    from lbrtrack.experiments import friction_from_simulation
+    from lbrtrack.experiments.feasibility import (
+        InfeasibleReferenceError,
+        check_feasible,
+        reference_demand,
+    )
+    from lbrtrack.trajectories import AccelSquareWave
+
+    wave = AccelSquareWave(args.acceleration, args.half_period, cycles=1)
+    demand = reference_demand(wave, cfg.observable_params(), friction_from_simulation(cfg))
+    bad = check_feasible(demand, A1_LIMITS)
+    if bad is not None:
+        where = f"--acceleration {args.acceleration:g} rad/s^2"
+        if bad.quantity in ("position", "velocity"):
+            where += f" at --half-period {args.half_period:g} s"
+        raise InfeasibleReferenceError(f"{where}: {bad.text('A1')}", bad, demand, "A1")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the chosen experiment; write the PNG (and CSV); print text or JSON."""
     with progress(args, f"sim {args.experiment}"):
@@ -223,6 +250,7 @@ def _run(args: argparse.Namespace) -> int:
             for r, e in zip(args.rates, errs, strict=True)
         ]
     else:
+        _check_link_wave(args, cfg)
         tr = ex.link_motion(cfg, args.acceleration, args.half_period, seed=args.seed)
         figures.plot_link(tr, cfg.params.K, args.output)
         if args.csv:
@@ -230,7 +258,14 @@ def _run(args: argparse.Namespace) -> int:
         diff = float(np.max(np.abs(tr["theta_m"] - tr["true_theta_l"])))
         est = tr["theta_m"] - tr["tau_J"] / cfg.params.K
         est_err = float(np.max(np.abs(est - tr["delayed_theta_l"])))
-        summary |= {"max_motor_link_difference": diff, "max_estimate_error": est_err}
+        from lbrtrack.experiments.feasibility import beyond_limits
+
+        beyond = beyond_limits(tr.t, tr["true_theta_l"], tr["tau_J"], A1_LIMITS)
+        summary |= {
+            "max_motor_link_difference": diff,
+            "max_estimate_error": est_err,
+            "faulted": beyond,
+        }
         lines = [
             f"max |theta_m - theta_l| {diff:.5f} rad;"
             f" max |theta_m - tau_J/K - theta_l| {est_err:.5f} rad"
@@ -242,4 +277,11 @@ def _run(args: argparse.Namespace) -> int:
     else:
         print("\n".join(lines))
         print(f"figure: {args.output}" + (f", samples: {args.csv}" if args.csv else ""))
+    if summary.get("faulted"):
+        print(
+            "lbrtrack sim: error: the run went beyond A1's limits: "
+            + ", ".join(summary["faulted"]),
+            file=sys.stderr,
+        )
+        return 1
     return 0

@@ -10,6 +10,15 @@ is reset at the trajectory's start, and each 1 kHz cycle does
 ``position-mode`` instead sends theta_l,des as the motor-position command to the simulator's
 built-in position mode (interpolator + stiff loop), as a user of FRI's position mode would.
 The link error is measured externally (:class:`~.tracker.OpticalTracker` on the true link angle).
+
+Each run also says how it ended (:attr:`TrackingRun.outcome`, empty when clean): the
+controller's latched fault bits by name (:func:`~lbrtrack.control.runtime.limits.describe_fault`),
+the saturation watchdog's reason as the robot path would have tripped it
+(:mod:`lbrtrack.control.runtime.watchdog`, observed only: the run goes on so that it can be
+measured), and what went beyond the joint's physical limits
+(:func:`~.feasibility.beyond_limits`: a command past the joint's torque limit, the true link
+past its range or speed). A sweep that expects faults (recovery maps, robustness) reads them
+as data; the ``experiment`` command makes them its outcome.
 """
 
 from __future__ import annotations
@@ -21,10 +30,13 @@ import numpy as np
 
 from lbrtrack.control.runtime.controller import TrackingController
 from lbrtrack.control.runtime.factory import CONTROLLER_NAMES, make_controller
+from lbrtrack.control.runtime.limits import A1_LIMITS, JointLimits, describe_fault
 from lbrtrack.control.runtime.settings import ControllerSettings
+from lbrtrack.control.runtime.watchdog import DEFAULT_WATCHDOG, WatchdogReason, WatchdogState, watch
 from lbrtrack.core.modes import POSITION_MODE, is_position_mode
 from lbrtrack.core.reference import Reference
 from lbrtrack.errors import ParameterError
+from lbrtrack.experiments.feasibility import beyond_limits
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ, TrackingMetrics, tracking_metrics
 from lbrtrack.experiments.tracker import OpticalTracker
 from lbrtrack.model.friction import LinkFriction
@@ -77,6 +89,13 @@ class TrackingRun:
     error_frames: np.ndarray
     metrics: TrackingMetrics
     description: dict[str, object] = field(default_factory=dict)
+    outcome: tuple[str, ...] = ()
+    watchdog: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def faulted(self) -> bool:
+        """Whether the run latched a fault, tripped the watchdog or passed a physical limit."""
+        return bool(self.outcome)
 
     def log_columns(self) -> dict[str, np.ndarray]:
         """Columns for :func:`lbrtrack.recording.write_log` (project CSV format)."""
@@ -109,8 +128,13 @@ class TrackingResult:
                 return r
         raise KeyError(name)
 
+    def faulted(self) -> dict[str, tuple[str, ...]]:
+        """Controller name -> the outcome of each run that did not end clean (module doc)."""
+        return {r.name: r.outcome for r in self.runs if r.outcome}
+
     def summary(self) -> dict[str, object]:
-        """JSON-friendly summary: trajectory, band, tracker and per-controller metrics."""
+        """JSON-friendly summary: trajectory, band, tracker and per-controller metrics (with
+        ``outcome``: the names of what went wrong, empty when clean, and ``watchdog``)."""
         return {
             "trajectory": self.trajectory,
             "band_hz": list(self.band_hz),
@@ -120,8 +144,15 @@ class TrackingResult:
                 "noise_std": self.tracker.noise_std,
             },
             "controllers": {
-                r.name: {**r.metrics.as_dict(), "description": r.description} for r in self.runs
+                r.name: {
+                    **r.metrics.as_dict(),
+                    "outcome": list(r.outcome),
+                    "watchdog": r.watchdog,
+                    "description": r.description,
+                }
+                for r in self.runs
             },
+            "faulted": {name: list(o) for name, o in self.faulted().items()},
         }
 
 
@@ -135,9 +166,12 @@ def run_controller(
     settle: float = 0.5,
     band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
     pushes: PushSchedule = NO_PUSHES,
+    limits: JointLimits | None = None,
 ) -> TrackingRun:
     """Run one controller (or ``"position-mode"``) on a fresh simulator; see the module doc.
-    ``pushes``: external link torques on A1 (:mod:`lbrtrack.simulation.disturbance`)."""
+    ``pushes``: external link torques on A1 (:mod:`lbrtrack.simulation.disturbance`);
+    ``limits``: the joint's physical limits the outcome is judged against (default: the
+    controller's own, A1's for the position mode)."""
     tracker = tracker or OpticalTracker()
     dt = config.dt
     n = round((trajectory.duration + settle) / dt) + 1
@@ -149,6 +183,9 @@ def run_controller(
     if not posmode and not isinstance(controller, TrackingController):
         raise ParameterError(f"unknown controller {controller!r}")
     state = None if posmode else controller.new_state()
+    if limits is None:
+        limits = A1_LIMITS if posmode else controller.limits
+    wd = WatchdogState()
     cols = np.zeros((10, n))
     for k in range(n):
         t = k * dt
@@ -171,6 +208,8 @@ def run_controller(
         else:
             tau = controller.step(state, t, theta_m, tau_J, ref)
             sim.step(tau, ext)
+            error = ref.pos - state.theta_l_est
+            watch(DEFAULT_WATCHDOG, wd, t, state.saturated, error, state.fault)
             row[3] = state.theta_l_est
             row[7] = state.omega_m_des
             row[8] = tau
@@ -194,6 +233,10 @@ def run_controller(
         ripple_feedforward=cols[9],
     )
     name = POSITION_MODE if posmode else controller.name
+    outcome = describe_fault(0 if state is None else state.fault)
+    if wd.reason and wd.reason != WatchdogReason.FAULT:  # a fault is named by its bits
+        outcome.append(f"watchdog-{WatchdogReason(wd.reason).label}")
+    outcome.extend(beyond_limits(cols[0], cols[2], cols[8], limits))
     desc = {"name": POSITION_MODE} if posmode else controller.describe()
     if state is not None and controller.feedforward == "model-following":
         # cycles in which the torque or torque-rate limit cut the internal joint's command
@@ -213,6 +256,8 @@ def run_controller(
         error_frames=error,
         metrics=metrics,
         description=desc,
+        outcome=tuple(outcome),
+        watchdog={} if state is None else wd.summary(),
     )
 
 
@@ -228,6 +273,7 @@ def run_tracking(
     friction: LinkFriction | None = None,
     pushes: PushSchedule = NO_PUSHES,
     law_options: Mapping[str, Mapping[str, object]] | None = None,
+    limits: JointLimits | None = None,
     **controller_options: object,
 ) -> TrackingResult:
     """Run every controller in ``names`` (see :data:`EXPERIMENT_CONTROLLERS`) on ``trajectory``.
@@ -240,7 +286,9 @@ def run_tracking(
     ``make_controller``; ``law_options`` maps a controller name to further fields for that
     law alone (applied after ``controller_options``: :func:`~.lawdefaults.tracking_law_options`,
     ``experiment tracking``'s per-law defaults); ``pushes`` act on A1's link in every run
-    (:mod:`lbrtrack.simulation.disturbance`). Every run uses the same simulator seed.
+    (:mod:`lbrtrack.simulation.disturbance`); ``limits``: the joint's limits (default A1's,
+    ``IIWA14_LIMITS[0]``), which the controllers enforce and every run's outcome is judged
+    against. Every run uses the same simulator seed.
     """
     unknown = [n for n in names if n not in EXPERIMENT_CONTROLLERS]
     if unknown:
@@ -254,9 +302,12 @@ def run_tracking(
     fr = friction if friction is not None else friction_from_simulation(config)
     sensors = config.nonideal.sensors
     delay = sensors.delay_samples if sensors.enabled else 0
-    settings = ControllerSettings(dt=config.dt, friction=fr, measurement_delay=delay).updated(
-        controller_options
-    )
+    settings = ControllerSettings(
+        dt=config.dt,
+        friction=fr,
+        measurement_delay=delay,
+        limits=A1_LIMITS if limits is None else limits,
+    ).updated(controller_options)
     per_law = dict(law_options or {})
     stray = sorted(set(per_law) - set(CONTROLLER_NAMES))
     if stray:
@@ -280,6 +331,7 @@ def run_tracking(
                 settle=settle,
                 band_hz=band_hz,
                 pushes=pushes,
+                limits=settings.limits,
             )
         )
     return TrackingResult(
