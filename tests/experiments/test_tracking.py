@@ -183,6 +183,9 @@ def test_goals_with_the_experiment_defaults(capsys):
     for name, goal in (("fsf", 0.33), ("fsf-aggressive", 0.25), ("model-based", 0.2)):
         assert c[name]["max_error"] <= goal * pm, name
         assert c[name]["faults"] == 0
+    # no law latched a fault, tripped the watchdog or passed A1's limits: the run is clean
+    assert out["faulted"] == {} and all(c[n]["outcome"] == [] for n in c)
+    assert out["limits"]["torque"] == 320.0 and out["demand"]["velocity"] == pytest.approx(0.6)
     assert c["model-based"]["max_error"] / pm == pytest.approx(0.121, abs=0.006)
     assert c["fsf"]["max_error"] / pm == pytest.approx(0.185, abs=0.006)
     order = ("model-based", "fsf-aggressive", "fsf", "position-mode", "pd-stiffness", "pd")
