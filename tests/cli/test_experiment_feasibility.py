@@ -146,3 +146,19 @@ def test_the_sinusoids_default_amplitude_is_in_rad_and_feasible(capsys):
     assert obj["faulted"] == {}
     c = obj["controllers"]
     assert c["fsf"]["max_error"] <= 0.33 * c["position-mode"]["max_error"]
+
+
+@pytest.mark.parametrize(
+    ("args", "named", "torque"),
+    [
+        (["friction", "--max-torque", "400"], "--max-torque 400", 400.0),
+        (["ripple", "--rate", "100"], "--rate 100 N m/s for --ramp-time 3.5 s", 350.0),
+        (["ramp", "--rates", "2", "200"], "--rates 200 N m/s for --duration 3 s", 600.0),
+    ],
+)
+def test_sim_refuses_a_command_beyond_a1s_torque_limit(capsys, tmp_path, args, named, torque):
+    out = str(tmp_path / "x.png")
+    assert main(["sim", *args, "-o", out]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert named in line and f"{torque:g} N m beyond A1's torque limit 320 N m" in line
+    assert not (tmp_path / "x.png").exists()

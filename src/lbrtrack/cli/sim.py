@@ -10,10 +10,12 @@ or ``--config`` (TOML with ``[joint]`` and ``[simulation]``, see
 - ``ramp``: torque ramps of 2 and 5 N m/s (Fig. 10) and the error at which torque appears;
 - ``link``: motor vs link position in a position-mode square-wave motion (Fig. 6).
 
-``link``'s square wave is checked against A1's limits before it runs
-(:mod:`lbrtrack.experiments.feasibility`: exit 2 naming ``--acceleration``/``--half-period``
-and the limit), and a run whose link passes A1's range or speed or whose joint torque passes
-its torque limit ends with exit 1 naming the limit (the figure and CSV are written first).
+Every commanded torque (``friction``'s ``--max-torque``, the ramps' rate x time) is checked
+against A1's torque limit (exit 2 naming the option); ``link``'s square wave is checked against
+A1's limits before it runs (:mod:`lbrtrack.experiments.feasibility`: exit 2 naming
+``--acceleration``/``--half-period`` and the limit), and a run whose link passes A1's range or
+speed or whose joint torque passes its torque limit ends with exit 1 naming the limit (the
+figure and CSV are written first).
 """
 
 from __future__ import annotations
@@ -168,6 +170,15 @@ def _check_link_wave(args: argparse.Namespace, cfg: JointSimConfig) -> None:
         raise InfeasibleReferenceError(f"{where}: {bad.text('A1')}", bad, demand, "A1")
 
 
+def _check_torque(option: str, torque: float) -> None:
+    """Refuse a commanded torque beyond A1's data-sheet limit (exit 2, the option named)."""
+    limit = A1_LIMITS.torque
+    if abs(torque) > limit:
+        raise ParameterError(
+            f"{option}: a command of {torque:.4g} N m beyond A1's torque limit {limit:g} N m"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the chosen experiment; write the PNG (and CSV); print text or JSON."""
     with progress(args, f"sim {args.experiment}"):
@@ -181,6 +192,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.experiment == "friction":
         if args.points < 1 or not args.max_torque > 0:
             raise ParameterError("--points must be >= 1 and --max-torque > 0")
+        _check_torque(f"--max-torque {args.max_torque:g}", args.max_torque)
         # geometric spacing resolves the Stribeck region just above the breakaway torque
         mags = np.geomspace(args.max_torque / 15.0, args.max_torque, args.points)
         torques = np.concatenate([-mags[::-1], mags])
@@ -209,6 +221,8 @@ def _run(args: argparse.Namespace) -> int:
             for u, v in zip(curve.tau_d, curve.velocity, strict=True)
         ]
     elif args.experiment == "ripple":
+        peak = args.rate * min(args.ramp_time, args.total)
+        _check_torque(f"--rate {args.rate:g} N m/s for --ramp-time {args.ramp_time:g} s", peak)
         tr = ex.ripple_ramp(cfg, args.rate, args.ramp_time, args.total, seed=args.seed)
         figures.plot_ripple(tr, args.output)
         if args.csv:
@@ -231,6 +245,11 @@ def _run(args: argparse.Namespace) -> int:
             + (f"{period:.5f} rad" if period is not None else "n/a (joint did not move)"),
         ]
     elif args.experiment == "ramp":
+        fastest = max(args.rates, key=abs)
+        _check_torque(
+            f"--rates {fastest:g} N m/s for --duration {args.duration:g} s",
+            fastest * args.duration,
+        )
         traces = [ex.torque_ramp(cfg, r, args.duration, seed=args.seed) for r in args.rates]
         figures.plot_ramps(traces, args.rates, args.output)
         if args.csv:
