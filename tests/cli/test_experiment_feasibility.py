@@ -162,3 +162,23 @@ def test_sim_refuses_a_command_beyond_a1s_torque_limit(capsys, tmp_path, args, n
     line = _one_line(capsys.readouterr().err)
     assert named in line and f"{torque:g} N m beyond A1's torque limit 320 N m" in line
     assert not (tmp_path / "x.png").exists()
+
+
+def test_a_sim_run_beyond_a1s_limits_exits_1_after_its_figure(capsys, tmp_path):
+    """60 N m held spins the free joint to about 3 rad/s ((60 - Fc) / b_v), past 1.1x A1's
+    1.484 rad/s; a 40 N m/s ramp for 3.5 s drives the link past its 170 deg range. Both write
+    their figure, say what they passed in the JSON and exit 1; the defaults run clean."""
+    png = tmp_path / "f.png"
+    args = ["sim", "friction", "--max-torque", "60", "--points", "2", "--settle", "1.5"]
+    assert main([*args, "-o", str(png), "--json"]) == 1
+    cap = capsys.readouterr()
+    obj = json.loads(cap.out)
+    assert obj["faulted"] == ["velocity-limit"] and png.is_file()
+    assert max(abs(v) for v in obj["velocity"]) > 1.1 * IIWA14_LIMITS[0].velocity
+    assert "beyond A1's limits: velocity-limit" in _one_line(cap.err)
+    png = tmp_path / "r.png"
+    assert main(["sim", "ripple", "--rate", "40", "-o", str(png), "--json"]) == 1
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["faulted"] == ["position-limit"] and png.is_file()
+    assert main(["sim", "ripple", "-o", str(png), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["faulted"] == []

@@ -15,7 +15,9 @@ against A1's torque limit (exit 2 naming the option); ``link``'s square wave is 
 A1's limits before it runs (:mod:`lbrtrack.experiments.feasibility`: exit 2 naming
 ``--acceleration``/``--half-period`` and the limit), and a run whose link passes A1's range or
 speed or whose joint torque passes its torque limit ends with exit 1 naming the limit (the
-figure and CSV are written first).
+figure and CSV are written first); so does a ``ripple`` or ``ramp`` run (the true link, the
+applied command) and a ``friction`` sweep whose steady velocity passes 1.1x A1's speed
+(``"faulted"`` in ``--json``, empty when clean).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from lbrtrack.cli.common import (
 )
 from lbrtrack.control.runtime.limits import A1_LIMITS
 from lbrtrack.errors import ParameterError
+from lbrtrack.experiments.feasibility import VELOCITY_SLACK, beyond_limits
 from lbrtrack.model.paramfile import resolve_param_file
 from lbrtrack.simulation import JointSimConfig, NonIdealities, figures, load_sim_config
 from lbrtrack.simulation import experiments as ex
@@ -216,6 +219,10 @@ def _run(args: argparse.Namespace) -> int:
                 for v, m in zip(curve.velocity, model.sensed_torque(curve.velocity), strict=True)
             ],
         }
+        fast = np.abs(curve.velocity) > VELOCITY_SLACK * A1_LIMITS.velocity
+        beyond = (
+            ["velocity-limit"] if np.any(fast) or not np.all(np.isfinite(curve.velocity)) else []
+        )
         lines = [
             f"{u:8.2f} N m -> {v:8.4f} rad/s"
             for u, v in zip(curve.tau_d, curve.velocity, strict=True)
@@ -224,6 +231,7 @@ def _run(args: argparse.Namespace) -> int:
         peak = args.rate * min(args.ramp_time, args.total)
         _check_torque(f"--rate {args.rate:g} N m/s for --ramp-time {args.ramp_time:g} s", peak)
         tr = ex.ripple_ramp(cfg, args.rate, args.ramp_time, args.total, seed=args.seed)
+        beyond = beyond_limits(tr.t, tr["true_theta_l"], tr["tau_d_applied"], A1_LIMITS)
         figures.plot_ripple(tr, args.output)
         if args.csv:
             _write_csv(args.csv, *tr.as_table())
@@ -251,6 +259,13 @@ def _run(args: argparse.Namespace) -> int:
             fastest * args.duration,
         )
         traces = [ex.torque_ramp(cfg, r, args.duration, seed=args.seed) for r in args.rates]
+        beyond = sorted(
+            {
+                name
+                for tr in traces
+                for name in beyond_limits(tr.t, tr["true_theta_l"], tr["tau_d_applied"], A1_LIMITS)
+            }
+        )
         figures.plot_ramps(traces, args.rates, args.output)
         if args.csv:
             names = ["t"] + [f"{c}@{r:g}" for r in args.rates for c in ("tau_d", "tau_J")]
@@ -277,20 +292,15 @@ def _run(args: argparse.Namespace) -> int:
         diff = float(np.max(np.abs(tr["theta_m"] - tr["true_theta_l"])))
         est = tr["theta_m"] - tr["tau_J"] / cfg.params.K
         est_err = float(np.max(np.abs(est - tr["delayed_theta_l"])))
-        from lbrtrack.experiments.feasibility import beyond_limits
-
         beyond = beyond_limits(tr.t, tr["true_theta_l"], tr["tau_J"], A1_LIMITS)
-        summary |= {
-            "max_motor_link_difference": diff,
-            "max_estimate_error": est_err,
-            "faulted": beyond,
-        }
+        summary |= {"max_motor_link_difference": diff, "max_estimate_error": est_err}
         lines = [
             f"max |theta_m - theta_l| {diff:.5f} rad;"
             f" max |theta_m - tau_J/K - theta_l| {est_err:.5f} rad"
         ]
     if args.csv:
         summary["csv"] = args.csv
+    summary["faulted"] = beyond
     if args.json:
         emit_json(summary)
     else:
