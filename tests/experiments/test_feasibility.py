@@ -91,7 +91,7 @@ def test_a_sweep_reads_a_faulted_run_as_data():
     pd = res.run("pd")
     assert pd.outcome[0] == "reference-velocity-limit"
     assert pd.metrics.faults == 4
-    assert "position-mode" not in res.faulted()
+    assert "position-mode" not in res.faulted_runs()
     assert res.run("position-mode").metrics.max_error > 0.5  # rad: it could not follow
     assert res.summary()["faulted"]["pd"][0] == "reference-velocity-limit"
 

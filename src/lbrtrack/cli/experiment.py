@@ -342,7 +342,7 @@ def run(args: argparse.Namespace) -> int:
         "acceleration": limits.acceleration,
         "torque": limits.torque,
     }
-    faulted = result.faulted()
+    faulted = result.faulted_runs()
     summary["feedforward"] = args.feedforward
     summary["law_feedforward"] = {
         r.name: r.description["feedforward"] for r in result.runs if "feedforward" in r.description

@@ -134,6 +134,7 @@ class Infeasible:
         )
 
     def as_dict(self) -> dict[str, object]:
+        """JSON-ready: quantity, value, limit, unit and time of the peak."""
         return {
             "quantity": self.quantity,
             "value": self.value,

@@ -128,7 +128,7 @@ class TrackingResult:
                 return r
         raise KeyError(name)
 
-    def faulted(self) -> dict[str, tuple[str, ...]]:
+    def faulted_runs(self) -> dict[str, tuple[str, ...]]:
         """Controller name -> the outcome of each run that did not end clean (module doc)."""
         return {r.name: r.outcome for r in self.runs if r.outcome}
 
@@ -152,7 +152,7 @@ class TrackingResult:
                 }
                 for r in self.runs
             },
-            "faulted": {name: list(o) for name, o in self.faulted().items()},
+            "faulted": {name: list(o) for name, o in self.faulted_runs().items()},
         }
 
 
