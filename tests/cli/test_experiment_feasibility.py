@@ -125,13 +125,14 @@ def test_a_faulted_law_is_shown_and_the_command_exits_1(tmp_path, capsys):
     assert fsf["outcome"] == [] and fsf["max_error"] < 0.01
     assert (tmp_path / "tracking-pd.csv").is_file() and (tmp_path / "tracking-fsf.csv").is_file()
     line = _one_line(cap.err)
-    assert "faulted runs: pd: watchdog-saturation, position-limit" in line and "fsf" not in line
+    assert line == "lbrtrack experiment tracking: failed: pd: watchdog-saturation, position-limit"
+    assert obj["completed"] is False and obj["failures"] == [line.split("failed: ")[1]]
     assert main([*TRACK, *args]) == 1
     cap = capsys.readouterr()
     table = {r.split()[0]: r for r in cap.out.splitlines() if r.split()[:1] in (["pd"], ["fsf"])}
     assert table["pd"].endswith("watchdog-saturation, position-limit")
     assert table["fsf"].endswith("  -")
-    assert "pd: watchdog-saturation" in _one_line(cap.err)
+    assert "failed: pd: watchdog-saturation" in _one_line(cap.err)
 
 
 def test_the_sinusoids_default_amplitude_is_in_rad_and_feasible(capsys):

@@ -13,7 +13,6 @@ and the JSON's ``faulted``, and the command exits 1 naming it (after writing its
 from __future__ import annotations
 
 import argparse
-import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -24,7 +23,7 @@ from lbrtrack.cli.common import (
     add_progress_argument,
     bounded_int,
     check_trajectory_length,
-    emit_json,
+    finish,
     format_mapping,
     half_period,
     positive_float,
@@ -378,9 +377,9 @@ def run(args: argparse.Namespace) -> int:
                 {"source": "lbrtrack experiment tracking", "controller": r.name},
             )
             summary["logs"][r.name] = str(path)
+    failures = [f"{name}: {', '.join(o)}" for name, o in faulted.items()]
     if args.json:
-        emit_json(summary)
-        return _outcome(faulted)
+        return finish("experiment tracking", summary, failures, as_json=True)
     described = summary["trajectory"]
     shown = format_mapping(described) if isinstance(described, dict) else described
     print(f"trajectory: {shown}")
@@ -431,14 +430,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"plot: {summary['plot']}")
     for name, path in summary.get("logs", {}).items():
         print(f"log {name}: {path}")
-    return _outcome(faulted)
-
-
-def _outcome(faulted: dict[str, tuple[str, ...]]) -> int:
-    """0 when every law's run was clean; else 1 with one line naming each law and its faults
-    (on stderr; the table, JSON, logs and plot are already written)."""
-    if not faulted:
-        return 0
-    named = "; ".join(f"{name}: {', '.join(o)}" for name, o in faulted.items())
-    print(f"lbrtrack experiment tracking: error: faulted runs: {named}", file=sys.stderr)
-    return 1
+    # 0 when every law's run was clean; else 1 with a line per faulted law on stderr (the
+    # table, logs and plot are written)
+    return finish("experiment tracking", summary, failures, as_json=False)

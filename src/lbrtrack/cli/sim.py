@@ -23,7 +23,6 @@ applied command) and a ``friction`` sweep whose steady velocity passes 1.1x A1's
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +33,7 @@ from lbrtrack.cli.common import (
     add_output_argument,
     add_params_argument,
     add_progress_argument,
-    emit_json,
+    finish,
     half_period,
     positive_float,
     progress,
@@ -301,16 +300,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.csv:
         summary["csv"] = args.csv
     summary["faulted"] = beyond
-    if args.json:
-        emit_json(summary)
-    else:
+    failures = [f"the run went beyond A1's limits: {', '.join(beyond)}"] if beyond else []
+
+    def show(_: object) -> None:
         print("\n".join(lines))
         print(f"figure: {args.output}" + (f", samples: {args.csv}" if args.csv else ""))
-    if summary.get("faulted"):
-        print(
-            "lbrtrack sim: error: the run went beyond A1's limits: "
-            + ", ".join(summary["faulted"]),
-            file=sys.stderr,
-        )
-        return 1
-    return 0
+
+    return finish(f"sim {args.experiment}", summary, failures, as_json=args.json, printer=show)
