@@ -16,6 +16,7 @@ import numpy as np
 from lbrtrack.model.params import PRESETS
 
 __all__ = [
+    "TRAJECTORY_AMPLITUDE",
     "DeprecatedAlias",
     "ProgressLine",
     "add_acceleration_feedforward_argument",
@@ -114,6 +115,10 @@ MAX_RUN_S = 3600.0
 #: Longest half-period of a square-wave or sinusoidal trajectory, s (the experiments
 #: tabulate whole periods at 1 kHz).
 MAX_HALF_PERIOD_S = 60.0
+#: Each trajectory kind's default ``--amplitude`` (``run``, ``track``, ``experiment
+#: tracking``): the Sec. V square wave's 1.2 rad/s^2, a 0.2 rad sinusoid (0.5 Hz: 0.63 rad/s,
+#: 2.0 rad/s^2), a 0.5 rad minimum-jerk move.
+TRAJECTORY_AMPLITUDE = {"accel-square": 1.2, "sinusoid": 0.2, "minimum-jerk": 0.5}
 
 
 def bounded_float(high: float, why: str) -> Callable[[str], float]:

@@ -17,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from lbrtrack.cli.common import (
+    TRAJECTORY_AMPLITUDE,
     add_json_argument,
     add_output_argument,
     add_params_argument,
@@ -158,16 +159,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-#: Each trajectory's default ``--amplitude``: the Sec. V square wave's 1.2 rad/s^2 and the
-#: 0.2 rad (0.5 Hz: 0.63 rad/s, 2.0 rad/s^2) sinusoid of docs/controllers.md.
-DEFAULT_AMPLITUDE = {"accel-square": 1.2, "sinusoid": 0.2}
-
-
 def _amplitude(args: argparse.Namespace) -> float:
-    """``--amplitude``, else the trajectory's own default (:data:`DEFAULT_AMPLITUDE`)."""
+    """``--amplitude``, else the trajectory's own default (``TRAJECTORY_AMPLITUDE``, the one
+    table ``run`` and ``track`` use too)."""
     if args.amplitude is not None:
         return args.amplitude
-    return DEFAULT_AMPLITUDE.get(args.trajectory, 0.0)
+    return TRAJECTORY_AMPLITUDE.get(args.trajectory, 0.0)
 
 
 def _trajectory(args: argparse.Namespace):

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from lbrtrack.cli.common import (
+    TRAJECTORY_AMPLITUDE,
     ProgressLine,
     add_json_argument,
     add_log_argument,
@@ -83,7 +84,7 @@ __all__ = [
 
 
 TRAJECTORIES = ("accel-square", "sinusoid", "minimum-jerk", "csv:PATH")
-_DEFAULT_AMPLITUDE = {"accel-square": 1.2, "sinusoid": 0.2, "minimum-jerk": 0.5}
+_DEFAULT_AMPLITUDE = TRAJECTORY_AMPLITUDE
 
 
 def add_link_arguments(p: argparse.ArgumentParser) -> None:
