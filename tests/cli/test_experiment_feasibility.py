@@ -183,3 +183,19 @@ def test_a_sim_run_beyond_a1s_limits_exits_1_after_its_figure(capsys, tmp_path):
     assert json.loads(cap.out)["faulted"] == ["position-limit"] and png.is_file()
     assert main(["sim", "ripple", "-o", str(png), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["faulted"] == []
+
+
+def test_a_motion_needing_more_torque_than_the_joint_has_is_refused(tmp_path, capsys):
+    """A 40 kg m^2 link at 6 rad/s^2 for 0.2 s (--ideal: viscous bl only) needs
+    (Jl + Jc) A + bl A T = 41.03 x 6 + 20 x 1.2 = 270 N m, past 80 % of A1's 320 N m; the
+    refusal comes before the design or the ripple identification, and 3 rad/s^2 (135 N m) runs."""
+    params = tmp_path / "heavy.toml"
+    params.write_text("[joint]\nJc = 1.03\nbc = 56.5\nJl = 40.0\nbl = 20.0\nK = 18500.0\n")
+    args = [*TRACK, "--params", str(params), "--ideal", "--half-period", "0.2", "--json"]
+    assert main([*args, "--amplitude", "6"]) == 2
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["error"].startswith("--amplitude 6 rad/s^2: torque needed 270")
+    assert obj["infeasible"]["value"] == pytest.approx(41.03 * 6 + 20.0 * 6 * 0.2, rel=2e-3)
+    assert obj["infeasible"]["limit"] == pytest.approx(256.0)
+    assert main([*args, "--amplitude", "3", "--controllers", "position-mode"]) == 0
+    assert json.loads(capsys.readouterr().out)["demand"]["torque"] == pytest.approx(135, rel=2e-3)

@@ -292,14 +292,15 @@ def _ripple_model(args: argparse.Namespace, source, config, names):
 def run(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     source, config = _joint_source(args)
-    design = design_from_args(args, source)
-    options = design_options(args)
     if args.ideal:
         config = replace(config, nonideal=NonIdealities.off())
+    # the reference first: nothing designed, identified or run on one the joint cannot do
     limits = _joint_limits(args)
     trajectory = _trajectory(args)
     friction = source.friction or friction_from_simulation(config)
     demand = check_reference(args, trajectory, config.observable_params(), friction, limits)
+    design = design_from_args(args, source)
+    options = design_options(args)
     law_options = None
     if args.feedforward == PER_LAW:
         # a design asked for (--poles-hz, a [design] table, a named design) runs as it is on
