@@ -1,4 +1,5 @@
-"""The paper's experiments on the simulator (Sec. V, Fig. 8): runner, metrics, tracker, plot."""
+"""The paper's experiments on the simulator (Sec. V, Fig. 8): runner, metrics, tracker, plot;
+``feasibility``: a reference checked against the joint's limits before it runs."""
 
 from lbrtrack.experiments.metrics import (
     DEFAULT_BAND_HZ,
