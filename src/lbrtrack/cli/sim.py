@@ -9,6 +9,15 @@ or ``--config`` (TOML with ``[joint]`` and ``[simulation]``, see
 - ``ripple``: slow torque ramp then zero (Fig. 9), against time and motor position;
 - ``ramp``: torque ramps of 2 and 5 N m/s (Fig. 10) and the error at which torque appears;
 - ``link``: motor vs link position in a position-mode square-wave motion (Fig. 6).
+
+Every commanded torque (``friction``'s ``--max-torque``, the ramps' rate x time) is checked
+against A1's torque limit (exit 2 naming the option); ``link``'s square wave is checked against
+A1's limits before it runs (:mod:`lbrtrack.experiments.feasibility`: exit 2 naming
+``--acceleration``/``--half-period`` and the limit), and a run whose link passes A1's range or
+speed or whose joint torque passes its torque limit ends with exit 1 naming the limit (the
+figure and CSV are written first); so does a ``ripple`` or ``ramp`` run (the true link, the
+applied command) and a ``friction`` sweep whose steady velocity passes 1.1x A1's speed
+(``"faulted"`` in ``--json``, empty when clean).
 """
 
 from __future__ import annotations
@@ -24,14 +33,16 @@ from lbrtrack.cli.common import (
     add_output_argument,
     add_params_argument,
     add_progress_argument,
-    emit_json,
+    finish,
     half_period,
     positive_float,
     progress,
     run_duration,
     seed_arg,
 )
+from lbrtrack.control.runtime.limits import A1_LIMITS
 from lbrtrack.errors import ParameterError
+from lbrtrack.experiments.feasibility import VELOCITY_SLACK, beyond_limits
 from lbrtrack.model.paramfile import resolve_param_file
 from lbrtrack.simulation import JointSimConfig, NonIdealities, figures, load_sim_config
 from lbrtrack.simulation import experiments as ex
@@ -141,6 +152,35 @@ def _check_out(path: str) -> None:
         raise ParameterError(f"-o {path}: directory {parent} does not exist")
 
 
+def _check_link_wave(args: argparse.Namespace, cfg: JointSimConfig) -> None:
+    """Refuse a ``sim link`` square wave beyond A1's limits (exit 2, the options named)."""
+    from lbrtrack.experiments import friction_from_simulation
+    from lbrtrack.experiments.feasibility import (
+        InfeasibleReferenceError,
+        check_feasible,
+        reference_demand,
+    )
+    from lbrtrack.trajectories import AccelSquareWave
+
+    wave = AccelSquareWave(args.acceleration, args.half_period, cycles=1)
+    demand = reference_demand(wave, cfg.observable_params(), friction_from_simulation(cfg))
+    bad = check_feasible(demand, A1_LIMITS)
+    if bad is not None:
+        where = f"--acceleration {args.acceleration:g} rad/s^2"
+        if bad.quantity in ("position", "velocity"):
+            where += f" at --half-period {args.half_period:g} s"
+        raise InfeasibleReferenceError(f"{where}: {bad.text('A1')}", bad, demand, "A1")
+
+
+def _check_torque(option: str, torque: float) -> None:
+    """Refuse a commanded torque beyond A1's data-sheet limit (exit 2, the option named)."""
+    limit = A1_LIMITS.torque
+    if abs(torque) > limit:
+        raise ParameterError(
+            f"{option}: a command of {torque:.4g} N m beyond A1's torque limit {limit:g} N m"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the chosen experiment; write the PNG (and CSV); print text or JSON."""
     with progress(args, f"sim {args.experiment}"):
@@ -154,6 +194,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.experiment == "friction":
         if args.points < 1 or not args.max_torque > 0:
             raise ParameterError("--points must be >= 1 and --max-torque > 0")
+        _check_torque(f"--max-torque {args.max_torque:g}", args.max_torque)
         # geometric spacing resolves the Stribeck region just above the breakaway torque
         mags = np.geomspace(args.max_torque / 15.0, args.max_torque, args.points)
         torques = np.concatenate([-mags[::-1], mags])
@@ -177,12 +218,19 @@ def _run(args: argparse.Namespace) -> int:
                 for v, m in zip(curve.velocity, model.sensed_torque(curve.velocity), strict=True)
             ],
         }
+        fast = np.abs(curve.velocity) > VELOCITY_SLACK * A1_LIMITS.velocity
+        beyond = (
+            ["velocity-limit"] if np.any(fast) or not np.all(np.isfinite(curve.velocity)) else []
+        )
         lines = [
             f"{u:8.2f} N m -> {v:8.4f} rad/s"
             for u, v in zip(curve.tau_d, curve.velocity, strict=True)
         ]
     elif args.experiment == "ripple":
+        peak = args.rate * min(args.ramp_time, args.total)
+        _check_torque(f"--rate {args.rate:g} N m/s for --ramp-time {args.ramp_time:g} s", peak)
         tr = ex.ripple_ramp(cfg, args.rate, args.ramp_time, args.total, seed=args.seed)
+        beyond = beyond_limits(tr.t, tr["true_theta_l"], tr["tau_d_applied"], A1_LIMITS)
         figures.plot_ripple(tr, args.output)
         if args.csv:
             _write_csv(args.csv, *tr.as_table())
@@ -204,7 +252,19 @@ def _run(args: argparse.Namespace) -> int:
             + (f"{period:.5f} rad" if period is not None else "n/a (joint did not move)"),
         ]
     elif args.experiment == "ramp":
+        fastest = max(args.rates, key=abs)
+        _check_torque(
+            f"--rates {fastest:g} N m/s for --duration {args.duration:g} s",
+            fastest * args.duration,
+        )
         traces = [ex.torque_ramp(cfg, r, args.duration, seed=args.seed) for r in args.rates]
+        beyond = sorted(
+            {
+                name
+                for tr in traces
+                for name in beyond_limits(tr.t, tr["true_theta_l"], tr["tau_d_applied"], A1_LIMITS)
+            }
+        )
         figures.plot_ramps(traces, args.rates, args.output)
         if args.csv:
             names = ["t"] + [f"{c}@{r:g}" for r in args.rates for c in ("tau_d", "tau_J")]
@@ -223,6 +283,7 @@ def _run(args: argparse.Namespace) -> int:
             for r, e in zip(args.rates, errs, strict=True)
         ]
     else:
+        _check_link_wave(args, cfg)
         tr = ex.link_motion(cfg, args.acceleration, args.half_period, seed=args.seed)
         figures.plot_link(tr, cfg.params.K, args.output)
         if args.csv:
@@ -230,6 +291,7 @@ def _run(args: argparse.Namespace) -> int:
         diff = float(np.max(np.abs(tr["theta_m"] - tr["true_theta_l"])))
         est = tr["theta_m"] - tr["tau_J"] / cfg.params.K
         est_err = float(np.max(np.abs(est - tr["delayed_theta_l"])))
+        beyond = beyond_limits(tr.t, tr["true_theta_l"], tr["tau_J"], A1_LIMITS)
         summary |= {"max_motor_link_difference": diff, "max_estimate_error": est_err}
         lines = [
             f"max |theta_m - theta_l| {diff:.5f} rad;"
@@ -237,9 +299,11 @@ def _run(args: argparse.Namespace) -> int:
         ]
     if args.csv:
         summary["csv"] = args.csv
-    if args.json:
-        emit_json(summary)
-    else:
+    summary["faulted"] = beyond
+    failures = [f"the run went beyond A1's limits: {', '.join(beyond)}"] if beyond else []
+
+    def show(_: object) -> None:
         print("\n".join(lines))
         print(f"figure: {args.output}" + (f", samples: {args.csv}" if args.csv else ""))
-    return 0
+
+    return finish(f"sim {args.experiment}", summary, failures, as_json=args.json, printer=show)
