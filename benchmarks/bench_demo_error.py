@@ -4,11 +4,12 @@ The quick demo's hand runs (lockstep emulator through FRI, the emulated joint's 
 parameters instead of the identification, the default FSF design) on several synthetic-hand
 seeds, each twice in the same run:
 
-- ``baseline``: main's demo before this benchmark (only the latency the stream's timestamps
-  show is predicted away, Kalman bandwidth 2 Hz, the hold after the tracker's last frame
-  scored);
+- ``baseline``: the demo before its conditioning was tuned (only the latency the stream's
+  timestamps show is predicted away, Kalman bandwidth 2 Hz, the conditioner's default 5e-4 rad
+  sample noise, no tremor resonator, the hold after the tracker's last frame scored);
 - ``demo``: the demo's defaults (:class:`lbrtrack.demo.runs.DemoConfig`: the tracker's known
-  network transit given to the conditioner, Kalman bandwidth 3 Hz, the tip error scored while
+  network transit given to the conditioner, the tremor resonator, Kalman bandwidth 4 Hz on
+  the tracker's own noise seen from the nearest hand, 1.7e-4 rad, the tip error scored while
   the tracker sees the hand).
 
 Terms, tip radius 0.8 m, against the *true* hand (the external measurement the paper judges
@@ -22,7 +23,7 @@ by), never against the delayed or predicted one:
 - ``tip``: the true link vs the hand (mm), the demo's figure; goal: max <= 5 mm, RMS <= 2 mm
   (fsf's: 7 / 2.5 mm).
 
-Run: ``python benchmarks/bench_demo_error.py [--seeds 0 1 2] [--controller fsf]``
+Run: ``python benchmarks/bench_demo_error.py [--seeds 0 1 2 3] [--controller fsf-aggressive]``
 (about 15 s per seed and configuration).
 """
 
@@ -44,7 +45,9 @@ from lbrtrack.targets import A1PointingMapping
 from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
 
 RADIUS = 0.8
+#: the best torque-mode law's goal, and fsf's own
 GOALS = {"tip max": 5.0, "tip rms": 2.0}
+FSF_GOALS = {"tip max": 7.0, "tip rms": 2.5}
 
 
 def baseline_config(config: DemoConfig) -> DemoConfig:
@@ -53,6 +56,7 @@ def baseline_config(config: DemoConfig) -> DemoConfig:
         config,
         compensate_transit=False,
         filter_bandwidth_hz=2.0,
+        measurement_noise=5e-4,
         tremor_hz=None,
         score_tail=True,
     )
@@ -101,8 +105,8 @@ def budget(config: DemoConfig, controller: str) -> dict[str, float]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--controller", default="fsf")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
+    parser.add_argument("--controller", default="fsf-aggressive")
     args = parser.parse_args()
     rows: dict[str, list[tuple[float, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -124,7 +128,7 @@ def main() -> int:
             m, b = float(new_v[pick]), float(old_v[np.argmax(np.abs(old_v))])
         else:
             m, b = float(new_v.mean()), float(old_v.mean())
-        goal = GOALS.get(key)
+        goal = (FSF_GOALS if args.controller == "fsf" else GOALS).get(key)
         if goal is not None and m > goal:
             failed = True
         unit = "ms" if key == "lag" else "mm"

@@ -60,3 +60,49 @@ def test_the_design_line_names_each_pole_pair_by_frequency_and_damping():
         "5 Hz zeta 0.65, 120 Hz zeta 0.60"
     )
     assert _poles_text([-9.5, -7.0]) == "9.5 Hz, 7 Hz"
+
+
+def test_the_sample_noise_is_the_trackers_seen_from_the_nearest_hand():
+    from lbrtrack.demo.pipeline import measurement_noise
+
+    config = DemoConfig(quick=True)
+    # 0.1 mm per axis at 0.6 m from the A1 axis (the synthetic hand's nearest)
+    assert measurement_noise(config) == pytest.approx(1e-4 / 0.6, rel=1e-12)
+    assert conditioning_config(config).measurement_noise == pytest.approx(1.6667e-4, rel=1e-4)
+    assert conditioning_config(replace(config, measurement_noise=5e-4)).measurement_noise == 5e-4
+    assert conditioning_config(config).filter_bandwidth_hz == 4.0
+
+
+@pytest.mark.parametrize("value", [0.0, -1e-4, float("nan"), float("inf")])
+def test_a_bad_measurement_noise_is_refused(value):
+    with pytest.raises(ParameterError, match="measurement_noise"):
+        DemoConfig(measurement_noise=value)
+
+
+def _velocity_error_band(config: DemoConfig) -> float:
+    """RMS (rad/s) of the target's velocity error against the hand's voluntary (tremor-free)
+    velocity, band-passed to 1-6 Hz (the band the loop follows), while the tracker sees it."""
+    from lbrtrack.experiments.metrics import band_rms
+    from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
+
+    target, _ = hand_target(config)
+    run = target.run
+    calm = SyntheticHand(
+        SyntheticHandConfig(seed=config.seed, duration=config.hand_seconds, tremor_rms=0.0)
+    )
+    omega = np.gradient(calm.cylindrical(run.t)[:, 0], run.t)
+    keep = scored(run.t, config)
+    return band_rms(run.omega - omega, 1.0 / run.loop_period, (1.0, 6.0), keep)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_the_trackers_own_noise_lets_the_estimate_follow_reach_onsets_sooner(seed):
+    """The loop follows the target's velocity error at 1-6 Hz (the reach onsets and ends, where
+    the estimate lags; docs/targets.md): with the demo's 4 Hz filter on the tracker's own noise
+    (1.7e-4 rad) it is 0.78-0.82 of what the conditioner's default noise (5e-4 rad) at 3 Hz
+    leaves, seeds 0-9 (measured 11.7 / 6.3 against 14.9 / 7.9 mrad/s on seeds 0 / 3)."""
+    demo = DemoConfig(quick=True, seed=seed)
+    before = _velocity_error_band(replace(demo, filter_bandwidth_hz=3.0, measurement_noise=5e-4))
+    after = _velocity_error_band(demo)
+    assert after < 0.85 * before
+    assert after < 0.013

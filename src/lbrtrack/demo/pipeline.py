@@ -74,6 +74,7 @@ __all__ = [
     "conditioning_config",
     "follow_hand",
     "hand_target",
+    "measurement_noise",
     "read_emulator_stats",
     "record_chirp",
     "record_steps",
@@ -174,8 +175,27 @@ def conditioning_config(config: DemoConfig) -> Any:
     return ConditioningConfig(
         transit_floor=transit if config.compensate_transit else 0.0,
         filter_bandwidth_hz=config.filter_bandwidth_hz,
+        measurement_noise=measurement_noise(config),
         tremor_hz=config.tremor_hz,
     )
+
+
+def measurement_noise(config: DemoConfig) -> float:
+    """The standard deviation of one mapped A1 sample the demo's conditioner assumes, rad.
+
+    ``config.measurement_noise`` when given; else the tracker's per-axis noise
+    (``tracker_noise``, m) seen as an azimuth from the nearest hand of the synthetic hand
+    (``SyntheticHandConfig.distance_range[0]``, 0.6 m): 1e-4 m / 0.6 m = 1.7e-4 rad. The
+    conditioner's default (5e-4 rad, three times that) is for a tracker of unknown noise;
+    with the tremor resonator's own states for the tremor, the true noise lets the filter
+    (with ``filter_bandwidth_hz`` 4 Hz) follow the start of a reach sooner
+    (``docs/targets.md``).
+    """
+    from lbrtrack.targets.sources.synthetic import SyntheticHandConfig
+
+    if config.measurement_noise is not None:
+        return config.measurement_noise
+    return config.tracker_noise / SyntheticHandConfig().distance_range[0]
 
 
 def hand_target(config: DemoConfig) -> tuple[Any, Callable[[np.ndarray], np.ndarray]]:

@@ -96,8 +96,11 @@ class DemoConfig:
     tracker_processing`` (s), which the stream's timestamps cannot show, is given to the
     conditioner as its ``transit_floor`` (the tracker's latency calibrated once, as on a real
     set-up; False: only the latency the stream shows is predicted away). ``filter_bandwidth_hz``
-    the conditioner's Kalman bandwidth (Hz; ``docs/targets.md``), ``tremor_hz`` the centre of
-    its tremor resonator (Hz; None: none, the tremor partly passes into the target).
+    the conditioner's Kalman bandwidth (Hz; ``docs/targets.md``), ``measurement_noise`` the
+    standard deviation of one mapped A1 sample it assumes (rad; None: the tracker's
+    ``tracker_noise`` seen from the nearest hand, 0.6 m from the axis, 1.7e-4 rad; the tremor
+    is the resonator's, not noise), ``tremor_hz`` the centre of its tremor resonator (Hz;
+    None: none, the tremor partly passes into the target).
     ``score_tail``: also score the hold after the tracker's last frame (False: the tip error
     is measured from :data:`SETTLE_S` to the end of the hand's motion, while the tracker sees
     the hand).
@@ -122,7 +125,8 @@ class DemoConfig:
     following_poles_hz: tuple[float, ...] | None = None
     design_method: str | None = None
     compensate_transit: bool = True
-    filter_bandwidth_hz: float = 3.0
+    filter_bandwidth_hz: float = 4.0
+    measurement_noise: float | None = None
     tremor_hz: float | None = 10.0
     score_tail: bool = False
 
@@ -146,6 +150,9 @@ class DemoConfig:
             raise ParameterError(
                 f"demo: filter_bandwidth_hz must be > 0 Hz, got {self.filter_bandwidth_hz!r}"
             )
+        noise = self.measurement_noise
+        if noise is not None and not (math.isfinite(noise) and noise > 0.0):
+            raise ParameterError(f"demo: measurement_noise must be > 0 rad, got {noise!r}")
         if self.hand_seconds < 3.0:
             raise ParameterError("demo: the hand motion needs at least 3 s")
         if self.feedforward != "law":
