@@ -10,7 +10,9 @@ seeds, each twice in the same run:
 - ``demo``: the demo's defaults (:class:`lbrtrack.demo.runs.DemoConfig`: the tracker's known
   network transit given to the conditioner, the tremor resonator, Kalman bandwidth 4 Hz on
   the tracker's own noise seen from the nearest hand, 1.7e-4 rad, the tip error scored while
-  the tracker sees the hand).
+  the tracker sees the hand);
+- ``3 Hz, 5e-4``: the demo's conditioning with the conditioner's default sample noise at
+  3 Hz (the demo's settings before it took the tracker's own noise), for comparison.
 
 Terms, tip radius 0.8 m, against the *true* hand (the external measurement the paper judges
 by), never against the delayed or predicted one:
@@ -23,6 +25,9 @@ by), never against the delayed or predicted one:
 - ``tip``: the true link vs the hand (mm), the demo's figure; goal: max <= 5 mm, RMS <= 2 mm
   (fsf's: 7 / 2.5 mm).
 
+A baseline run the watchdog stops before the scored window (seed 2 with fsf-aggressive: the
+old conditioning's start swing saturates it) is left out of the baseline column.
+
 Run: ``python benchmarks/bench_demo_error.py [--seeds 0 1 2 3] [--controller fsf-aggressive]``
 (about 15 s per seed and configuration).
 """
@@ -30,6 +35,7 @@ Run: ``python benchmarks/bench_demo_error.py [--seeds 0 1 2 3] [--controller fsf
 from __future__ import annotations
 
 import argparse
+import math
 import tempfile
 from dataclasses import replace
 from pathlib import Path
@@ -40,6 +46,7 @@ from lbrtrack.control.fsf import fsf_design
 from lbrtrack.demo.metrics import endpoint_error, response_latency
 from lbrtrack.demo.pipeline import follow_hand, hand_target, scored
 from lbrtrack.demo.runs import DemoConfig
+from lbrtrack.errors import ParameterError
 from lbrtrack.model.params import PAPER_A1
 from lbrtrack.targets import A1PointingMapping
 from lbrtrack.targets.sources.synthetic import SyntheticHand, SyntheticHandConfig
@@ -60,6 +67,12 @@ def baseline_config(config: DemoConfig) -> DemoConfig:
         tremor_hz=None,
         score_tail=True,
     )
+
+
+def default_noise_config(config: DemoConfig) -> DemoConfig:
+    """The demo's conditioning with the conditioner's default sample noise (5e-4 rad) at
+    3 Hz: what the demo ran before it took the tracker's own noise (module doc)."""
+    return replace(config, filter_bandwidth_hz=3.0, measurement_noise=5e-4)
 
 
 def voluntary_angle(seed: int, duration: float, u: np.ndarray, offset: float) -> np.ndarray:
@@ -108,33 +121,45 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
     parser.add_argument("--controller", default="fsf-aggressive")
     args = parser.parse_args()
-    rows: dict[str, list[tuple[float, float]]] = {}
+    rows: dict[str, list[tuple[float, float, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for seed in args.seeds:
             demo = DemoConfig(out_dir=Path(tmp), quick=True, seed=seed)
-            new, old = budget(demo, args.controller), budget(baseline_config(demo), args.controller)
-            print(f"seed {seed}: tip {new['tip max']:.2f} / {new['tip rms']:.2f} mm (max / RMS)")
+            new = budget(demo, args.controller)
+            mid = budget(default_noise_config(demo), args.controller)
+            note = ""
+            try:
+                old = budget(baseline_config(demo), args.controller)
+            except ParameterError:
+                # the baseline's target swings at the start on some seeds (no tremor states,
+                # no jerk clamp then): the law saturates and the watchdog stops the session
+                # before the scored window; the seed counts for the demo, not the baseline
+                old = dict.fromkeys(new, math.nan)
+                note = "; baseline: the session stopped before the scored window (watchdog)"
+            print(
+                f"seed {seed}: tip {new['tip max']:.2f} / {new['tip rms']:.2f} mm (max / RMS){note}"
+            )
             for key in new:
-                rows.setdefault(key, []).append((new[key], old[key]))
+                rows.setdefault(key, []).append((new[key], mid[key], old[key]))
     print()
     print(f"{args.controller}, quick demo, seeds {args.seeds}: worst seed (RMS: mean over seeds)")
-    print(f"{'term':<16}{'measured':>10}{'goal':>8}{'baseline':>10}{'ratio':>8}")
+    print(f"{'term':<19}{'measured':>9}{'goal':>6}{'3 Hz, 5e-4':>11}{'baseline':>9}{'ratio':>7}")
     failed = False
-    for key, pairs in rows.items():
-        new_v = np.array([p[0] for p in pairs])
-        old_v = np.array([p[1] for p in pairs])
+    for key, triples in rows.items():
+        new_v, mid_v, old_v = (np.array([p[i] for p in triples]) for i in range(3))
         if key == "lag" or key.endswith("max"):
-            pick = int(np.argmax(np.abs(new_v)))
-            m, b = float(new_v[pick]), float(old_v[np.argmax(np.abs(old_v))])
+            m = float(new_v[int(np.argmax(np.abs(new_v)))])
+            d = float(mid_v[int(np.argmax(np.abs(mid_v)))])
+            b = float(old_v[np.nanargmax(np.abs(old_v))]) if np.isfinite(old_v).any() else math.nan
         else:
-            m, b = float(new_v.mean()), float(old_v.mean())
+            m, d, b = float(new_v.mean()), float(mid_v.mean()), float(np.nanmean(old_v))
         goal = (FSF_GOALS if args.controller == "fsf" else GOALS).get(key)
         if goal is not None and m > goal:
             failed = True
         unit = "ms" if key == "lag" else "mm"
         goal_s = f"{goal:.1f}" if goal is not None else "-"
         ratio = m / b if b else float("nan")
-        print(f"{key + ' ' + unit:<16}{m:>10.2f}{goal_s:>8}{b:>10.2f}{ratio:>8.2f}")
+        print(f"{key + ' ' + unit:<19}{m:>9.2f}{goal_s:>6}{d:>11.2f}{b:>9.2f}{ratio:>7.2f}")
     print("goal met" if not failed else "goal NOT met (see the tip rows)")
     return 0
 

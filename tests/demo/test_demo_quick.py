@@ -68,9 +68,10 @@ def test_best_controller_meets_the_issue_goals_and_position_mode_does_not(demo):
 
 
 def test_fsf_meets_its_tip_error_goal_and_the_best_rms_is_below_3_mm(demo):
-    """fsf <= 7 mm max and <= 2.5 mm RMS against the hand (measured 6.6 / 2.4 mm; before the
-    tracker's transit was compensated and the tremor estimated: 7.5 / 3.1 mm), scored while the
-    tracker sees the hand; the position mode stays far behind (measured 116 mm)."""
+    """fsf <= 7 mm max and <= 2.5 mm RMS against the hand (measured 5.79 / 2.13 mm; with the
+    conditioner's default sample noise at 3 Hz 6.23 / 2.37 mm; before the tracker's transit was
+    compensated and the tremor estimated: 7.5 / 3.1 mm), scored while the tracker sees the
+    hand; the position mode stays far behind (measured 119 mm)."""
     _, summary = demo
     runs = summary["controllers"]
     assert runs["fsf"]["max_endpoint_m"] <= 0.007
@@ -82,20 +83,18 @@ def test_fsf_meets_its_tip_error_goal_and_the_best_rms_is_below_3_mm(demo):
 def test_best_controller_meets_the_2_mm_rms_goal(demo):
     """The best torque-mode law is fsf-aggressive with its own stiffer design (9 Hz zeta 0.4 +
     115 Hz zeta 0.7, docs/design.md) on the conditioned hand (transit compensated, tremor
-    estimated): measured 1.65 mm RMS against the true hand (fsf 2.37, position mode 38.6)."""
+    estimated, the tracker's own sample noise): measured 1.49 mm RMS against the true hand (fsf
+    2.13, position mode 39.8)."""
     _, summary = demo
     assert summary["best"] == "fsf-aggressive"
     assert summary["controllers"][summary["best"]]["rms_endpoint_m"] <= 0.002
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="best max tip error 5.13 mm against 5 mm on seed 0 (fsf-aggressive; 3.84 mm on seed"
-    " 1): the ±5 mm pulses at the reach onsets, where the hand's estimated velocity and"
-    " acceleration lag (docs/targets.md); 4.68 mm with the identification's fixed Stribeck"
-    " terms, whose joint the design then saw slightly differently",
-)
 def test_best_controller_meets_the_5_mm_max_goal(demo):
+    """fsf-aggressive on seed 0: measured 4.10 mm max against the true hand (5.13 mm with the
+    conditioner's default 5e-4 rad sample noise at 3 Hz, whose estimate followed the reach
+    onsets later; docs/targets.md). Seeds 1 and 3 meet it too (3.67, 3.36 mm), seed 2 does not
+    (6.26 mm: a reach that starts 0.24 s after the last one ended)."""
     _, summary = demo
     assert summary["controllers"][summary["best"]]["max_endpoint_m"] <= 0.005
 
@@ -136,8 +135,9 @@ def test_fsf_follows_the_hand_through_fri_with_the_ripple_feedforward(demo):
     plain, compensated = summary["ripple"]["hand"]
     assert (plain["compensation"], compensated["compensation"]) == ("none", "feedforward")
     assert compensated["dropouts"] == 0 and (out / "hand-fsf-ripple.csv").is_file()
-    # measured with the default (sampled) design: band motor velocity 2.04 -> 1.85 mrad/s
-    # (0.91; the filter-aware design: 2.85 -> 1.89), the feedback already rejecting more ripple
+    # measured with the default (sampled) design: band motor velocity 8.57 -> 8.12 mrad/s
+    # (0.947; the target's own 15-32 Hz content, which the 4 Hz estimate on the tracker's
+    # noise doubles, is most of it), the feedback already rejecting more ripple
     assert compensated["band_velocity_rad_s"] < 0.95 * plain["band_velocity_rad_s"]
     assert compensated["rms_endpoint_m"] < 1.05 * plain["rms_endpoint_m"]
     assert "fsf following the hand through FRI" in (out / "index.html").read_text()
