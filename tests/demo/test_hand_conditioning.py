@@ -106,3 +106,24 @@ def test_the_trackers_own_noise_lets_the_estimate_follow_reach_onsets_sooner(see
     after = _velocity_error_band(demo)
     assert after < 0.85 * before
     assert after < 0.013
+
+
+def test_the_faster_estimate_costs_a_rougher_target_within_a_bound():
+    """The price of following the onsets sooner: the target's 15-32 Hz velocity content (the
+    band the arm's resonance sits in) with the demo's conditioning, measured 26.3 mrad/s on
+    seed 0 against 14.2 with the conditioner's default noise at 3 Hz (1.85x; docs/targets.md);
+    held below twice that and 30 mrad/s."""
+    from lbrtrack.experiments.metrics import band_rms
+
+    def band(config: DemoConfig) -> float:
+        target, _ = hand_target(config)
+        run = target.run
+        keep = scored(run.t, config)
+        rate = np.gradient(run.theta, run.loop_period)
+        return band_rms(rate, 1.0 / run.loop_period, (15.0, 32.0), keep)
+
+    demo = DemoConfig(quick=True, seed=0)
+    before = band(replace(demo, filter_bandwidth_hz=3.0, measurement_noise=5e-4))
+    after = band(demo)
+    assert 1.5 * before < after < 2.0 * before
+    assert after < 0.030
