@@ -23,7 +23,12 @@ reading each bench log written in the project's CSV log layout (values exact, se
 delay, answering the fitted parameters as JSON. Without git or that revision (a source tarball)
 the baseline column reads ``n/a`` and the bench says why.
 
-Run: ``python benchmarks/bench_greybox.py [--repeats 5] [--joints 0 3 4]``.
+Generalisation: ``--unseen 4 [--seed 2026]`` runs the same table on joints the bench was not
+tuned on, drawn at random within plausible ranges
+(:func:`lbrtrack.testing.greybox_bench.unseen_joints`: the first with a real link Stribeck
+effect, the others alternating; three kinds of drive).
+
+Run: ``python benchmarks/bench_greybox.py [--repeats 5] [--joints 0 3 4] [--unseen 4]``.
 """
 
 from __future__ import annotations
@@ -51,7 +56,7 @@ from lbrtrack.identification.pipeline import IdentificationOptions, identify_log
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import JointParams
 from lbrtrack.recording import REQUIRED_COLUMNS, Log
-from lbrtrack.testing.greybox_bench import BENCH_JOINTS, bench_log
+from lbrtrack.testing.greybox_bench import BENCH_JOINTS, BenchJoint, bench_log, unseen_joints
 
 #: The baseline's revision: the parent of the model selection's first commit (its
 #: ``identification/greybox.py`` is that of the last refinement commit before the selection).
@@ -187,7 +192,16 @@ def main() -> None:
     parser.add_argument(
         "--joints", type=int, nargs="+", default=list(range(len(BENCH_JOINTS))), help="indices"
     )
+    parser.add_argument(
+        "--unseen",
+        type=int,
+        default=0,
+        help="instead of the bench joints, this many joints drawn at random (unseen_joints)",
+    )
+    parser.add_argument("--seed", type=int, default=2026, help="seed of the --unseen joints")
     args = parser.parse_args()
+    if args.unseen < 0 or args.repeats < 2:
+        parser.error("--unseen must be >= 0 and --repeats >= 2")
     baseline = Baseline()
     try:
         report(args, baseline)
@@ -200,8 +214,12 @@ def report(args: argparse.Namespace, baseline: Baseline) -> None:
     rows = []
     times, base_times = [], []
     met = total = 0
-    for index in args.joints:
-        joint = BENCH_JOINTS[index]
+    joints: tuple[BenchJoint, ...] = (
+        unseen_joints(args.unseen, args.seed)
+        if args.unseen
+        else tuple(BENCH_JOINTS[i] for i in args.joints)
+    )
+    for joint in joints:
         log = bench_log(joint, repeats=args.repeats)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", LowCoherenceWarning)
@@ -285,6 +303,9 @@ def report(args: argparse.Namespace, baseline: Baseline) -> None:
     print(line)
     if baseline.reason is not None:
         print(f"baseline n/a: {baseline.reason}")
+    if hasattr(os, "getloadavg"):
+        one, five, fifteen = os.getloadavg()
+        print(f"load average at the end (1/5/15 min): {one:.1f} / {five:.1f} / {fifteen:.1f}")
 
 
 if __name__ == "__main__":

@@ -140,6 +140,15 @@ _LOG = frozenset({"Jc", "bc", "Jl", "bl", "K", "motor_stribeck_velocity", "link_
 #: How far the refinement may move ``Jc, bc, Jl, K`` from the frequency-domain fit (ratio); a
 #: fit that ends on this bound did not succeed (:class:`FitError`).
 START_RATIO = 20.0
+#: Shape exponent ``p`` of the motor side's excess ``Fx exp(-|w/vs|^p)``: a plateau up to
+#: ``vs`` that ends within +-20 % of it (``exp(-0.8^8) = 0.85``, ``exp(-1.2^8) = 0.014``). The
+#: drive's friction at rest is the break-away torque *plus* the Coulomb level its internal
+#: compensation stops cancelling below its deadzone velocity (:class:`lbrtrack.simulation.
+#: MotorFriction`, eq. 4): a band of stuck or nearly stuck motor with a sharp edge, not the
+#: Gaussian decay of a lubricated contact. A Gaussian there leaves a residual at every reversal
+#: that the link's Stribeck term absorbs (the far-ripple bench joint's link: an excess of 0.55
+#: N m that its joint does not have). The link keeps the Gaussian (``p = 2``).
+MOTOR_STRIBECK_EXPONENT = 8.0
 #: Bounds of a fitted Stribeck velocity, rad/s.
 STRIBECK_VELOCITY_RANGE = (3e-3, 0.5)
 _BASE = ("Jc", "bc", "Jl", "bl", "K", "torque_offset")
@@ -155,6 +164,8 @@ class GreyBoxOptions:
         burn: unscored start of each segment, s.
         motor_stribeck_velocity: start of the motor-side Stribeck velocity ``vs``, rad/s (fitted).
         link_stribeck_velocity: start of the link-side ``vs``, rad/s (fitted).
+        motor_stribeck_exponent: ``p`` of the motor side's excess ``Fx exp(-|w/vs|^p)``
+            (:data:`MOTOR_STRIBECK_EXPONENT`: the drive's stuck band; 2 is the Gaussian).
         smoothing: ``eps`` of the smoothed sign, rad/s.
         ripple: fit a ripple (else none).
         period_range: spatial periods searched for the ripple, rad of motor position (the
@@ -176,6 +187,7 @@ class GreyBoxOptions:
     burn: float = 0.03
     motor_stribeck_velocity: float = 0.01
     link_stribeck_velocity: float = 0.05
+    motor_stribeck_exponent: float = MOTOR_STRIBECK_EXPONENT
     smoothing: float = DEFAULT_SMOOTHING
     ripple: bool = True
     period_range: tuple[float, float] = (2.0 * math.pi / 1000.0, 2.0 * math.pi / 20.0)
@@ -417,6 +429,18 @@ def _metadata_float(log: Log, key: str) -> float:
         return 0.0
 
 
+def _shape(square: np.ndarray, exponent: float) -> np.ndarray:
+    """``|w/vs|^p`` from ``square = (w/vs)^2`` (squarings for ``p`` 2, 4, 8)."""
+    if exponent == 2.0:
+        return square
+    if exponent == 4.0:
+        return square * square
+    if exponent == 8.0:
+        q = square * square
+        return q * q
+    return square ** (0.5 * exponent)
+
+
 def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.ndarray, ...]:
     """Outputs ``(theta_m, tau_J)`` of shape (B, L, S) for B parameter vectors ``X`` (B, P)."""
     nb = X.shape[0]
@@ -448,6 +472,7 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
     iel = 1.0 / np.clip(dt * (fcl + fxl) / col(X[:, 2]), _MIN_SMOOTHING, top)
     ivm = 1.0 / np.maximum(col(X[:, _I["motor_stribeck_velocity"]]), 1e-9)
     ivl = 1.0 / np.maximum(col(X[:, _I["link_stribeck_velocity"]]), 1e-9)
+    pm = options.motor_stribeck_exponent
     # initial state (theta_m, p, theta_l, w_l) from the measurement, rows (B, S, 4)
     x = np.empty((nb, ns, 4))
     tj = data.tau[0][None, :] - offset
@@ -469,9 +494,9 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
         cmd = data.tau_d[j]
         wm = (x[:, :, 1] + cm * (cmd - tj)) / jc
         u[:, :, 0] = cmd
-        u[:, :, 1] = amp * sin(kr * tm + phase) - (fcm + fxm * exp(-((wm * ivm) ** 2))) * tanh(
-            wm * iem
-        )
+        u[:, :, 1] = amp * sin(kr * tm + phase) - (
+            fcm + fxm * exp(-_shape((wm * ivm) ** 2, pm))
+        ) * tanh(wm * iem)
         u[:, :, 2] = -(fcl + fxl * exp(-((wl * ivl) ** 2))) * tanh(wl * iel)
         x = matmul(x, adt) + matmul(u, bdt)
     return out_t, out_j + offset[:, :, None]
@@ -548,7 +573,7 @@ class _Problem:
 
 # ---------------------------------------------------------------------------- ripple start
 def _motor_residual(
-    log: Log, x: np.ndarray, delay: int
+    log: Log, x: np.ndarray, delay: int, exponent: float = 2.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(theta_m, residual, speed)``: the motor equation's error of the model ``x`` on the log.
 
@@ -567,9 +592,10 @@ def _motor_residual(
     err_d = savgol_filter(tau - cmd, win, 3, deriv=1, delta=dt)
     smooth = savgol_filter(tau - cmd, win, 3)
     vs = max(x[_I["motor_stribeck_velocity"]], 1e-9)
-    friction = (
-        x[_I["motor_coulomb"]] + x[_I["motor_stribeck"]] * np.exp(-((speed / vs) ** 2))
-    ) * np.tanh(speed / DEFAULT_SMOOTHING)
+    shape = _shape((speed / vs) ** 2, exponent)
+    friction = (x[_I["motor_coulomb"]] + x[_I["motor_stribeck"]] * np.exp(-shape)) * np.tanh(
+        speed / DEFAULT_SMOOTHING
+    )
     e = x[0] * acc + (x[1] / x[4]) * err_d + smooth + friction
     return theta, e - np.mean(e), speed
 
@@ -754,7 +780,7 @@ def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> G
     if options.ripple:
         candidates = tuple(
             ripple_period_candidates(
-                *_motor_residual(log, x, delay),
+                *_motor_residual(log, x, delay, options.motor_stribeck_exponent),
                 options.period_range,
                 band_hz=_SCAN_BAND_HZ,
                 max_candidates=options.ripple_candidates,

@@ -29,7 +29,7 @@ from dataclasses import dataclass, replace
 from lbrtrack.model import PAPER_A1, JointParams
 from lbrtrack.recording import Log, make_log
 
-__all__ = ["BENCH_JOINTS", "BenchJoint", "bench_log"]
+__all__ = ["BENCH_JOINTS", "BenchJoint", "bench_log", "unseen_joints"]
 
 
 @dataclass(frozen=True)
@@ -186,6 +186,56 @@ BENCH_JOINTS: tuple[BenchJoint, ...] = (
         ripple_phase=0.5,
     ),
 )
+
+
+def unseen_joints(count: int = 4, seed: int = 2026) -> tuple[BenchJoint, ...]:
+    """``count`` joints the bench was not tuned on, drawn with ``seed`` (reproducible).
+
+    Each parameter of Table I is the paper's A1 scaled by a factor in 0.75..1.35 (``bl`` is
+    the simulator's secant, replaced by the link friction's viscous slope 8..25 N m s/rad); link
+    Coulomb 0.5..4 N m, with a Stribeck excess of 1.5..4 N m over it on every other joint
+    (the first always: a real Stribeck effect that must be chosen) and none on the others;
+    motor Coulomb 2..8 N m under one of three drives: the internal compensation cancelling all
+    of it below a break-away peak of 1..4 N m more (the emulator's kind of drive), cancelling
+    part of it, or no compensation and no peak (Coulomb only); ripple 3..9 N m (motor side)
+    with a period log-uniform in 0.008..0.15 rad of motor travel and any phase.
+    """
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(count):
+        scale = {k: float(rng.uniform(0.75, 1.35)) for k in ("Jc", "bc", "Jl", "K")}
+        link_coulomb = float(rng.uniform(0.5, 4.0))
+        excess = float(rng.uniform(1.5, 4.0)) if i % 2 == 0 else 0.0
+        motor_coulomb = float(rng.uniform(2.0, 8.0))
+        drive = i % 3
+        peak = float(rng.uniform(1.0, 4.0))
+        if drive == 0:  # the compensation cancels it all above its deadzone, sticks below
+            motor = {"motor_compensation": motor_coulomb, "motor_static": motor_coulomb + peak}
+        elif drive == 1:  # partly compensated
+            motor = {
+                "motor_compensation": float(rng.uniform(0.3, 0.7)) * motor_coulomb,
+                "motor_static": motor_coulomb + peak,
+            }
+        else:  # no compensation, no break-away peak
+            motor = {"motor_compensation": 0.0, "motor_static": motor_coulomb}
+        period = float(math.exp(rng.uniform(math.log(0.008), math.log(0.15))))
+        out.append(
+            BenchJoint(
+                f"unseen {i} (seed {seed})",
+                PAPER_A1.scaled(**scale),
+                link_coulomb=link_coulomb,
+                link_static=link_coulomb + excess,
+                link_viscous=float(rng.uniform(8.0, 25.0)),
+                motor_coulomb=motor_coulomb,
+                ripple_amplitude=float(rng.uniform(3.0, 9.0)),
+                ripple_period=period,
+                ripple_phase=float(rng.uniform(-math.pi, math.pi)),
+                **motor,
+            )
+        )
+    return tuple(out)
 
 
 def bench_log(joint: BenchJoint, repeats: int = 5, seed: int = 0, duration: float = 8.0) -> Log:
