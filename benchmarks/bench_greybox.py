@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lbrtrack.identification.greybox import MOTOR_STRIBECK_EXPONENT, GreyBoxOptions
 from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import JointParams
@@ -199,6 +200,12 @@ def main() -> None:
         help="instead of the bench joints, this many joints drawn at random (unseen_joints)",
     )
     parser.add_argument("--seed", type=int, default=2026, help="seed of the --unseen joints")
+    parser.add_argument(
+        "--motor-stribeck-exponent",
+        type=float,
+        default=MOTOR_STRIBECK_EXPONENT,
+        help="p of the motor's excess Fx exp(-|w/vs|^p) (2: the Gaussian the link keeps)",
+    )
     args = parser.parse_args()
     if args.unseen < 0 or args.repeats < 2:
         parser.error("--unseen must be >= 0 and --repeats >= 2")
@@ -212,6 +219,9 @@ def main() -> None:
 def report(args: argparse.Namespace, baseline: Baseline) -> None:
     """Fit every chosen bench joint, new refinement and baseline, and print the table."""
     rows = []
+    options = IdentificationOptions(
+        greybox_options=GreyBoxOptions(motor_stribeck_exponent=args.motor_stribeck_exponent)
+    )
     times, base_times = [], []
     met = total = 0
     joints: tuple[BenchJoint, ...] = (
@@ -233,7 +243,7 @@ def report(args: argparse.Namespace, baseline: Baseline) -> None:
             except BaselineUnavailableError:
                 pass
             t1 = time.perf_counter()
-            result = identify_logs(log)
+            result = identify_logs(log, options=options)
             t2 = time.perf_counter()
         times.append(t2 - t1)
         truth = joint.truth()

@@ -1,6 +1,9 @@
-"""Shared simulator logs (module-scoped: each 40 s log takes ~0.2 s to simulate)."""
+"""Shared simulator logs (module-scoped: each 40 s log takes ~0.2 s to simulate) and the one
+identification of the paper's A1 that several test modules read (its refinement is the cost)."""
 
 from __future__ import annotations
+
+import warnings
 
 import pytest
 
@@ -47,3 +50,17 @@ def off_free_log():
 @pytest.fixture(scope="session")
 def off_fixed_log():
     return simulate(OFF_JOINT, env="fixed")
+
+
+@pytest.fixture(scope="session")
+def paper_a1_identified():
+    """The paper's A1 with the emulator's defaults: its free 40 s chirp log (the grey-box bench's
+    first joint, the same samples as ``bench_log(BENCH_JOINTS[0])``), its clamped log, and
+    ``identify_logs(free, fixed_log=fixed)`` with every default (the refinement included)."""
+    from lbrtrack.identification.pipeline import identify_logs
+
+    free = simulate(PAPER_A1, nonideal="paper")
+    fixed = simulate(PAPER_A1, nonideal="paper", env="fixed")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return free, fixed, identify_logs(free, fixed_log=fixed)

@@ -9,19 +9,12 @@ import pytest
 
 from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 from lbrtrack.model import PAPER_A1
-from tests.identification.conftest import simulate
 
 
-@pytest.fixture(scope="module")
-def paper_logs():
-    return simulate(PAPER_A1, nonideal="paper"), simulate(PAPER_A1, nonideal="paper", env="fixed")
-
-
-def test_the_clamped_parameters_do_not_depend_on_the_refinement(paper_logs):
-    free, fixed = paper_logs
+def test_the_clamped_parameters_do_not_depend_on_the_refinement(paper_a1_identified):
+    free, fixed, refined = paper_a1_identified  # the session's one refinement of these logs
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        refined = identify_logs(free, fixed_log=fixed)
         linear = identify_logs(free, fixed, options=IdentificationOptions(greybox=False))
     assert refined.refined  # the paper's friction is not negligible: the refinement is used
     assert refined.params.bl != pytest.approx(linear.params.bl, rel=0.05)

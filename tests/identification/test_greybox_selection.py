@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from lbrtrack.cli.main import main
-from lbrtrack.errors import FitError
+from lbrtrack.errors import FitError, ParameterError
 from lbrtrack.identification.excitation import ChirpSpec
-from lbrtrack.identification.greybox import fit_greybox
+from lbrtrack.identification.greybox import GreyBoxOptions, fit_greybox
 from lbrtrack.identification.pipeline import identify_logs
 from lbrtrack.identification.ripple import ripple_period_candidates
 from lbrtrack.identification.selection import (
@@ -73,13 +73,43 @@ def test_a_joint_without_stribeck_gets_coulomb_only_on_both_sides():
     assert len(sel["candidates"]) >= 5  # V, C, S on each side around the middle candidate
 
 
-def test_a_ripple_far_from_a1s_period_is_found():
+@pytest.fixture(scope="module")
+def far_ripple():
+    """The far-ripple joint's full 40 s bench log, identified (shared by the tests below)."""
+    return _identify(bench_log(FAR_RIPPLE, repeats=5))
+
+
+def test_a_ripple_far_from_a1s_period_is_found(far_ripple):
     """A ripple of 0.126 rad of motor travel (A1's: 0.0196 rad)."""
-    result = _identify(bench_log(FAR_RIPPLE, repeats=2))
-    _check(result, FAR_RIPPLE)
-    gb = result.greybox
+    _check(far_ripple, FAR_RIPPLE)
+
+
+def test_the_sticking_motor_is_not_taken_for_a_link_stribeck_effect(far_ripple):
+    """The 40 s log of the far-ripple joint: the link has Coulomb 3 N m and no Stribeck term,
+    the motor the simulator's stuck band (its compensation off below 0.01 rad/s). With a
+    Gaussian motor excess the link took a supported 0.55 N m excess [0.17, 0.93] that the
+    held-back segments preferred by 556 in BIC; the plateau shape leaves it nothing to absorb."""
+    gb = far_ripple.greybox
+    assert FAR_RIPPLE.models() == (FrictionModel.STRIBECK, FrictionModel.COULOMB)
     assert (gb.motor_model, gb.link_model) == FAR_RIPPLE.models()
-    assert gb.motor_model is FrictionModel.STRIBECK  # the simulator's sticking motor
+    assert not gb.estimates["link_stribeck"].fitted and gb.estimates["link_stribeck"].value == 0
+    # the motor's plateau: height (referred to tau_d) between the moving and the break-away
+    # level without compensation (1.2 and 2 N m), its edge near the deadzone's 0.01 rad/s
+    assert 1.2 <= gb.estimates["motor_stribeck"].value <= 2.0
+    assert 0.007 <= gb.estimates["motor_stribeck_velocity"].value <= 0.015
+    sel = far_ripple.as_dict()["refinement"]["model_selection"]
+    link_stribeck = [c for c in sel["candidates"] if c["link"] == "viscous+coulomb+stribeck"]
+    assert link_stribeck and all(c["bic"] > sel["bic"] or not c["supported"] for c in link_stribeck)
+    motor = far_ripple.as_dict()["friction"]["motor"]
+    assert motor["stribeck_exponent"] == 8.0 and motor["model"] == "viscous+coulomb+stribeck"
+
+
+def test_the_motor_excess_shape_is_checked():
+    assert GreyBoxOptions().motor_stribeck_exponent == 8.0
+    assert GreyBoxOptions(motor_stribeck_exponent=2).motor_stribeck_exponent == 2.0
+    for bad in (0.5, 40.0, True, "8", math.nan):
+        with pytest.raises(ParameterError, match="motor_stribeck_exponent"):
+            GreyBoxOptions(motor_stribeck_exponent=bad)
 
 
 def test_the_spectrum_offers_each_period_with_an_interval():

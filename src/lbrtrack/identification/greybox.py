@@ -73,6 +73,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -80,7 +81,7 @@ from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.signal import savgol_filter
 
-from lbrtrack.errors import FitError, LbrtrackError, LogError
+from lbrtrack.errors import FitError, LbrtrackError, LogError, ParameterError
 from lbrtrack.identification.fit import Estimate
 from lbrtrack.identification.ripple import PeriodCandidate, ripple_period_candidates
 from lbrtrack.identification.selection import (
@@ -200,6 +201,15 @@ class GreyBoxOptions:
     max_nfev: int = 25
     max_segments: int = 20
 
+    def __post_init__(self) -> None:
+        p = self.motor_stribeck_exponent
+        if isinstance(p, bool) or not isinstance(p, int | float) or not 1.0 <= p <= 32.0:
+            raise ParameterError(
+                f"GreyBoxOptions: motor_stribeck_exponent must be a number in 1..32"
+                f" (2: Gaussian, 8: plateau), got {p!r}"
+            )
+        object.__setattr__(self, "motor_stribeck_exponent", float(p))
+
 
 @dataclass(frozen=True)
 class GreyBoxFit:
@@ -221,6 +231,9 @@ class GreyBoxFit:
         selection: the friction models chosen on held-back segments with every candidate's
             score, or None (``select`` off or too short a log: the options' models).
         ripple_candidates: the periods the residual's spectrum offered (best first).
+        motor_stribeck_exponent: ``p`` of the motor's excess ``Fx exp(-|w/vs|^p)``
+            (``motor_friction`` is a :class:`LinkFriction`, whose form is the Gaussian ``p = 2``:
+            its ``static`` and ``stribeck_velocity`` are the plateau's height and edge).
     """
 
     params: JointParams
@@ -241,6 +254,7 @@ class GreyBoxFit:
     link_model: FrictionModel = FrictionModel.STRIBECK
     selection: ModelSelection | None = None
     ripple_candidates: tuple[PeriodCandidate, ...] = ()
+    motor_stribeck_exponent: float = MOTOR_STRIBECK_EXPONENT
 
     def selection_dict(self) -> dict[str, Any]:
         """JSON ``model_selection``: the chosen models, the criterion, the runner-up's score."""
@@ -267,6 +281,7 @@ class GreyBoxFit:
                 "stribeck_excess": e[f"{prefix}_stribeck"].as_dict(),
                 "stribeck_velocity": curve.stribeck_velocity,
                 "stribeck_velocity_fit": e[f"{prefix}_stribeck_velocity"].as_dict(),
+                "stribeck_exponent": self.motor_stribeck_exponent if prefix == "motor" else 2.0,
                 "smoothing": curve.smoothing,
             }
             out["viscous"] = (
@@ -327,6 +342,15 @@ def _discrete(values: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     m[:4, 4:] = b * dt
     phi = expm(m)
     return phi[:4, :4], phi[:4, 4:]
+
+
+@lru_cache(maxsize=4096)
+def _discrete_cached(linear: tuple[float, ...], dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_discrete` of ``(Jc, bc, Jl, bl, K)``, remembered (read-only arrays)."""
+    ad, bd = _discrete(np.asarray(linear), dt)
+    ad.setflags(write=False)
+    bd.setflags(write=False)
+    return ad, bd
 
 
 @dataclass(frozen=True)
@@ -447,8 +471,10 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
     length, ns = data.tau_d.shape
     ad = np.empty((nb, 4, 4))
     bd = np.empty((nb, 4, 3))
+    # one ZOH step per distinct linear part (of a Jacobian's batch only the perturbations of
+    # Jc, bc, Jl, bl, K have their own), remembered across calls
     for i in range(nb):
-        ad[i], bd[i] = _discrete(X[i], data.dt)
+        ad[i], bd[i] = _discrete_cached(tuple(float(v) for v in X[i, :5]), data.dt)
 
     adt = np.ascontiguousarray(np.transpose(ad, (0, 2, 1)))  # x_row @ Ad^T
     bdt = np.ascontiguousarray(np.transpose(bd, (0, 2, 1)))
@@ -485,6 +511,12 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
     out_j = np.empty((nb, length, ns))
     u = np.empty((nb, ns, 3))
     tanh, exp, sin, matmul = np.tanh, np.exp, np.sin, np.matmul
+    # terms zero in every row of the batch are left out (the same numbers, fewer passes): a
+    # candidate without a side's Stribeck excess, a side without friction, a fit without ripple
+    ripple = bool(np.any(amp != 0.0))
+    motor_on, motor_x = bool(np.any((fcm + fxm) != 0.0)), bool(np.any(fxm != 0.0))
+    link_on, link_x = bool(np.any((fcl + fxl) != 0.0)), bool(np.any(fxl != 0.0))
+    u[:, :, 1:] = 0.0
     for j in range(length):
         tm = x[:, :, 0]
         tj = k * (tm - x[:, :, 2])
@@ -492,12 +524,17 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
         out_t[:, j] = tm
         out_j[:, j] = tj
         cmd = data.tau_d[j]
-        wm = (x[:, :, 1] + cm * (cmd - tj)) / jc
         u[:, :, 0] = cmd
-        u[:, :, 1] = amp * sin(kr * tm + phase) - (
-            fcm + fxm * exp(-_shape((wm * ivm) ** 2, pm))
-        ) * tanh(wm * iem)
-        u[:, :, 2] = -(fcl + fxl * exp(-((wl * ivl) ** 2))) * tanh(wl * iel)
+        if motor_on:
+            wm = (x[:, :, 1] + cm * (cmd - tj)) / jc
+            level = fcm + fxm * exp(-_shape((wm * ivm) ** 2, pm)) if motor_x else fcm
+            friction = level * tanh(wm * iem)
+            u[:, :, 1] = amp * sin(kr * tm + phase) - friction if ripple else -friction
+        elif ripple:
+            u[:, :, 1] = amp * sin(kr * tm + phase)
+        if link_on:
+            level = fcl + fxl * exp(-((wl * ivl) ** 2)) if link_x else fcl
+            u[:, :, 2] = -level * tanh(wl * iel)
         x = matmul(x, adt) + matmul(u, bdt)
     return out_t, out_j + offset[:, :, None]
 
@@ -895,6 +932,7 @@ def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> G
         link_model=chosen.models[1],
         selection=selection,
         ripple_candidates=candidates,
+        motor_stribeck_exponent=options.motor_stribeck_exponent,
     )
 
 

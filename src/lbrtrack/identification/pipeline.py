@@ -363,6 +363,7 @@ def save_identified(result: Identification, path: str | Path) -> None:
             "ci95": {k: [e.low, e.high] for k, e in gb.estimates.items() if e.fitted},
             "rms_final_tau_J": gb.rms_final[1],
             "motor_friction_model": gb.motor_model.value,
+            "motor_stribeck_exponent": gb.motor_stribeck_exponent,
             "link_friction_model": gb.link_model.value,
         }
     save_params(params, path, extra=extra)
