@@ -28,7 +28,12 @@ tuned on, drawn at random within plausible ranges
 (:func:`lbrtrack.testing.greybox_bench.unseen_joints`: the first with a real link Stribeck
 effect, the others alternating; three kinds of drive).
 
-Run: ``python benchmarks/bench_greybox.py [--repeats 5] [--joints 0 3 4] [--unseen 4]``.
+``--motor-stribeck-exponent 2`` fits the motor's excess as a Gaussian (as the link's) instead of
+the plateau of :data:`lbrtrack.identification.greybox.MOTOR_STRIBECK_EXPONENT`: the refinement as
+it was before the plateau (the far-ripple joint's link then takes a Stribeck excess).
+
+Run: ``python benchmarks/bench_greybox.py [--repeats 5] [--joints 0 3 4] [--unseen 4]
+[--motor-stribeck-exponent 8]``.
 """
 
 from __future__ import annotations

@@ -12,9 +12,11 @@ behind the hidden torque loop and are referred to ``tau_d``, i.e. divided by ``1
     Jc w_m' = (tau_d - tau_J) + (bc/K) (tau_d - tau_J)' + tau_r(theta_m) - f_m(w_m)
     Jl w_l' = tau_J - bl w_l - f_l(w_l)
     tau_J   = K (theta_m - theta_l)
-    f(w)    = (Fc + Fx exp(-(w/vs)^2)) tanh(w/eps)          (Coulomb Fc, Stribeck excess Fx)
+    f(w)    = (Fc + Fx exp(-|w/vs|^p)) tanh(w/eps)          (Coulomb Fc, Stribeck excess Fx)
     tau_r   = a sin(2 pi theta_m / P + phi)                  (:class:`~lbrtrack.model.RippleModel`)
 
+with ``p = 2`` (Gaussian) on the link and ``p`` = :data:`MOTOR_STRIBECK_EXPONENT` (8, a plateau
+ending at ``vs``: the drive's stuck band below its compensation's deadzone) on the motor;
 measured ``theta_m[k] = theta_m(t_{k-d})`` and ``tau_J[k] = tau_J(t_{k-d}) + offset`` with the
 FRF fit's whole-sample delay ``d``. The state ``(theta_m, p, theta_l, w_l)`` with the momentum
 ``p = Jc w_m - (bc/K)(tau_d - tau_J)`` advances by the exact zero-order-hold step of the linear

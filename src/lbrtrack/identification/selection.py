@@ -5,7 +5,8 @@ Each side of the spring (motor, link) gets one of three nested friction models
 
     VISCOUS   f(w) = 0                                   (the linear bc / bl carry the viscous part)
     COULOMB   f(w) = Fc tanh(w/eps)
-    STRIBECK  f(w) = (Fc + Fx exp(-(w/vs)^2)) tanh(w/eps)   (vs fitted, not fixed)
+    STRIBECK  f(w) = (Fc + Fx exp(-|w/vs|^p)) tanh(w/eps)   (vs fitted, not fixed; p = 2 on the
+                                                          link, 8 on the motor: its stuck band)
 
 The candidates are fitted on the *training* segments of a log and scored on the *held-back*
 segments (interleaved one-second segments the fit never saw) by the Bayesian information

@@ -15,7 +15,9 @@ must recover, in the model's terms (:mod:`lbrtrack.identification.greybox`):
   compensation, which is off below its deadzone velocity), else Coulomb where a level is left,
   else viscous only.
 
-Used by ``tests/identification/test_greybox.py``, ``tests/identification/test_greybox_selection.py``
+:func:`unseen_joints` draws joints the bench was not tuned on (a seed, plausible ranges) for
+``bench_greybox.py --unseen``. Used by ``tests/identification/test_greybox.py``,
+``tests/identification/test_greybox_selection.py``
 and ``benchmarks/bench_greybox.py`` (whose baseline, the refinement before model selection, is
 that revision of the package run from the repository's history on the same logs, written as
 CSV).
