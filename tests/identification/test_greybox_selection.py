@@ -29,7 +29,7 @@ from lbrtrack.identification.selection import (
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import PAPER_A1
 from lbrtrack.recording import make_log, write_log
-from lbrtrack.testing.greybox_bench import BENCH_JOINTS, bench_log
+from lbrtrack.testing.greybox_bench import BENCH_JOINTS, bench_log, unseen_joints
 
 from .conftest import OFF_JOINT, simulate
 
@@ -172,3 +172,21 @@ def test_an_implausible_log_ends_with_exit_1_and_one_line(implausible, capsys):
     assert main(["identify", str(path), "--json"]) == 1
     data = json.loads(capsys.readouterr().out)
     assert data["exit"] == 1 and "plausible" in data["error"]
+
+
+def test_the_unseen_joints_are_drawn_reproducibly_within_their_ranges():
+    """``bench_greybox.py --unseen``: the same seed, the same joints; the first has a real link
+    Stribeck effect; every true model occurs on the link, Stribeck and Coulomb on the motor."""
+    joints = unseen_joints(4, seed=2026)
+    assert joints == unseen_joints(4, seed=2026) and joints != unseen_joints(4, seed=7)
+    models = [j.models() for j in joints]
+    assert models[0][1] is FrictionModel.STRIBECK
+    assert {m[1] for m in models} == {FrictionModel.STRIBECK, FrictionModel.COULOMB}
+    assert {m[0] for m in models} == {FrictionModel.STRIBECK, FrictionModel.COULOMB}
+    for j in joints:
+        truth = j.truth()
+        for key in ("Jc", "bc", "Jl", "K"):
+            assert 0.75 <= truth[key] / getattr(PAPER_A1, key) <= 1.35, key
+        assert 0.5 <= truth["link_coulomb"] <= 4.0 and 8.0 <= truth["bl"] <= 25.0
+        assert 0.008 <= truth["ripple_period"] <= 0.15
+        j.config()  # a valid simulator configuration
