@@ -23,7 +23,17 @@ reading each bench log written in the project's CSV log layout (values exact, se
 delay, answering the fitted parameters as JSON. Without git or that revision (a source tarball)
 the baseline column reads ``n/a`` and the bench says why.
 
-Run: ``python benchmarks/bench_greybox.py [--repeats 5] [--joints 0 3 4]``.
+Generalisation: ``--unseen 4 [--seed 2026]`` runs the same table on joints the bench was not
+tuned on, drawn at random within plausible ranges
+(:func:`lbrtrack.testing.greybox_bench.unseen_joints`: the first with a real link Stribeck
+effect, the others alternating; three kinds of drive).
+
+``--motor-stribeck-exponent 2`` fits the motor's excess as a Gaussian (as the link's) instead of
+the plateau of :data:`lbrtrack.identification.greybox.MOTOR_STRIBECK_EXPONENT`: the refinement as
+it was before the plateau (the far-ripple joint's link then takes a Stribeck excess).
+
+Run: ``python benchmarks/bench_greybox.py [--repeats 5] [--joints 0 3 4] [--unseen 4]
+[--motor-stribeck-exponent 8]``.
 """
 
 from __future__ import annotations
@@ -47,11 +57,12 @@ from pathlib import Path
 
 import numpy as np
 
+from lbrtrack.identification.greybox import MOTOR_STRIBECK_EXPONENT, GreyBoxOptions
 from lbrtrack.identification.pipeline import IdentificationOptions, identify_logs
 from lbrtrack.identification.spectra import LowCoherenceWarning
 from lbrtrack.model import JointParams
 from lbrtrack.recording import REQUIRED_COLUMNS, Log
-from lbrtrack.testing.greybox_bench import BENCH_JOINTS, bench_log
+from lbrtrack.testing.greybox_bench import BENCH_JOINTS, BenchJoint, bench_log, unseen_joints
 
 #: The baseline's revision: the parent of the model selection's first commit (its
 #: ``identification/greybox.py`` is that of the last refinement commit before the selection).
@@ -187,7 +198,22 @@ def main() -> None:
     parser.add_argument(
         "--joints", type=int, nargs="+", default=list(range(len(BENCH_JOINTS))), help="indices"
     )
+    parser.add_argument(
+        "--unseen",
+        type=int,
+        default=0,
+        help="instead of the bench joints, this many joints drawn at random (unseen_joints)",
+    )
+    parser.add_argument("--seed", type=int, default=2026, help="seed of the --unseen joints")
+    parser.add_argument(
+        "--motor-stribeck-exponent",
+        type=float,
+        default=MOTOR_STRIBECK_EXPONENT,
+        help="p of the motor's excess Fx exp(-|w/vs|^p) (2: the Gaussian the link keeps)",
+    )
     args = parser.parse_args()
+    if args.unseen < 0 or args.repeats < 2:
+        parser.error("--unseen must be >= 0 and --repeats >= 2")
     baseline = Baseline()
     try:
         report(args, baseline)
@@ -198,10 +224,17 @@ def main() -> None:
 def report(args: argparse.Namespace, baseline: Baseline) -> None:
     """Fit every chosen bench joint, new refinement and baseline, and print the table."""
     rows = []
+    options = IdentificationOptions(
+        greybox_options=GreyBoxOptions(motor_stribeck_exponent=args.motor_stribeck_exponent)
+    )
     times, base_times = [], []
     met = total = 0
-    for index in args.joints:
-        joint = BENCH_JOINTS[index]
+    joints: tuple[BenchJoint, ...] = (
+        unseen_joints(args.unseen, args.seed)
+        if args.unseen
+        else tuple(BENCH_JOINTS[i] for i in args.joints)
+    )
+    for joint in joints:
         log = bench_log(joint, repeats=args.repeats)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", LowCoherenceWarning)
@@ -215,7 +248,7 @@ def report(args: argparse.Namespace, baseline: Baseline) -> None:
             except BaselineUnavailableError:
                 pass
             t1 = time.perf_counter()
-            result = identify_logs(log)
+            result = identify_logs(log, options=options)
             t2 = time.perf_counter()
         times.append(t2 - t1)
         truth = joint.truth()
@@ -285,6 +318,9 @@ def report(args: argparse.Namespace, baseline: Baseline) -> None:
     print(line)
     if baseline.reason is not None:
         print(f"baseline n/a: {baseline.reason}")
+    if hasattr(os, "getloadavg"):
+        one, five, fifteen = os.getloadavg()
+        print(f"load average at the end (1/5/15 min): {one:.1f} / {five:.1f} / {fifteen:.1f}")
 
 
 if __name__ == "__main__":

@@ -12,9 +12,11 @@ behind the hidden torque loop and are referred to ``tau_d``, i.e. divided by ``1
     Jc w_m' = (tau_d - tau_J) + (bc/K) (tau_d - tau_J)' + tau_r(theta_m) - f_m(w_m)
     Jl w_l' = tau_J - bl w_l - f_l(w_l)
     tau_J   = K (theta_m - theta_l)
-    f(w)    = (Fc + Fx exp(-(w/vs)^2)) tanh(w/eps)          (Coulomb Fc, Stribeck excess Fx)
+    f(w)    = (Fc + Fx exp(-|w/vs|^p)) tanh(w/eps)          (Coulomb Fc, Stribeck excess Fx)
     tau_r   = a sin(2 pi theta_m / P + phi)                  (:class:`~lbrtrack.model.RippleModel`)
 
+with ``p = 2`` (Gaussian) on the link and ``p`` = :data:`MOTOR_STRIBECK_EXPONENT` (8, a plateau
+ending at ``vs``: the drive's stuck band below its compensation's deadzone) on the motor;
 measured ``theta_m[k] = theta_m(t_{k-d})`` and ``tau_J[k] = tau_J(t_{k-d}) + offset`` with the
 FRF fit's whole-sample delay ``d``. The state ``(theta_m, p, theta_l, w_l)`` with the momentum
 ``p = Jc w_m - (bc/K)(tau_d - tau_J)`` advances by the exact zero-order-hold step of the linear
@@ -73,6 +75,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -80,7 +83,7 @@ from scipy.linalg import expm
 from scipy.optimize import least_squares
 from scipy.signal import savgol_filter
 
-from lbrtrack.errors import FitError, LbrtrackError, LogError
+from lbrtrack.errors import FitError, LbrtrackError, LogError, ParameterError
 from lbrtrack.identification.fit import Estimate
 from lbrtrack.identification.ripple import PeriodCandidate, ripple_period_candidates
 from lbrtrack.identification.selection import (
@@ -140,6 +143,15 @@ _LOG = frozenset({"Jc", "bc", "Jl", "bl", "K", "motor_stribeck_velocity", "link_
 #: How far the refinement may move ``Jc, bc, Jl, K`` from the frequency-domain fit (ratio); a
 #: fit that ends on this bound did not succeed (:class:`FitError`).
 START_RATIO = 20.0
+#: Shape exponent ``p`` of the motor side's excess ``Fx exp(-|w/vs|^p)``: a plateau up to
+#: ``vs`` that ends within +-20 % of it (``exp(-0.8^8) = 0.85``, ``exp(-1.2^8) = 0.014``). The
+#: drive's friction at rest is the break-away torque *plus* the Coulomb level its internal
+#: compensation stops cancelling below its deadzone velocity (:class:`lbrtrack.simulation.
+#: MotorFriction`, eq. 4): a band of stuck or nearly stuck motor with a sharp edge, not the
+#: Gaussian decay of a lubricated contact. A Gaussian there leaves a residual at every reversal
+#: that the link's Stribeck term absorbs (the far-ripple bench joint's link: an excess of 0.55
+#: N m that its joint does not have). The link keeps the Gaussian (``p = 2``).
+MOTOR_STRIBECK_EXPONENT = 8.0
 #: Bounds of a fitted Stribeck velocity, rad/s.
 STRIBECK_VELOCITY_RANGE = (3e-3, 0.5)
 _BASE = ("Jc", "bc", "Jl", "bl", "K", "torque_offset")
@@ -155,6 +167,8 @@ class GreyBoxOptions:
         burn: unscored start of each segment, s.
         motor_stribeck_velocity: start of the motor-side Stribeck velocity ``vs``, rad/s (fitted).
         link_stribeck_velocity: start of the link-side ``vs``, rad/s (fitted).
+        motor_stribeck_exponent: ``p`` of the motor side's excess ``Fx exp(-|w/vs|^p)``
+            (:data:`MOTOR_STRIBECK_EXPONENT`: the drive's stuck band; 2 is the Gaussian).
         smoothing: ``eps`` of the smoothed sign, rad/s.
         ripple: fit a ripple (else none).
         period_range: spatial periods searched for the ripple, rad of motor position (the
@@ -176,6 +190,7 @@ class GreyBoxOptions:
     burn: float = 0.03
     motor_stribeck_velocity: float = 0.01
     link_stribeck_velocity: float = 0.05
+    motor_stribeck_exponent: float = MOTOR_STRIBECK_EXPONENT
     smoothing: float = DEFAULT_SMOOTHING
     ripple: bool = True
     period_range: tuple[float, float] = (2.0 * math.pi / 1000.0, 2.0 * math.pi / 20.0)
@@ -187,6 +202,15 @@ class GreyBoxOptions:
     selection_segments: int = 10
     max_nfev: int = 25
     max_segments: int = 20
+
+    def __post_init__(self) -> None:
+        p = self.motor_stribeck_exponent
+        if isinstance(p, bool) or not isinstance(p, int | float) or not 1.0 <= p <= 32.0:
+            raise ParameterError(
+                f"GreyBoxOptions: motor_stribeck_exponent must be a number in 1..32"
+                f" (2: Gaussian, 8: plateau), got {p!r}"
+            )
+        object.__setattr__(self, "motor_stribeck_exponent", float(p))
 
 
 @dataclass(frozen=True)
@@ -209,6 +233,9 @@ class GreyBoxFit:
         selection: the friction models chosen on held-back segments with every candidate's
             score, or None (``select`` off or too short a log: the options' models).
         ripple_candidates: the periods the residual's spectrum offered (best first).
+        motor_stribeck_exponent: ``p`` of the motor's excess ``Fx exp(-|w/vs|^p)``
+            (``motor_friction`` is a :class:`LinkFriction`, whose form is the Gaussian ``p = 2``:
+            its ``static`` and ``stribeck_velocity`` are the plateau's height and edge).
     """
 
     params: JointParams
@@ -229,6 +256,7 @@ class GreyBoxFit:
     link_model: FrictionModel = FrictionModel.STRIBECK
     selection: ModelSelection | None = None
     ripple_candidates: tuple[PeriodCandidate, ...] = ()
+    motor_stribeck_exponent: float = MOTOR_STRIBECK_EXPONENT
 
     def selection_dict(self) -> dict[str, Any]:
         """JSON ``model_selection``: the chosen models, the criterion, the runner-up's score."""
@@ -255,6 +283,7 @@ class GreyBoxFit:
                 "stribeck_excess": e[f"{prefix}_stribeck"].as_dict(),
                 "stribeck_velocity": curve.stribeck_velocity,
                 "stribeck_velocity_fit": e[f"{prefix}_stribeck_velocity"].as_dict(),
+                "stribeck_exponent": self.motor_stribeck_exponent if prefix == "motor" else 2.0,
                 "smoothing": curve.smoothing,
             }
             out["viscous"] = (
@@ -315,6 +344,15 @@ def _discrete(values: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     m[:4, 4:] = b * dt
     phi = expm(m)
     return phi[:4, :4], phi[:4, 4:]
+
+
+@lru_cache(maxsize=4096)
+def _discrete_cached(linear: tuple[float, ...], dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_discrete` of ``(Jc, bc, Jl, bl, K)``, remembered (read-only arrays)."""
+    ad, bd = _discrete(np.asarray(linear), dt)
+    ad.setflags(write=False)
+    bd.setflags(write=False)
+    return ad, bd
 
 
 @dataclass(frozen=True)
@@ -417,14 +455,28 @@ def _metadata_float(log: Log, key: str) -> float:
         return 0.0
 
 
+def _shape(square: np.ndarray, exponent: float) -> np.ndarray:
+    """``|w/vs|^p`` from ``square = (w/vs)^2`` (squarings for ``p`` 2, 4, 8)."""
+    if exponent == 2.0:
+        return square
+    if exponent == 4.0:
+        return square * square
+    if exponent == 8.0:
+        q = square * square
+        return q * q
+    return square ** (0.5 * exponent)
+
+
 def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.ndarray, ...]:
     """Outputs ``(theta_m, tau_J)`` of shape (B, L, S) for B parameter vectors ``X`` (B, P)."""
     nb = X.shape[0]
     length, ns = data.tau_d.shape
     ad = np.empty((nb, 4, 4))
     bd = np.empty((nb, 4, 3))
+    # one ZOH step per distinct linear part (of a Jacobian's batch only the perturbations of
+    # Jc, bc, Jl, bl, K have their own), remembered across calls
     for i in range(nb):
-        ad[i], bd[i] = _discrete(X[i], data.dt)
+        ad[i], bd[i] = _discrete_cached(tuple(float(v) for v in X[i, :5]), data.dt)
 
     adt = np.ascontiguousarray(np.transpose(ad, (0, 2, 1)))  # x_row @ Ad^T
     bdt = np.ascontiguousarray(np.transpose(bd, (0, 2, 1)))
@@ -448,6 +500,7 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
     iel = 1.0 / np.clip(dt * (fcl + fxl) / col(X[:, 2]), _MIN_SMOOTHING, top)
     ivm = 1.0 / np.maximum(col(X[:, _I["motor_stribeck_velocity"]]), 1e-9)
     ivl = 1.0 / np.maximum(col(X[:, _I["link_stribeck_velocity"]]), 1e-9)
+    pm = options.motor_stribeck_exponent
     # initial state (theta_m, p, theta_l, w_l) from the measurement, rows (B, S, 4)
     x = np.empty((nb, ns, 4))
     tj = data.tau[0][None, :] - offset
@@ -460,6 +513,12 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
     out_j = np.empty((nb, length, ns))
     u = np.empty((nb, ns, 3))
     tanh, exp, sin, matmul = np.tanh, np.exp, np.sin, np.matmul
+    # terms zero in every row of the batch are left out (the same numbers, fewer passes): a
+    # candidate without a side's Stribeck excess, a side without friction, a fit without ripple
+    ripple = bool(np.any(amp != 0.0))
+    motor_on, motor_x = bool(np.any((fcm + fxm) != 0.0)), bool(np.any(fxm != 0.0))
+    link_on, link_x = bool(np.any((fcl + fxl) != 0.0)), bool(np.any(fxl != 0.0))
+    u[:, :, 1:] = 0.0
     for j in range(length):
         tm = x[:, :, 0]
         tj = k * (tm - x[:, :, 2])
@@ -467,12 +526,17 @@ def _simulate(data: _Data, X: np.ndarray, options: GreyBoxOptions) -> tuple[np.n
         out_t[:, j] = tm
         out_j[:, j] = tj
         cmd = data.tau_d[j]
-        wm = (x[:, :, 1] + cm * (cmd - tj)) / jc
         u[:, :, 0] = cmd
-        u[:, :, 1] = amp * sin(kr * tm + phase) - (fcm + fxm * exp(-((wm * ivm) ** 2))) * tanh(
-            wm * iem
-        )
-        u[:, :, 2] = -(fcl + fxl * exp(-((wl * ivl) ** 2))) * tanh(wl * iel)
+        if motor_on:
+            wm = (x[:, :, 1] + cm * (cmd - tj)) / jc
+            level = fcm + fxm * exp(-_shape((wm * ivm) ** 2, pm)) if motor_x else fcm
+            friction = level * tanh(wm * iem)
+            u[:, :, 1] = amp * sin(kr * tm + phase) - friction if ripple else -friction
+        elif ripple:
+            u[:, :, 1] = amp * sin(kr * tm + phase)
+        if link_on:
+            level = fcl + fxl * exp(-((wl * ivl) ** 2)) if link_x else fcl
+            u[:, :, 2] = -level * tanh(wl * iel)
         x = matmul(x, adt) + matmul(u, bdt)
     return out_t, out_j + offset[:, :, None]
 
@@ -548,7 +612,7 @@ class _Problem:
 
 # ---------------------------------------------------------------------------- ripple start
 def _motor_residual(
-    log: Log, x: np.ndarray, delay: int
+    log: Log, x: np.ndarray, delay: int, exponent: float = 2.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(theta_m, residual, speed)``: the motor equation's error of the model ``x`` on the log.
 
@@ -567,9 +631,10 @@ def _motor_residual(
     err_d = savgol_filter(tau - cmd, win, 3, deriv=1, delta=dt)
     smooth = savgol_filter(tau - cmd, win, 3)
     vs = max(x[_I["motor_stribeck_velocity"]], 1e-9)
-    friction = (
-        x[_I["motor_coulomb"]] + x[_I["motor_stribeck"]] * np.exp(-((speed / vs) ** 2))
-    ) * np.tanh(speed / DEFAULT_SMOOTHING)
+    shape = _shape((speed / vs) ** 2, exponent)
+    friction = (x[_I["motor_coulomb"]] + x[_I["motor_stribeck"]] * np.exp(-shape)) * np.tanh(
+        speed / DEFAULT_SMOOTHING
+    )
     e = x[0] * acc + (x[1] / x[4]) * err_d + smooth + friction
     return theta, e - np.mean(e), speed
 
@@ -754,7 +819,7 @@ def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> G
     if options.ripple:
         candidates = tuple(
             ripple_period_candidates(
-                *_motor_residual(log, x, delay),
+                *_motor_residual(log, x, delay, options.motor_stribeck_exponent),
                 options.period_range,
                 band_hz=_SCAN_BAND_HZ,
                 max_candidates=options.ripple_candidates,
@@ -869,6 +934,7 @@ def _fit(log: Log, start: JointParams, delay: int, options: GreyBoxOptions) -> G
         link_model=chosen.models[1],
         selection=selection,
         ripple_candidates=candidates,
+        motor_stribeck_exponent=options.motor_stribeck_exponent,
     )
 
 
