@@ -13,8 +13,11 @@ Pure functions over :func:`~lbrtrack.experiments.runner.run_tracking`:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import replace
+
+import numpy as np
 
 from lbrtrack.errors import LbrtrackError
 from lbrtrack.experiments.runner import run_tracking
@@ -25,6 +28,7 @@ from lbrtrack.identification.excitation import (
     run_experiment,
 )
 from lbrtrack.identification.ripple import RippleFit, identify_ripple
+from lbrtrack.model.params import PAPER_A1
 from lbrtrack.model.ripple import RippleModel
 from lbrtrack.recording import Log, make_log
 from lbrtrack.simulation import JointSimConfig, JointSimulator
@@ -32,6 +36,10 @@ from lbrtrack.trajectories import AccelSquareWave, Trajectory
 
 __all__ = [
     "RAMP_LEVELS",
+    "RAMP_MAX_VELOCITY",
+    "SPEED_LOOP_HZ",
+    "joint_ramp_levels",
+    "joint_ramp_speeds",
     "compensation_rows",
     "identify_simulated_ripple",
     "markdown_table",
@@ -40,24 +48,147 @@ __all__ = [
     "simulated_ripple_ramp",
 ]
 
-#: Torque levels of the ramp (N m): A1 then runs at about 0.2 and 0.4 rad/s.
+#: Torque levels of the ramp on A1 (N m): A1 then runs at about 0.13 and 0.37 rad/s (the
+#: ripple's fundamental at about 6.5 and 19 Hz).
 RAMP_LEVELS = (4.0, 8.0)
+
+#: Fastest link speed a scaled ramp asks (rad/s): half the ramp's safety bound (2 rad/s).
+RAMP_MAX_VELOCITY = 1.0
+
+
+def _coulomb_viscous(config: JointSimConfig) -> tuple[float, float, bool]:
+    """The joint's link friction ``(coulomb N m, viscous N m s/rad, nonlinear)``: the
+    simulator's nonlinear friction when on, else the linear ``bl`` (no Coulomb part)."""
+    lf = config.nonideal.link_friction
+    if lf.enabled:
+        return lf.coulomb, lf.viscous, True
+    return 0.0, config.params.bl, False
+
+
+def joint_ramp_levels(config: JointSimConfig, levels: Sequence[float] = RAMP_LEVELS) -> tuple[float, ...]:
+    """The ramp's torque levels (N m) scaled to the joint of ``config``.
+
+    A1's ``levels`` drive A1 at the speeds ``v_i = (L_i - c_A1) / b_A1`` (its link friction's
+    Coulomb ``c`` and viscous ``b`` parts, Fig. 4); the joint is driven at the speeds that put
+    the ripple at the same frequencies (``v_i`` times its ripple period over A1's, capped at
+    :data:`RAMP_MAX_VELOCITY`) by the torque its own friction balances there,
+    ``c + b v`` (``c + b v`` with ``c = 0, b = bl`` when the simulator's link friction is off).
+    On A1 this returns ``levels`` exactly. With A1's levels a light link (sim-A6: ``b`` 0.6
+    against 15 N m s/rad) runs at 5-12 rad/s, through and past the torque loop's resonance,
+    and sim-A7 trips the ramp's 2 rad/s bound before 200 samples are fitted.
+    """
+    from lbrtrack.simulation.config import HARMONIC_DRIVE_PERIOD, LinkFrictionSettings
+
+    c, b, kind = _coulomb_viscous(config)
+    ref = LinkFrictionSettings()
+    c1, b1 = (ref.coulomb, ref.viscous) if kind else (0.0, PAPER_A1.bl)
+    ripple = config.nonideal.ripple
+    speed_scale = ripple.period / HARMONIC_DRIVE_PERIOD if ripple.enabled else 1.0
+    out = []
+    for level in levels:
+        v = (float(level) - c1) / b1 * speed_scale
+        v = min(v, RAMP_MAX_VELOCITY)
+        if c == c1 and b == b1 and speed_scale == 1.0 and v < RAMP_MAX_VELOCITY:
+            out.append(float(level))  # A1 itself: its own levels, bit for bit
+        else:
+            out.append(c + b * v)
+    return tuple(out)
 
 
 def simulated_ripple_ramp(
     config: JointSimConfig,
     *,
-    levels: Sequence[float] = RAMP_LEVELS,
+    levels: Sequence[float] | None = None,
     hold: float = 2.0,
     seed: int = 0,
 ) -> Log:
-    """Constant-torque holds ``+level, -level`` (``hold`` s each) in torque mode, as a log."""
+    """Constant-torque holds ``+level, -level`` (``hold`` s each) in torque mode, as a log.
+
+    ``levels`` N m; None: :func:`joint_ramp_levels` of the joint (A1's :data:`RAMP_LEVELS`
+    on A1).
+    """
+    if levels is None:
+        levels = joint_ramp_levels(config)
+        static = config.nonideal.link_friction
+        if static.enabled and min(levels) < static.static:
+            # below the breakaway the link sticks (and the ripple stalls it): hold the speeds
+            return _speed_ramp(config, joint_ramp_speeds(config), hold=hold, seed=seed)
     sim = JointSimulator(config, seed=seed)
     steps = TorqueSteps(levels=tuple(levels), hold=hold, rest=0.5)
     res = run_experiment(
         SimulatorConnection(sim), steps.signal(config.dt), SafetyBounds(max_position=3.0)
     )
     return make_log(res.columns, {"source": "simulated ripple ramp"}, source="simulated ramp")
+
+
+def joint_ramp_speeds(config: JointSimConfig) -> tuple[float, ...]:
+    """The link speeds (rad/s) of :func:`joint_ramp_levels`: A1's ramp speeds times the joint's
+    ripple period over A1's, capped at :data:`RAMP_MAX_VELOCITY`."""
+    from lbrtrack.simulation.config import HARMONIC_DRIVE_PERIOD, LinkFrictionSettings
+
+    ref = LinkFrictionSettings()
+    ripple = config.nonideal.ripple
+    scale = ripple.period / HARMONIC_DRIVE_PERIOD if ripple.enabled else 1.0
+    return tuple(
+        min((lv - ref.coulomb) / ref.viscous * scale, RAMP_MAX_VELOCITY) for lv in RAMP_LEVELS
+    )
+
+
+#: The speed loop of :func:`_speed_ramp`: bandwidth (Hz) and integral corner (Hz), below the
+#: ripple's fundamental at the slow speed (6.5 Hz) so that the ripple passes into the residual.
+SPEED_LOOP_HZ = (1.0, 0.3)
+
+
+def _speed_ramp(
+    config: JointSimConfig, speeds: Sequence[float], *, hold: float, seed: int
+) -> Log:
+    """``+v, -v`` holds (``hold`` s each, 0.5 s rest before each pair) by a slow PI speed loop
+    on the motor velocity with the joint's friction ``c + b v`` fed forward, as a log.
+
+    The ripple fit's residual is the motor's (eq. 6, ``tau_d``, ``tau_J``, ``theta_m``), so a
+    closed-loop ramp is fitted as an open-loop one; the loop only keeps a light link moving
+    at a speed the constant torque cannot hold (static friction above the torque that balances
+    the slow speed). Stops (zero torque) if the link leaves 3 rad or passes 2 rad/s.
+    """
+    dt = config.dt
+    p = config.params
+    lf = config.nonideal.link_friction
+    c, b = (lf.coulomb, lf.viscous) if lf.enabled else (0.0, p.bl)
+    inertia = p.Jc + p.Jl
+    kv = 2.0 * math.pi * SPEED_LOOP_HZ[0] * inertia
+    ki = 2.0 * math.pi * SPEED_LOOP_HZ[1] * kv
+    n_hold, n_rest = round(hold / dt), round(0.5 / dt)
+    ref = []
+    for v in speeds:
+        ref += [np.zeros(n_rest), np.full(n_hold, v), np.full(n_hold, -v)]
+    ref.append(np.zeros(n_rest))
+    v_ref = np.concatenate(ref)
+    n = v_ref.size
+    sim = JointSimulator(config, seed=seed)
+    t = np.arange(n) * dt
+    tau_d, theta, tau_j = np.zeros(n), np.zeros(n), np.zeros(n)
+    a = math.exp(-2.0 * math.pi * 20.0 * dt)
+    theta0 = prev = sim.theta_m
+    w = integ = 0.0
+    stopped = False
+    for k in range(n):
+        q = sim.theta_m
+        theta[k], tau_j[k] = q, sim.tau_J
+        w = a * w + (1.0 - a) * (q - prev) / dt
+        prev = q
+        stopped = stopped or abs(q - theta0) > 3.0 or abs(w) > 2.0
+        vr = v_ref[k]
+        if stopped or vr == 0.0:
+            integ = 0.0
+            cmd = 0.0
+        else:
+            err = vr - w
+            integ += ki * err * dt
+            cmd = math.copysign(c, vr) + b * vr + kv * err + integ
+        tau_d[k] = cmd
+        sim.step(cmd)
+    cols = {"t": t, "tau_d": tau_d, "theta_m": theta, "tau_J": tau_j}
+    return make_log(cols, {"source": "simulated ripple speed ramp"}, source="simulated ramp")
 
 
 def identify_simulated_ripple(config: JointSimConfig, *, seed: int = 0, **kw: object) -> RippleFit:
