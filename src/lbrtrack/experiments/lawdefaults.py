@@ -29,16 +29,28 @@ one parameter 20 % off (``benchmarks/robustness_tracking.py --defaults``).
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from lbrtrack.control.design import DesignError, DesignMethod, FSFDesign, pole_pair_hz
-from lbrtrack.control.fsf import ROBUST_POLES_HZ, fsf_design
+from lbrtrack.control.fsf import (
+    DEFAULT_AGGRESSIVE_POLES_HZ,
+    DEFAULT_POLES_HZ,
+    ROBUST_POLES_HZ,
+    fsf_design,
+)
 from lbrtrack.control.runtime.feedforward import Feedforward
-from lbrtrack.model.params import JointParams
+from lbrtrack.model.params import PAPER_A1, JointParams
 
 __all__ = [
     "LAW_FEEDFORWARD",
     "MAX_STIFF_CP_PER_K",
     "PER_LAW",
     "STIFF_CANDIDATES_HZ",
+    "STIFF_FAST_PAIR_HZ",
+    "joint_pole_scale",
+    "joint_scaled_design",
     "robust_design",
     "tracking_law_options",
 ]
@@ -126,6 +138,59 @@ def robust_design(
     )
 
 
+#: The fast pair a joint-scaled design falls back to where the law's own fast pair bounds the
+#: dominant pair's scale (the stiffer candidates' 100 Hz zeta 0.7).
+STIFF_FAST_PAIR_HZ: tuple[complex, ...] = tuple(pole_pair_hz(100.0, 0.7))
+
+#: Steps of the search from the joint's full scale down to 1 (geometric).
+_SCALE_STEPS = 16
+
+
+def joint_pole_scale(params: JointParams, reference: JointParams = PAPER_A1) -> float:
+    """``sqrt((K / Jl) / (K_A1 / Jl_A1))``: how much faster the joint's spring-link mode is than
+    A1's (sim-A2..A7: 1.12, 1.35, 1.48, 2.24, 2.74, 3.87)."""
+    return math.sqrt((params.K / params.Jl) / (reference.K / reference.Jl))
+
+
+def _meets(params: JointParams, design: FSFDesign, poles: tuple) -> bool:
+    from lbrtrack.control.zdesign import sampled_loop_report
+
+    if design.poles_hz != poles or design.gains.Cp > MAX_STIFF_CP_PER_K * params.K:
+        return False
+    gm, pm, dm = _MARGINS
+    report = sampled_loop_report(params, design.gains)
+    return report.meets(gain_margin_db=gm, phase_margin_deg=pm, delay_margin_samples=dm)
+
+
+def joint_scaled_design(params: JointParams, *, aggressive: bool = False) -> FSFDesign | None:
+    """The ``fsf`` (``aggressive``: ``fsf-aggressive``) design of the per-law defaults on a
+    joint whose spring-link mode is faster than A1's; None on A1 and slower joints (the
+    shared default poles, unchanged).
+
+    One rule for every joint: the law's default dominant pair (5 Hz zeta 0.65; aggressive
+    9 Hz zeta 0.4) with its frequency scaled by ``s``, the largest of 16 geometric steps from
+    :func:`joint_pole_scale` down to 1 at which the sampled placement puts every pole where
+    asked, ``Cp <= K`` (:data:`MAX_STIFF_CP_PER_K`) and the loop keeps 6 dB / 35 deg / 2
+    samples; first with the law's own fast pair, else with :data:`STIFF_FAST_PAIR_HZ`;
+    None if neither places (the shared default's fallbacks then apply).
+    """
+    default = DEFAULT_AGGRESSIVE_POLES_HZ if aggressive else DEFAULT_POLES_HZ
+    r = joint_pole_scale(params)
+    if r <= 1.0 + 1e-9:
+        return None
+    dominant, fast = tuple(default[:2]), tuple(default[2:])
+    for fast_pair in (fast, STIFF_FAST_PAIR_HZ):
+        for scale in np.geomspace(r, 1.0, _SCALE_STEPS):
+            poles = (*(complex(p) * float(scale) for p in dominant), *fast_pair)
+            try:
+                d = fsf_design(params, poles)
+            except DesignError:
+                continue
+            if _meets(params, d, poles):
+                return d
+    return None
+
+
 def tracking_law_options(
     params: JointParams, design: FSFDesign | None = None
 ) -> dict[str, dict[str, object]]:
@@ -140,4 +205,11 @@ def tracking_law_options(
         law: {"feedforward": ff} for law, ff in LAW_FEEDFORWARD.items()
     }
     out["model-based"]["design"] = design if design is not None else robust_design(params)
+    if design is None:
+        scaled = joint_scaled_design(params)
+        if scaled is not None:
+            out["fsf"]["design"] = scaled
+        scaled = joint_scaled_design(params, aggressive=True)
+        if scaled is not None:
+            out["fsf-aggressive"]["aggressive_poles_hz"] = scaled.poles_hz
     return out
