@@ -308,9 +308,18 @@ def run(args: argparse.Namespace) -> int:
         asked = bool(args.poles_hz) or source.design is not None
         asked = asked or options["method"] not in (None, "sampled")
         asked = asked or options["derivative_cutoff_hz"] is None
+        from lbrtrack.control.runtime.feedforward import DEFAULT_FOLLOWING_POLES_HZ
+
+        # the internal loop's poles scale with fsf's joint-scaled design unless asked for
+        following = None
+        if args.following_poles_hz is None:
+            following = feedforward_options(args).get(
+                "following_poles_hz", DEFAULT_FOLLOWING_POLES_HZ
+            )
         law_options = tracking_law_options(
-            config.observable_params(), design=design if asked else None
-        )
+            config.observable_params(), design=design if asked else None,
+            following_poles_hz=following,  # type: ignore[arg-type]
+        )  # fmt: skip
     with progress(args, "experiment tracking"):
         ripple, ripple_info = _ripple_model(args, source, config, names)
         compensation = args.ripple_compensation if ripple is not None else "none"

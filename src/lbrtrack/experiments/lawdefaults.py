@@ -49,6 +49,7 @@ __all__ = [
     "PER_LAW",
     "STIFF_CANDIDATES_HZ",
     "STIFF_FAST_PAIR_HZ",
+    "design_scale",
     "joint_pole_scale",
     "joint_scaled_design",
     "robust_design",
@@ -179,6 +180,7 @@ def joint_scaled_design(params: JointParams, *, aggressive: bool = False) -> FSF
     if r <= 1.0 + 1e-9:
         return None
     dominant, fast = tuple(default[:2]), tuple(default[2:])
+    best: tuple[float, FSFDesign] | None = None
     for fast_pair in (fast, STIFF_FAST_PAIR_HZ):
         for scale in np.geomspace(r, 1.0, _SCALE_STEPS):
             poles = (*(complex(p) * float(scale) for p in dominant), *fast_pair)
@@ -187,19 +189,35 @@ def joint_scaled_design(params: JointParams, *, aggressive: bool = False) -> FSF
             except DesignError:
                 continue
             if _meets(params, d, poles):
-                return d
-    return None
+                if best is None or scale > best[0] + 1e-9:
+                    best = (float(scale), d)
+                break
+    return None if best is None else best[1]
+
+
+def design_scale(design: FSFDesign, *, aggressive: bool = False) -> float:
+    """The factor a joint-scaled design's dominant pair has over the law's default's."""
+    default = DEFAULT_AGGRESSIVE_POLES_HZ if aggressive else DEFAULT_POLES_HZ
+    return abs(complex(design.poles_hz[0])) / abs(complex(default[0]))
 
 
 def tracking_law_options(
-    params: JointParams, design: FSFDesign | None = None
+    params: JointParams,
+    design: FSFDesign | None = None,
+    *,
+    following_poles_hz: tuple[float, ...] | None = None,
 ) -> dict[str, dict[str, object]]:
     """Per-law :class:`~lbrtrack.control.runtime.ControllerSettings` fields of the per-law
     defaults (for :func:`~lbrtrack.experiments.runner.run_tracking`'s ``law_options``).
 
     ``params``: the joint the controllers are built for; ``design``: a design asked for
     explicitly (``--poles-hz``, a ``[design]`` table), which ``fsf`` and ``model-based`` then
-    run as it is; None: model-based gets :func:`robust_design`.
+    run as it is; None: model-based gets :func:`robust_design`, and on a joint whose
+    spring-link mode is faster than A1's ``fsf`` and ``fsf-aggressive`` get
+    :func:`joint_scaled_design`; ``following_poles_hz``: the internal loop's poles (Hz) of
+    ``fsf``'s ``model-following`` in force (None: left as they are), scaled with ``fsf``'s
+    dominant pair (:func:`design_scale`): A1's 8.5 Hz internal joint lags a light link
+    (sim-A7, fsf 2.2x the position mode with them, 0.11x scaled).
     """
     out: dict[str, dict[str, object]] = {
         law: {"feedforward": ff} for law, ff in LAW_FEEDFORWARD.items()
@@ -209,6 +227,9 @@ def tracking_law_options(
         scaled = joint_scaled_design(params)
         if scaled is not None:
             out["fsf"]["design"] = scaled
+            if following_poles_hz is not None:
+                k = design_scale(scaled)
+                out["fsf"]["following_poles_hz"] = tuple(k * float(p) for p in following_poles_hz)
         scaled = joint_scaled_design(params, aggressive=True)
         if scaled is not None:
             out["fsf-aggressive"]["aggressive_poles_hz"] = scaled.poles_hz

@@ -65,7 +65,9 @@ def _coulomb_viscous(config: JointSimConfig) -> tuple[float, float, bool]:
     return 0.0, config.params.bl, False
 
 
-def joint_ramp_levels(config: JointSimConfig, levels: Sequence[float] = RAMP_LEVELS) -> tuple[float, ...]:
+def joint_ramp_levels(
+    config: JointSimConfig, levels: Sequence[float] = RAMP_LEVELS
+) -> tuple[float, ...]:
     """The ramp's torque levels (N m) scaled to the joint of ``config``.
 
     A1's ``levels`` drive A1 at the speeds ``v_i = (L_i - c_A1) / b_A1`` (its link friction's
@@ -139,9 +141,7 @@ def joint_ramp_speeds(config: JointSimConfig) -> tuple[float, ...]:
 SPEED_LOOP_HZ = (1.0, 0.3)
 
 
-def _speed_ramp(
-    config: JointSimConfig, speeds: Sequence[float], *, hold: float, seed: int
-) -> Log:
+def _speed_ramp(config: JointSimConfig, speeds: Sequence[float], *, hold: float, seed: int) -> Log:
     """``+v, -v`` holds (``hold`` s each, 0.5 s rest before each pair) by a slow PI speed loop
     on the motor velocity with the joint's friction ``c + b v`` fed forward, as a log.
 
