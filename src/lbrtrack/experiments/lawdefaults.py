@@ -40,6 +40,7 @@ from lbrtrack.control.fsf import (
     ROBUST_POLES_HZ,
     fsf_design,
 )
+from lbrtrack.control.runtime.factory import joint_pd_gains
 from lbrtrack.control.runtime.feedforward import Feedforward
 from lbrtrack.model.params import PAPER_A1, JointParams
 
@@ -223,6 +224,11 @@ def tracking_law_options(
         law: {"feedforward": ff} for law, ff in LAW_FEEDFORWARD.items()
     }
     out["model-based"]["design"] = design if design is not None else robust_design(params)
+    # pd and pd-stiffness: A1's gains carried over by motor inertia (eq. 8; the A1 gains on
+    # sim-A7's lighter motor leave a 0.047-damped pair, and its square-wave run saturates)
+    pd = joint_pd_gains(params)
+    out["pd"]["pd_gains"] = pd
+    out["pd-stiffness"]["pd_gains"] = pd
     if design is None:
         scaled = joint_scaled_design(params)
         if scaled is not None:
