@@ -19,7 +19,7 @@ law                 feedforward (design)
                     internal loop of ``model-following`` only adds its 8.5 Hz lag there)
 ``model-based``     ``model`` (its own) on :func:`robust_design`:
                     :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ`, chosen on the worst case
-                    of the +-20 % set (stiffer on the light wrist joints)
+                    of the +-20 % set (scaled to the joint, :func:`joint_scaled_design`)
 ==================  ==================================================================
 
 On A1 (every non-ideality, ripple cancelled) this gives model-based 0.121x, fsf-aggressive
@@ -48,7 +48,6 @@ __all__ = [
     "LAW_FEEDFORWARD",
     "MAX_STIFF_CP_PER_K",
     "PER_LAW",
-    "STIFF_CANDIDATES_HZ",
     "STIFF_FAST_PAIR_HZ",
     "design_scale",
     "joint_pole_scale",
@@ -70,19 +69,8 @@ LAW_FEEDFORWARD: dict[str, Feedforward | None] = {
 }
 
 
-#: Stiffer pole sets (Hz) :func:`robust_design` tries first on a joint, stiffest first: on the
-#: light wrist joints (sim-A5, A6: the gearing ripple and friction large against the link's
-#: inertia) the A1 set is too soft (sim-A6: model-based 0.479x the position mode with it,
-#: 0.194x with 15 Hz zeta 0.7 + 100 Hz zeta 0.7).
-STIFF_CANDIDATES_HZ: tuple[tuple[float | complex, ...], ...] = (
-    (*pole_pair_hz(15.0, 0.7), *pole_pair_hz(100.0, 0.7)),
-    (*pole_pair_hz(12.0, 0.6), *pole_pair_hz(100.0, 0.7)),
-)
-
-#: The largest ``Cp / K`` a stiffer candidate may have: that of the A1 design the sweep's
-#: large-signal checks passed (``ROBUST_POLES_HZ`` on A1: Cp 17486 = 0.945 K). The candidates
-#: on A1-A4 exceed it (A1: Cp 40982 = 2.2 K, sim-A4: 1.05 K), so those joints keep the set
-#: validated on A1; sim-A5, A6, A7 take 15 Hz zeta 0.7 + 100 Hz zeta 0.7 (0.50, 0.36, 0.21 K).
+#: The largest ``Cp / K`` a joint-scaled design may have: about that of the A1 design the
+#: sweep's large-signal checks passed (``ROBUST_POLES_HZ`` on A1: Cp 17486 = 0.945 K).
 MAX_STIFF_CP_PER_K = 1.0
 
 #: Margins a candidate must keep (gain dB, phase deg, delay samples).
@@ -98,9 +86,10 @@ def robust_design(
 ) -> FSFDesign:
     """The model-based law's design under the per-law defaults on ``params``.
 
-    The stiffest of :data:`STIFF_CANDIDATES_HZ` placed exactly in z (sampled design) whose
-    ``Cp`` is at most :data:`MAX_STIFF_CP_PER_K` times ``K`` and whose sampled loop keeps
-    6 dB / 35 deg / 2 samples; else :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ` placed as the
+    :data:`~lbrtrack.control.fsf.ROBUST_POLES_HZ` (9 Hz zeta 0.5, 112 Hz zeta 0.7) on A1; on
+    a joint whose spring-link mode is faster, the same set scaled by
+    :func:`joint_scaled_design` (sampled design with the 50 Hz filters; sim-A5..A7: about
+    19-20 Hz and 100 Hz zeta 0.7, ``Cp`` 0.95, 0.68, 0.41 K); else the set placed as the
     aggressive default is (fast pair lowered where the placement needs it; the default design
     on a joint where it misses the margins).
 
@@ -112,25 +101,16 @@ def robust_design(
         The plant model of the placement (``"table1"``).
     derivative_cutoff_hz : float or None
         The derivative filters' cut-off the placement accounts for, Hz (None: ideal
-        derivatives; the stiffer candidates then are not tried).
+        derivatives; no joint scaling then).
     method : DesignMethod, str or None
-        The named design (None: ``sampled``); the stiffer candidates are tried for ``sampled``.
+        The named design (None: ``sampled``); the joint scaling applies to ``sampled``.
     """
-    from lbrtrack.control.zdesign import sampled_loop_report
-
     common = {"model": model, "derivative_cutoff_hz": derivative_cutoff_hz, "method": method}
-    if method in (None, DesignMethod.SAMPLED, "sampled") and derivative_cutoff_hz is not None:
-        gm, pm, dm = _MARGINS
-        for poles in STIFF_CANDIDATES_HZ:
-            try:
-                d = fsf_design(params, poles, **common)  # type: ignore[arg-type]
-            except DesignError:
-                continue
-            if d.poles_hz != poles or d.gains.Cp > MAX_STIFF_CP_PER_K * params.K:
-                continue
-            report = sampled_loop_report(params, d.gains)
-            if report.meets(gain_margin_db=gm, phase_margin_deg=pm, delay_margin_samples=dm):
-                return d
+    sampled = method in (None, DesignMethod.SAMPLED, "sampled")
+    if sampled and derivative_cutoff_hz == 50.0 and model == "table1":
+        scaled = joint_scaled_design(params, poles_hz=ROBUST_POLES_HZ)
+        if scaled is not None:
+            return scaled
     return fsf_design(
         params,
         None,
@@ -164,7 +144,12 @@ def _meets(params: JointParams, design: FSFDesign, poles: tuple) -> bool:
     return report.meets(gain_margin_db=gm, phase_margin_deg=pm, delay_margin_samples=dm)
 
 
-def joint_scaled_design(params: JointParams, *, aggressive: bool = False) -> FSFDesign | None:
+def joint_scaled_design(
+    params: JointParams,
+    *,
+    aggressive: bool = False,
+    poles_hz: tuple[float | complex, ...] | None = None,
+) -> FSFDesign | None:
     """The ``fsf`` (``aggressive``: ``fsf-aggressive``) design of the per-law defaults on a
     joint whose spring-link mode is faster than A1's; None on A1 and slower joints (the
     shared default poles, unchanged).
@@ -176,7 +161,7 @@ def joint_scaled_design(params: JointParams, *, aggressive: bool = False) -> FSF
     samples; first with the law's own fast pair, else with :data:`STIFF_FAST_PAIR_HZ`;
     None if neither places (the shared default's fallbacks then apply).
     """
-    default = DEFAULT_AGGRESSIVE_POLES_HZ if aggressive else DEFAULT_POLES_HZ
+    default = poles_hz or (DEFAULT_AGGRESSIVE_POLES_HZ if aggressive else DEFAULT_POLES_HZ)
     r = joint_pole_scale(params)
     if r <= 1.0 + 1e-9:
         return None
