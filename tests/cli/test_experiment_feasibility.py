@@ -106,13 +106,15 @@ def test_sim_link_refuses_a_wave_beyond_a1s_speed(capsys, tmp_path):
 
 
 def test_a_faulted_law_is_shown_and_the_command_exits_1(tmp_path, capsys):
-    """pd on sim-A7 with its own feedforward on the 0.1 rad sinusoid goes unstable (a feasible
-    reference: the loop, not the input): its command sits at A7's 40 N m (not A1's 320), the
+    """pd on sim-A7 with A1's gains (``--feedforward law``: not the per-law defaults, which
+    carry the gains over by motor inertia), its own feedforward and the ripple uncompensated on
+    the 0.1 rad sinusoid goes unstable (a feasible reference: the loop, not the input): its
+    command sits at A7's 40 N m (not A1's 320), the
     watchdog would have tripped on the saturation and the link leaves its range. The table and
     the JSON name it, the logs are written, the command exits 1 naming pd; fsf on the same run
     stays clean."""
     args = ["--joint", "A7", "--trajectory", "sinusoid", "--amplitude", "0.1"]
-    args += ["--controllers", "pd,fsf"]
+    args += ["--controllers", "pd,fsf", "--feedforward", "law", "--ripple-compensation", "none"]
     assert main([*TRACK, *args, "--json", "-o", str(tmp_path)]) == 1
     cap = capsys.readouterr()
     obj = json.loads(cap.out)

@@ -1,6 +1,6 @@
 """``experiment tracking --joint``: the simulated arm's joints A1-A7 (their parameters and their
-drive-scaled non-idealities), refused beside ``--params``; a ripple the simulated ramp cannot
-fit runs uncompensated and says so."""
+drive-scaled non-idealities), refused beside ``--params``; the ripple identified on each
+joint from a ramp scaled to it."""
 
 from __future__ import annotations
 
@@ -19,8 +19,9 @@ def test_a_joint_of_the_arm_runs_on_its_own_parameters(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["joint"] == "A3"
     a3 = ARM_PARAMS[2]
-    # the design placed on sim-A3 (Cp 2037 against A1's 6538), the ripple identified on it
-    assert out["gains"]["fsf"]["Cp"] == pytest.approx(2037, rel=2e-3)
+    # the design placed on sim-A3, its dominant pair scaled to the joint (6.77 Hz against A1's
+    # 5 Hz: Cp 2734 against A1's 6538), the ripple identified on it
+    assert out["gains"]["fsf"]["Cp"] == pytest.approx(2734, rel=2e-3)
     assert out["design"]["joint"] == a3.name
     assert out["ripple"]["model"]["amplitude"][0] == pytest.approx(0.97, abs=0.05)  # 0.55 x A1
     c = out["controllers"]
@@ -34,9 +35,12 @@ def test_joint_and_params_together_are_refused(capsys):
     assert "argument --joint: invalid choice: 'A9'" in capsys.readouterr().err
 
 
-def test_a7_runs_uncompensated_when_the_ramp_cannot_be_fitted(capsys):
+def test_a7s_ripple_is_identified_from_a_ramp_scaled_to_it(capsys):
+    """A1's ramp torque levels spin sim-A7 past the ramp's 2 rad/s bound before 200 samples
+    are fitted; the ramp scaled to the joint holds A1's speeds and identifies its ripple
+    (1.35 N m on the motor, 0.27 N m referred to tau_d) within 3 %."""
     assert main([*SHORT, "--joint", "A7", "--controllers", "pd,position-mode"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["ripple_compensation"] == "none"
-    assert "move faster than" in out["ripple"]["refused"]
-    assert out["controllers"]["pd"]["description"]["ripple_compensation"] == "none"
+    assert out["ripple_compensation"] == "feedforward"
+    assert out["ripple"]["model"]["amplitude"][0] == pytest.approx(0.27, rel=0.03)
+    assert out["controllers"]["pd"]["description"]["ripple_compensation"] == "feedforward"

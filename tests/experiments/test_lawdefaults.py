@@ -18,7 +18,7 @@ from lbrtrack.experiments import EXPERIMENT_CONTROLLERS, OpticalTracker, run_tra
 from lbrtrack.experiments.lawdefaults import (
     LAW_FEEDFORWARD,
     MAX_STIFF_CP_PER_K,
-    STIFF_CANDIDATES_HZ,
+    joint_pole_scale,
     robust_design,
     tracking_law_options,
 )
@@ -43,20 +43,27 @@ def test_robust_design_places_its_poles_in_z_with_the_margins():
         assert np.min(np.abs(report.z - z)) < 0.01 * abs(np.log(z))
 
 
-def test_robust_design_on_the_arm_joints_keeps_the_margins_and_stiffens_the_light_ones():
-    """A1-A4 keep the set validated on A1 (the stiffer candidates there ask Cp > K); sim-A5..A7
-    take 15 Hz zeta 0.7 + 100 Hz zeta 0.7, placed exactly, with Cp <= K and the margins."""
+def test_robust_design_on_the_arm_joints_keeps_the_margins_and_scales_to_the_joint():
+    """A1 keeps the set validated on A1; sim-A2..A7 take its dominant pair scaled to the joint
+    (``joint_scaled_design``: never beyond the joint's K/Jl scale), placed exactly, with
+    Cp <= K and the margins."""
     for i, p in enumerate(ARM_PARAMS):
         d = robust_design(p)
         report = sampled_loop_report(p, d.gains)
         assert report.meets(gain_margin_db=6.0, phase_margin_deg=35.0, delay_margin_samples=2.0)
-        want = ROBUST_POLES_HZ if i < 4 else STIFF_CANDIDATES_HZ[0]
-        assert d.poles_hz == want, p.name
-        assert d.gains.Cp <= MAX_STIFF_CP_PER_K * p.K or i == 0, p.name
-        for z in np.exp(poles_hz_to_s(want) * 1e-3):
+        assert d.poles_hz == d.requested_poles_hz, p.name
+        if i == 0:
+            assert d.poles_hz == ROBUST_POLES_HZ
+            continue
+        assert d.gains.Cp <= MAX_STIFF_CP_PER_K * p.K, p.name
+        k = abs(d.poles_hz[0]) / abs(ROBUST_POLES_HZ[0])
+        assert 1.0 < k <= joint_pole_scale(p) + 1e-9, p.name
+        for z in np.exp(poles_hz_to_s(d.poles_hz) * 1e-3):
             assert np.min(np.abs(report.z - z)) < 0.01 * abs(np.log(z)), p.name
-    # a stiffer candidate on A1 would ask 2.2 K (Cp 40982): beyond what the sweep validated
-    assert fsf_design(PAPER_A1, STIFF_CANDIDATES_HZ[0]).gains.Cp > 2.0 * PAPER_A1.K
+    # sim-A7: about 20 Hz (A1's 9 Hz x 2.25 of its 3.87), Cp 0.41 K
+    a7 = robust_design(ARM_PARAMS[6])
+    assert abs(a7.poles_hz[0]) == pytest.approx(20.28, abs=0.05)
+    assert a7.gains.Cp / ARM_PARAMS[6].K == pytest.approx(0.407, abs=0.005)
 
 
 def test_law_options_reach_each_law_and_a_design_asked_wins():
