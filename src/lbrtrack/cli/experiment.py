@@ -289,6 +289,28 @@ def _ripple_model(args: argparse.Namespace, source, config, names):
     }
 
 
+def _per_law_options(args: argparse.Namespace, source, config, design, options):
+    """``law_options`` of the per-law defaults (None unless ``--feedforward per-law``)."""
+    if args.feedforward != PER_LAW:
+        return None
+    from lbrtrack.control.runtime.feedforward import DEFAULT_FOLLOWING_POLES_HZ
+
+    # a design asked for (--poles-hz, a [design] table, a named design) runs as it is on
+    # fsf and model-based; else model-based takes its robust design
+    asked = bool(args.poles_hz) or source.design is not None
+    asked = asked or options["method"] not in (None, "sampled")
+    asked = asked or options["derivative_cutoff_hz"] is None
+    # the internal loop's poles scale with fsf's joint-scaled design unless asked for
+    following = None
+    if args.following_poles_hz is None:
+        following = feedforward_options(args).get("following_poles_hz", DEFAULT_FOLLOWING_POLES_HZ)
+    return tracking_law_options(
+        config.observable_params(),
+        design=design if asked else None,
+        following_poles_hz=following,  # type: ignore[arg-type]
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     source, config = _joint_source(args)
@@ -301,25 +323,7 @@ def run(args: argparse.Namespace) -> int:
     demand = check_reference(args, trajectory, config.observable_params(), friction, limits)
     design = design_from_args(args, source)
     options = design_options(args)
-    law_options = None
-    if args.feedforward == PER_LAW:
-        # a design asked for (--poles-hz, a [design] table, a named design) runs as it is on
-        # fsf and model-based; else model-based takes its robust design
-        asked = bool(args.poles_hz) or source.design is not None
-        asked = asked or options["method"] not in (None, "sampled")
-        asked = asked or options["derivative_cutoff_hz"] is None
-        from lbrtrack.control.runtime.feedforward import DEFAULT_FOLLOWING_POLES_HZ
-
-        # the internal loop's poles scale with fsf's joint-scaled design unless asked for
-        following = None
-        if args.following_poles_hz is None:
-            following = feedforward_options(args).get(
-                "following_poles_hz", DEFAULT_FOLLOWING_POLES_HZ
-            )
-        law_options = tracking_law_options(
-            config.observable_params(), design=design if asked else None,
-            following_poles_hz=following,  # type: ignore[arg-type]
-        )  # fmt: skip
+    law_options = _per_law_options(args, source, config, design, options)
     with progress(args, "experiment tracking"):
         ripple, ripple_info = _ripple_model(args, source, config, names)
         compensation = args.ripple_compensation if ripple is not None else "none"

@@ -129,8 +129,9 @@ _SCALE_STEPS = 16
 
 
 def joint_pole_scale(params: JointParams, reference: JointParams = PAPER_A1) -> float:
-    """``sqrt((K / Jl) / (K_A1 / Jl_A1))``: how much faster the joint's spring-link mode is than
-    A1's (sim-A2..A7: 1.12, 1.35, 1.48, 2.24, 2.74, 3.87)."""
+    """``sqrt((K / Jl) / (K_A1 / Jl_A1))``: how much faster the spring-link mode of the joint
+    ``params`` is than that of ``reference`` (A1; sim-A2..A7: 1.12, 1.35, 1.48, 2.24, 2.74,
+    3.87)."""
     return math.sqrt((params.K / params.Jl) / (reference.K / reference.Jl))
 
 
@@ -150,9 +151,10 @@ def joint_scaled_design(
     aggressive: bool = False,
     poles_hz: tuple[float | complex, ...] | None = None,
 ) -> FSFDesign | None:
-    """The ``fsf`` (``aggressive``: ``fsf-aggressive``) design of the per-law defaults on a
-    joint whose spring-link mode is faster than A1's; None on A1 and slower joints (the
-    shared default poles, unchanged).
+    """The ``fsf`` (``aggressive``: ``fsf-aggressive``; ``poles_hz``: the set given, Hz,
+    dominant pair first) design of the per-law defaults on the joint ``params`` whose
+    spring-link mode is faster than A1's; None on A1 and slower joints (the shared default
+    poles, unchanged).
 
     One rule for every joint: the law's default dominant pair (5 Hz zeta 0.65; aggressive
     9 Hz zeta 0.4) with its frequency scaled by ``s``, the largest of 16 geometric steps from
@@ -182,7 +184,8 @@ def joint_scaled_design(
 
 
 def design_scale(design: FSFDesign, *, aggressive: bool = False) -> float:
-    """The factor a joint-scaled design's dominant pair has over the law's default's."""
+    """The factor a joint-scaled ``design``'s dominant pair has over the law's default's
+    (``aggressive``: over ``fsf-aggressive``'s)."""
     default = DEFAULT_AGGRESSIVE_POLES_HZ if aggressive else DEFAULT_POLES_HZ
     return abs(complex(design.poles_hz[0])) / abs(complex(default[0]))
 

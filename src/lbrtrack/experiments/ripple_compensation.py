@@ -124,8 +124,9 @@ def simulated_ripple_ramp(
 
 
 def joint_ramp_speeds(config: JointSimConfig) -> tuple[float, ...]:
-    """The link speeds (rad/s) of :func:`joint_ramp_levels`: A1's ramp speeds times the joint's
-    ripple period over A1's, capped at :data:`RAMP_MAX_VELOCITY`."""
+    """The link speeds (rad/s) of :func:`joint_ramp_levels` on the joint of ``config``: A1's
+    ramp speeds times the joint's ripple period over A1's, capped at
+    :data:`RAMP_MAX_VELOCITY`."""
     from lbrtrack.simulation.config import HARMONIC_DRIVE_PERIOD, LinkFrictionSettings
 
     ref = LinkFrictionSettings()
