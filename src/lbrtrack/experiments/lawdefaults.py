@@ -25,6 +25,14 @@ law                 feedforward (design)
 On A1 (every non-ideality, ripple cancelled) this gives model-based 0.121x, fsf-aggressive
 0.140x, fsf 0.185x the position mode, and the same order of the six laws in every case with
 one parameter 20 % off (``benchmarks/robustness_tracking.py --defaults``).
+
+On a joint whose spring-link mode is faster than A1's (the simulated arm's A2..A7) the same
+laws run scaled to the joint by one rule: ``fsf``, ``fsf-aggressive`` and ``model-based`` on
+:func:`joint_scaled_design` (the dominant pair's frequency scaled by up to
+:func:`joint_pole_scale`, within 6 dB / 35 deg / 2 samples and ``Cp <= K``), ``fsf``'s
+``model-following`` internal poles by the same factor, ``pd`` and ``pd-stiffness`` on A1's
+gains carried over by motor inertia (``joint_pd_gains``). On sim-A6: fsf 0.089x,
+fsf-aggressive 0.054x, model-based 0.064x (the shared designs: 0.991x, 0.543x, 0.194x).
 """
 
 from __future__ import annotations
