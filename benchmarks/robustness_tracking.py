@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.defaults and not args.shared:
         from lbrtrack.experiments.lawdefaults import tracking_law_options
 
-        per_law = tracking_law_options(p)
+        per_law = tracking_law_options(p, following_poles_hz=RIPPLE_COMPENSATED_FOLLOWING_POLES_HZ)
     base = ControllerSettings(friction=fr, measurement_delay=1, **options)
     laws = {
         n: n if n == "position-mode" else make_controller(n, p, base.updated(per_law.get(n)))
