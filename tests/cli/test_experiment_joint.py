@@ -22,6 +22,8 @@ def test_a_joint_of_the_arm_runs_on_its_own_parameters(capsys):
     # the design placed on sim-A3, its dominant pair scaled to the joint (6.77 Hz against A1's
     # 5 Hz: Cp 2734 against A1's 6538), the ripple identified on it
     assert out["gains"]["fsf"]["Cp"] == pytest.approx(2734, rel=2e-3)
+    dominant = complex(*out["law_designs"]["fsf"]["poles_hz"][0])
+    assert abs(dominant) == pytest.approx(6.77, abs=0.01)  # Hz, A1's 5 Hz x 1.35
     assert out["design"]["joint"] == a3.name
     assert out["ripple"]["model"]["amplitude"][0] == pytest.approx(0.97, abs=0.05)  # 0.55 x A1
     c = out["controllers"]

@@ -364,6 +364,12 @@ def run(args: argparse.Namespace) -> int:
         r.name: r.description.get("gains") for r in result.runs if "gains" in r.description
     }
     summary["design"] = design_summary(design) if design is not None else None
+    # the designs the per-law defaults gave a law instead (scaled to the joint, robust)
+    summary["law_designs"] = {
+        n: design_summary(o["design"])
+        for n, o in (law_options or {}).items()
+        if n in names and o.get("design") is not None and o["design"] is not design
+    }
     summary["sampled_loops"] = {
         r.name: sampled_loop_report(
             config.observable_params(), FSFGains(**r.description["gains"])
@@ -404,10 +410,10 @@ def run(args: argparse.Namespace) -> int:
     if design is not None:
         d = summary["design"]
         gains_text = ", ".join(f"{k} {v:.5g}" for k, v in d["gains"].items())
-        which = "fsf, model-based"
-        if law_options is not None and law_options["model-based"]["design"] is not design:
-            which = "fsf; model-based: its robust design"
-        print(f"design {d['name']} ({which}): poles {d['poles_hz']} Hz; {gains_text}")
+        which = ", ".join(n for n in ("fsf", "model-based") if n not in summary["law_designs"])
+        print(f"design {d['name']} ({which or 'none'}): poles {d['poles_hz']} Hz; {gains_text}")
+    for name, d in summary["law_designs"].items():
+        print(f"  {name} per-law design {d['name']}: poles {d['poles_hz']} Hz")
     for name, loop in summary["sampled_loops"].items():
         print(
             f"  {name:15s} sampled loop: GM {loop['gain_margin_db']:.2f} dB, PM"
