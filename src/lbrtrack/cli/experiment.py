@@ -289,6 +289,28 @@ def _ripple_model(args: argparse.Namespace, source, config, names):
     }
 
 
+def _per_law_options(args: argparse.Namespace, source, config, design, options):
+    """``law_options`` of the per-law defaults (None unless ``--feedforward per-law``)."""
+    if args.feedforward != PER_LAW:
+        return None
+    from lbrtrack.control.runtime.feedforward import DEFAULT_FOLLOWING_POLES_HZ
+
+    # a design asked for (--poles-hz, a [design] table, a named design) runs as it is on
+    # fsf and model-based; else model-based takes its robust design
+    asked = bool(args.poles_hz) or source.design is not None
+    asked = asked or options["method"] not in (None, "sampled")
+    asked = asked or options["derivative_cutoff_hz"] is None
+    # the internal loop's poles scale with fsf's joint-scaled design unless asked for
+    following = None
+    if args.following_poles_hz is None:
+        following = feedforward_options(args).get("following_poles_hz", DEFAULT_FOLLOWING_POLES_HZ)
+    return tracking_law_options(
+        config.observable_params(),
+        design=design if asked else None,
+        following_poles_hz=following,  # type: ignore[arg-type]
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     names = [n.strip() for n in args.controllers.split(",") if n.strip()]
     source, config = _joint_source(args)
@@ -301,16 +323,7 @@ def run(args: argparse.Namespace) -> int:
     demand = check_reference(args, trajectory, config.observable_params(), friction, limits)
     design = design_from_args(args, source)
     options = design_options(args)
-    law_options = None
-    if args.feedforward == PER_LAW:
-        # a design asked for (--poles-hz, a [design] table, a named design) runs as it is on
-        # fsf and model-based; else model-based takes its robust design
-        asked = bool(args.poles_hz) or source.design is not None
-        asked = asked or options["method"] not in (None, "sampled")
-        asked = asked or options["derivative_cutoff_hz"] is None
-        law_options = tracking_law_options(
-            config.observable_params(), design=design if asked else None
-        )
+    law_options = _per_law_options(args, source, config, design, options)
     with progress(args, "experiment tracking"):
         ripple, ripple_info = _ripple_model(args, source, config, names)
         compensation = args.ripple_compensation if ripple is not None else "none"
@@ -351,6 +364,12 @@ def run(args: argparse.Namespace) -> int:
         r.name: r.description.get("gains") for r in result.runs if "gains" in r.description
     }
     summary["design"] = design_summary(design) if design is not None else None
+    # the designs the per-law defaults gave a law instead (scaled to the joint, robust)
+    summary["law_designs"] = {
+        n: design_summary(o["design"])
+        for n, o in (law_options or {}).items()
+        if n in names and o.get("design") is not None and o["design"] is not design
+    }
     summary["sampled_loops"] = {
         r.name: sampled_loop_report(
             config.observable_params(), FSFGains(**r.description["gains"])
@@ -391,10 +410,10 @@ def run(args: argparse.Namespace) -> int:
     if design is not None:
         d = summary["design"]
         gains_text = ", ".join(f"{k} {v:.5g}" for k, v in d["gains"].items())
-        which = "fsf, model-based"
-        if law_options is not None and law_options["model-based"]["design"] is not design:
-            which = "fsf; model-based: its robust design"
-        print(f"design {d['name']} ({which}): poles {d['poles_hz']} Hz; {gains_text}")
+        which = ", ".join(n for n in ("fsf", "model-based") if n not in summary["law_designs"])
+        print(f"design {d['name']} ({which or 'none'}): poles {d['poles_hz']} Hz; {gains_text}")
+    for name, d in summary["law_designs"].items():
+        print(f"  {name} per-law design {d['name']}: poles {d['poles_hz']} Hz")
     for name, loop in summary["sampled_loops"].items():
         print(
             f"  {name:15s} sampled loop: GM {loop['gain_margin_db']:.2f} dB, PM"
