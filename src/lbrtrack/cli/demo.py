@@ -20,6 +20,7 @@ from lbrtrack.cli.feedforwardargs import LIVE_TARGET_FEEDFORWARD, add_feedforwar
 from lbrtrack.core.vocabulary import EndReason
 from lbrtrack.demo.pipeline import DEMO_CONTROLLERS, DemoConfig, DemoResult, run_demo
 from lbrtrack.errors import ParameterError
+from lbrtrack.experiments.lawdefaults import PER_LAW
 from lbrtrack.live.verdict import session_failures, target_failures
 from lbrtrack.model.paramfile import resolve_param_file
 
@@ -29,6 +30,9 @@ __all__ = [
     "run",
     "write_mcap_copies",
 ]
+
+#: The A1 demo's ``--feedforward`` when none is given (``docs/targets.md``, the demo's budget).
+DEMO_FEEDFORWARD = LIVE_TARGET_FEEDFORWARD
 
 
 def _design_settings(args: argparse.Namespace) -> dict[str, object]:
@@ -134,6 +138,12 @@ def _run_arm(args: argparse.Namespace) -> int:
     """``demo --arm``: the whole arm follows a 3D hand on the emulated coupled arm."""
     from lbrtrack.demo.arm import ARM_DEMO_CONTROLLERS, ArmDemoConfig, run_arm_demo
 
+    if args.feedforward == PER_LAW and not isinstance(args.feedforward, _DefaultFeedforward):
+        raise ParameterError(
+            f"--feedforward {PER_LAW}: the A1 demo's choice; --arm runs each law with its own"
+            " unless one feedforward is given"
+        )
+
     names = ARM_DEMO_CONTROLLERS
     if args.controllers != ",".join(DEMO_CONTROLLERS):
         names = tuple(c.strip() for c in args.controllers.split(",") if c.strip())
@@ -230,13 +240,8 @@ def demo_failures(result: DemoResult) -> list[str]:
     ]
 
 
-def _print_summary(summary: dict) -> None:
-    """The identified joint, the design and one table row per controller."""
-    identified = ", ".join(f"{k}={v:.4g}" for k, v in summary["identified"].items() if k != "name")
-    print(f"identified A1: {identified}")
-    design = summary["design"]
-    gains = ", ".join(f"{k}={v:.4g}" for k, v in design["gains"].items())
-    print(f"FSF design {design['name']}: poles {design['poles_hz']} Hz, {design['model']}, {gains}")
+def _print_loop(design: dict) -> None:
+    """The sampled loop's margins and poles of a design summary, if it has them."""
     loop = design.get("sampled_loop")
     if loop:
         print(
@@ -245,6 +250,24 @@ def _print_summary(summary: dict) -> None:
             f" {loop['delay_margin_samples']:.2f} samples; poles "
             + ", ".join(f"{p['hz']:.1f} Hz/{p['zeta']:.2f}" for p in loop["sampled_poles_hz"])
         )
+
+
+def _print_summary(summary: dict) -> None:
+    """The identified joint, the design and one table row per controller."""
+    identified = ", ".join(f"{k}={v:.4g}" for k, v in summary["identified"].items() if k != "name")
+    print(f"identified A1: {identified}")
+    design = summary["design"]
+    gains = ", ".join(f"{k}={v:.4g}" for k, v in design["gains"].items())
+    print(f"FSF design {design['name']}: poles {design['poles_hz']} Hz, {design['model']}, {gains}")
+    _print_loop(design)
+    for name, own in summary.get("law_designs", {}).items():
+        gains = ", ".join(f"{k}={v:.4g}" for k, v in own["gains"].items())
+        print(f"{name}'s own design {own['name']}: poles {own['poles_hz']} Hz, {gains}")
+        _print_loop(own)
+    ff = summary.get("feedforward")
+    if ff:
+        laws = ", ".join(f"{k} {v}" for k, v in ff["laws"].items())
+        print(f"feedforward {ff['choice']}: {laws}")
     print(
         f"{'controller':<16}{'max tip [mm]':>14}{'RMS tip [mm]':>14}{'band [rad/s]':>14}"
         f"{'peak tau':>10}{'latency [ms]':>14}"
@@ -302,10 +325,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         " (placed anew on the identified joint)",
     )
     add_design_arguments(p)
-    add_feedforward_arguments(p, default=LIVE_TARGET_FEEDFORWARD)
+    add_feedforward_arguments(
+        p,
+        default=DEMO_FEEDFORWARD,
+        extra=(
+            (
+                PER_LAW,
+                "A1 only: experiment tracking's per-law defaults, pd and pd-stiffness their own,"
+                " fsf model-following, fsf-aggressive model, model-based model on its robust"
+                " design",
+            ),
+        ),
+    )
     # not given: the A1 demo's default above; --arm compares the laws, each with its own
     # (one feedforward for all makes pd and pd-stiffness, fsf and model-based the same law)
-    p.set_defaults(feedforward=_DefaultFeedforward(LIVE_TARGET_FEEDFORWARD))
+    p.set_defaults(feedforward=_DefaultFeedforward(DEMO_FEEDFORWARD))
     add_progress_argument(p)
     add_json_argument(p)
     p.set_defaults(func=run)

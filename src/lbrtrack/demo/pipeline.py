@@ -62,6 +62,7 @@ from lbrtrack.demo.runs import (
     truth_from_trace,
 )
 from lbrtrack.errors import LogError, ParameterError
+from lbrtrack.experiments.lawdefaults import PER_LAW, robust_design
 from lbrtrack.experiments.metrics import band_rms
 from lbrtrack.model.params import JointParams
 from lbrtrack.recording import Log, read_log, write_log
@@ -245,6 +246,21 @@ def scored(u: np.ndarray, config: DemoConfig) -> np.ndarray:
     return keep if config.score_tail else keep & (u <= config.hand_seconds)
 
 
+def law_designs(config: DemoConfig, params: JointParams) -> dict[str, FSFDesign]:
+    """The designs of the laws that do not run the shared FSF design: under
+    :data:`~lbrtrack.experiments.lawdefaults.PER_LAW` (and no design asked for) the model-based
+    law on :func:`~lbrtrack.experiments.lawdefaults.robust_design` placed on ``params`` (the
+    identified joint) with the demo's design model and filter; else none."""
+    if config.feedforward != PER_LAW or config.design_asked:
+        return {}
+    if "model-based" not in config.controllers:
+        return {}
+    design = robust_design(
+        params, model=config.design_model, derivative_cutoff_hz=config.design_cutoff_hz
+    )
+    return {"model-based": design}
+
+
 def follow_hand(
     name: str,
     config: DemoConfig,
@@ -271,11 +287,12 @@ def follow_hand(
     label = label or name
     torque = not is_position_mode(name)
     ff_options: dict[str, object] | None = None
-    if torque and config.feedforward != "law":
-        ff_options = {"feedforward": config.feedforward}
+    feedforward = config.law_feedforward(name)
+    if torque and feedforward is not None:
+        ff_options = {"feedforward": feedforward}
         if config.following_poles_hz is not None:
             ff_options["following_poles_hz"] = tuple(config.following_poles_hz)
-    model_ff = torque and config.feedforward in ("model", "model-following")
+    model_ff = torque and feedforward in ("model", "model-following")
     with robot(config, label, mode) as (link, trace):
         result = run_tracking_session(
             name,
@@ -450,6 +467,9 @@ def run_demo(
         method=config.design_method,
     )
     require_sampled_stable(fsf, params)  # refused before any hand run
+    designs = law_designs(config, params)
+    for design in designs.values():
+        require_sampled_stable(design, params)
     filt = (
         "ideal derivatives"
         if fsf.derivative_cutoff_hz is None
@@ -458,11 +478,18 @@ def run_demo(
     say(f"[3/{steps}] full-state-feedback design at {_poles_text(fsf.poles_hz)} ({filt})")
     g = fsf.gains
     say(f"        Cp={g.Cp:.4g} Cd={g.Cd:.4g} Ct={g.Ct:.4g} Cu={g.Cu:.4g}")
+    for name, design in designs.items():
+        g = design.gains
+        say(
+            f"        {name}: its own design at {_poles_text(design.poles_hz)}, Cp={g.Cp:.4g}"
+            f" Cd={g.Cd:.4g} Ct={g.Ct:.4g} Cu={g.Cu:.4g}"
+        )
     result = DemoResult(
         config=config,
         identified=params,
         identification=ident,
         fsf=fsf,
+        law_designs=designs,
         info=info,
         friction=ident.friction,
         friction_note=friction_note,
@@ -479,7 +506,13 @@ def run_demo(
         earlier = 0
         for attempt in range(1, RUN_ATTEMPTS + 1):
             run = follow_hand(
-                name, config, params, target, true_angle, design=fsf, friction=refined_friction
+                name,
+                config,
+                params,
+                target,
+                true_angle,
+                design=designs.get(name, fsf),
+                friction=refined_friction,
             )
             if run.dropouts == 0 or attempt == RUN_ATTEMPTS:
                 break

@@ -33,6 +33,7 @@ from lbrtrack.demo.metrics import (
 )
 from lbrtrack.demo.provenance import RunInfo
 from lbrtrack.errors import ParameterError
+from lbrtrack.experiments.lawdefaults import LAW_FEEDFORWARD, PER_LAW
 from lbrtrack.experiments.metrics import DEFAULT_BAND_HZ
 from lbrtrack.fri.rt import RealtimeOptions
 from lbrtrack.fri.schema import DEFAULT_FRI_VERSION
@@ -155,10 +156,27 @@ class DemoConfig:
             raise ParameterError(f"demo: measurement_noise must be > 0 rad, got {noise!r}")
         if self.hand_seconds < 3.0:
             raise ParameterError("demo: the hand motion needs at least 3 s")
-        if self.feedforward != "law":
+        if self.feedforward not in ("law", PER_LAW):
             from lbrtrack.control.runtime.feedforward import Feedforward
 
             Feedforward.parse(self.feedforward, "demo")
+
+    def law_feedforward(self, name: str) -> str | None:
+        """The feedforward name controller ``name`` runs with (None: the law's own, or the
+        position mode): ``feedforward`` for every torque law, or with :data:`PER_LAW`
+        ``experiment tracking``'s per-law defaults (:mod:`lbrtrack.experiments.lawdefaults`)."""
+        if is_position_mode(name) or self.feedforward == "law":
+            return None
+        if self.feedforward == PER_LAW:
+            ff = LAW_FEEDFORWARD.get(name)
+            return None if ff is None else ff.value
+        return self.feedforward
+
+    @property
+    def design_asked(self) -> bool:
+        """Whether a design was asked for (poles, or a named design other than the sampled
+        default): ``fsf`` and ``model-based`` then both run it, under :data:`PER_LAW` too."""
+        return self.poles_hz is not None or self.design_method not in (None, "sampled")
 
 
 @dataclass(frozen=True)
@@ -228,6 +246,8 @@ class DemoResult:
     identification: Any
     fsf: FSFDesign
     runs: list[HandRun] = field(default_factory=list)
+    #: the laws that run their own design instead of ``fsf`` (``demo.pipeline.law_designs``)
+    law_designs: dict[str, FSFDesign] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     report: Path | None = None
     #: the ripple step (``lbrtrack.demo.ripple.RippleDemo``), None if it was not run
@@ -296,6 +316,17 @@ class DemoResult:
             "fsf_gains": self.fsf.gains.as_dict(),
             "fsf_poles_hz": list(self.fsf.poles_hz),
             "design": design_summary(self.fsf),
+            "feedforward": {
+                "choice": self.config.feedforward,
+                "laws": {
+                    r.name: self.config.law_feedforward(r.name) or "own"
+                    for r in self.runs
+                    if not is_position_mode(r.name)
+                },
+            },
+            "law_designs": {
+                name: design_summary(d, self.identified) for name, d in self.law_designs.items()
+            },
             "gains": {r.name: r.session.gains for r in self.runs},
             "controllers": {r.name: r.figures() for r in self.runs},
             "best": self.best.name,
