@@ -55,7 +55,7 @@ def test_best_leaves_out_a_law_the_watchdog_stopped() -> None:
 
 
 def test_demo_arm_gives_each_law_its_own_feedforward_unless_asked(monkeypatch) -> None:
-    """``demo`` defaults to the model feedforward for A1's live target; passed to every law of
+    """``demo`` defaults to the per-law feedforwards for A1; one feedforward passed to every law of
     ``demo --arm`` it made pd and pd-stiffness (the same PD gains) and fsf and model-based (the
     same FSF gains) one law each, with identical figures: ``--arm`` without ``--feedforward``
     runs each law with its own."""
@@ -77,4 +77,4 @@ def test_demo_arm_gives_each_law_its_own_feedforward_unless_asked(monkeypatch) -
         args = parser.parse_args(argv)
         args.func(args)
         assert seen[-1].feedforward == expected
-    assert parser.parse_args(["demo", "--quick"]).feedforward == "model"  # the A1 demo's
+    assert parser.parse_args(["demo", "--quick"]).feedforward == "per-law"  # the A1 demo's

@@ -29,6 +29,11 @@ def test_per_law_takes_each_law_feedforward_from_experiment_tracking() -> None:
     shared = DemoConfig(quick=True, feedforward="model")
     assert {shared.law_feedforward(n) for n in ("pd", "fsf", "model-based")} == {"model"}
     assert DemoConfig(quick=True, feedforward="law").law_feedforward("fsf") is None
+    # the summary (JSON) says what ran
+    assert config.feedforward_summary(["pd", "fsf", "model-based", "position-mode"]) == {
+        "choice": PER_LAW,
+        "laws": {"pd": "own", "fsf": "model-following", "model-based": "model"},
+    }
 
 
 def test_per_law_runs_model_based_on_its_robust_design_placed_on_the_joint() -> None:

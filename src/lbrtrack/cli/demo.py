@@ -16,7 +16,7 @@ from lbrtrack.cli.common import (
     seed_arg,
 )
 from lbrtrack.cli.designargs import add_design_arguments, design_options, parse_pole_tokens
-from lbrtrack.cli.feedforwardargs import LIVE_TARGET_FEEDFORWARD, add_feedforward_arguments
+from lbrtrack.cli.feedforwardargs import add_feedforward_arguments
 from lbrtrack.core.vocabulary import EndReason
 from lbrtrack.demo.pipeline import DEMO_CONTROLLERS, DemoConfig, DemoResult, run_demo
 from lbrtrack.errors import ParameterError
@@ -31,8 +31,11 @@ __all__ = [
     "write_mcap_copies",
 ]
 
-#: The A1 demo's ``--feedforward`` when none is given (``docs/targets.md``, the demo's budget).
-DEMO_FEEDFORWARD = LIVE_TARGET_FEEDFORWARD
+#: The A1 demo's ``--feedforward`` when none is given: ``experiment tracking``'s per-law defaults
+#: (the model-based law on its robust design, fsf model-following), measured on seeds 0-9
+#: against the shared ``model`` (``LIVE_TARGET_FEEDFORWARD``, still available) in
+#: ``docs/targets.md`` (the demo's budget).
+DEMO_FEEDFORWARD = PER_LAW
 
 
 def _design_settings(args: argparse.Namespace) -> dict[str, object]:

@@ -75,6 +75,7 @@ __all__ = [
     "conditioning_config",
     "follow_hand",
     "hand_target",
+    "law_designs",
     "measurement_noise",
     "read_emulator_stats",
     "record_chirp",

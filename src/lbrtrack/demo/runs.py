@@ -172,6 +172,14 @@ class DemoConfig:
             return None if ff is None else ff.value
         return self.feedforward
 
+    def feedforward_summary(self, names: list[str]) -> dict[str, Any]:
+        """What the summary says ran: the ``--feedforward`` choice and each torque law's
+        feedforward among ``names`` (``"own"``: the law's own)."""
+        return {
+            "choice": self.feedforward,
+            "laws": {n: self.law_feedforward(n) or "own" for n in names if not is_position_mode(n)},
+        }
+
     @property
     def design_asked(self) -> bool:
         """Whether a design was asked for (poles, or a named design other than the sampled
@@ -316,14 +324,7 @@ class DemoResult:
             "fsf_gains": self.fsf.gains.as_dict(),
             "fsf_poles_hz": list(self.fsf.poles_hz),
             "design": design_summary(self.fsf),
-            "feedforward": {
-                "choice": self.config.feedforward,
-                "laws": {
-                    r.name: self.config.law_feedforward(r.name) or "own"
-                    for r in self.runs
-                    if not is_position_mode(r.name)
-                },
-            },
+            "feedforward": self.config.feedforward_summary([r.name for r in self.runs]),
             "law_designs": {
                 name: design_summary(d, self.identified) for name, d in self.law_designs.items()
             },
