@@ -5,8 +5,9 @@ Shared by ``experiment tracking``, ``run``, ``track`` and ``demo``
 (``inertial`` for pd, pd-stiffness, fsf, fsf-aggressive; ``model`` for model-based). The
 defaults are the ones measured best (docs/controllers.md): ``model-following`` for a planned
 trajectory (``experiment tracking``, ``run``; faster internal poles when the gearing ripple is
-compensated), ``model`` for a live target (``track``, ``demo``: the hand's estimated jerk and
-snap are noisy, and the internal loop then only adds lag).
+compensated), ``model`` for a live target (``track``, ``demo --arm``: the hand's estimated jerk
+and snap are noisy, and the internal loop then only adds lag); the A1 ``demo`` and ``experiment
+tracking`` default to ``per-law`` (each law its own choice, ``lbrtrack.experiments.lawdefaults``).
 """
 
 from __future__ import annotations
