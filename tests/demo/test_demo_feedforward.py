@@ -74,3 +74,43 @@ def test_demo_arm_refuses_per_law_which_is_the_a1_demo_s() -> None:
     args = parser.parse_args(["demo", "--arm", "--quick", "--feedforward", PER_LAW])
     with pytest.raises(ParameterError, match="--feedforward per-law: the A1 demo's choice"):
         args.func(args)
+
+
+def test_the_report_says_which_feedforward_and_design_each_law_ran() -> None:
+    """Under per-law the report's design section no longer says fsf and model-based share the
+    gains: model-based runs its own (Cp 17486 on A1 against the shared 6538 N m/rad)."""
+    from types import SimpleNamespace
+
+    from lbrtrack.demo.figures import _design_users, _law_rows
+    from lbrtrack.demo.runs import DemoResult
+
+    config = DemoConfig(quick=True, feedforward=PER_LAW)
+    shared = fsf_design(PAPER_A1, None)
+    own = law_designs(config, PAPER_A1)
+    runs = [
+        SimpleNamespace(name=n, session=SimpleNamespace(gains={"Cp": cp}))
+        for n, cp in (
+            ("pd", 2000.0),
+            ("fsf", shared.gains.Cp),
+            ("model-based", own["model-based"].gains.Cp),
+        )
+    ]
+    runs.append(SimpleNamespace(name="position-mode", session=SimpleNamespace(gains=None)))
+    result = DemoResult(
+        config=config,
+        identified=PAPER_A1,
+        identification=None,
+        fsf=shared,
+        runs=runs,
+        law_designs=own,
+    )  # type: ignore[arg-type]
+    rows = {r[0]: r for r in _law_rows(result)}
+    assert set(rows) == {"pd", "fsf", "model-based"}
+    assert rows["pd"][1:3] == ["own", "the PD gains"]
+    assert rows["fsf"][1:3] == ["model-following", "the shared FSF design above"]
+    assert rows["model-based"][1] == "model" and "its own" in rows["model-based"][2]
+    assert float(rows["model-based"][3]) == pytest.approx(own["model-based"].gains.Cp, rel=1e-4)
+    text = _design_users(result)
+    assert text.startswith("the fsf run below uses these gains; model-based runs its own")
+    result.law_designs = {}
+    assert _design_users(result).startswith("the fsf and model-based runs below use")

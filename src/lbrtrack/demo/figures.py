@@ -300,11 +300,16 @@ def write_demo_report(result: DemoResult) -> Path:
                     else ""
                 )
             )
-            + " (docs/design.md); the fsf and model-based runs below use these gains. The"
+            + f" (docs/design.md); {_design_users(result)}. The"
             " sampled loop (1 kHz, one sample of delay, 50 Hz filters) broken at the torque"
             " command has the margins and poles below.",
             [
                 Table("FSF gains (eq. 14)", ["gain", "value"], design_rows),
+                Table(
+                    f"Feedforward and design per law (--feedforward {result.config.feedforward})",
+                    ["law", "feedforward", "design", "Cp [N m/rad]"],
+                    _law_rows(result),
+                ),
                 Table("Sampled-loop margins", ["margin", "value"], margin_rows),
                 Table("Sampled-loop poles", ["Hz", "damping"], pole_rows),
             ],
@@ -341,3 +346,41 @@ def write_demo_report(result: DemoResult) -> Path:
         " FRI wire protocol over UDP on 127.0.0.1 and simulates the series-elastic joints.",
         sections,
     )
+
+
+def _design_users(result: DemoResult) -> str:
+    """Which runs use the shared design's gains, and which their own (the per-law defaults)."""
+    shared = [n for n in ("fsf", "model-based") if n not in result.law_designs]
+    text = (
+        f"the {' and '.join(shared)} run{'s' if len(shared) > 1 else ''} below"
+        f" use{'' if len(shared) > 1 else 's'} these gains"
+        if shared
+        else "no run below uses these gains"
+    )
+    for name, d in result.law_designs.items():
+        text += (
+            f"; {name} runs its own design {d.name.value} at"
+            f" {[complex(p) for p in d.poles_hz]} Hz (Cp {d.gains.Cp:.5g} N m/rad)"
+        )
+    return text
+
+
+def _law_rows(result: DemoResult) -> list[list[str]]:
+    """One row per torque-mode run: its feedforward and the design it ran."""
+    rows = []
+    for run in result.runs:
+        if is_position_mode(run.name):
+            continue
+        own = result.law_designs.get(run.name)
+        if own is not None:
+            design = f"its own ({own.name.value}, robust)"
+        elif run.name in ("fsf", "model-based"):
+            design = "the shared FSF design above"
+        elif run.name == "fsf-aggressive":
+            design = "its own aggressive FSF design"
+        else:
+            design = "the PD gains"
+        cp = (run.session.gains or {}).get("Cp")
+        ff = result.config.law_feedforward(run.name) or "own"
+        rows.append([run.name, ff, design, "" if cp is None else f"{float(cp):.5g}"])
+    return rows
