@@ -68,10 +68,11 @@ def test_best_controller_meets_the_issue_goals_and_position_mode_does_not(demo):
 
 
 def test_fsf_meets_its_tip_error_goal_and_the_best_rms_is_below_3_mm(demo):
-    """fsf <= 7 mm max and <= 2.5 mm RMS against the hand (measured 5.79 / 2.13 mm; with the
-    conditioner's default sample noise at 3 Hz 6.23 / 2.37 mm; before the tracker's transit was
-    compensated and the tremor estimated: 7.5 / 3.1 mm), scored while the tracker sees the
-    hand; the position mode stays far behind (measured 119 mm)."""
+    """fsf <= 7 mm max and <= 2.5 mm RMS against the hand (measured with the demo's per-law
+    default, model-following, 4.68 / 1.87 mm; with the shared model feedforward 5.79 / 2.13;
+    with the conditioner's default sample noise at 3 Hz 6.23 / 2.37 mm; before the tracker's
+    transit was compensated and the tremor estimated: 7.5 / 3.1 mm), scored while the tracker
+    sees the hand; the position mode stays far behind (measured 119 mm)."""
     _, summary = demo
     runs = summary["controllers"]
     assert runs["fsf"]["max_endpoint_m"] <= 0.007
@@ -83,8 +84,8 @@ def test_fsf_meets_its_tip_error_goal_and_the_best_rms_is_below_3_mm(demo):
 def test_best_controller_meets_the_2_mm_rms_goal(demo):
     """The best torque-mode law is fsf-aggressive with its own stiffer design (9 Hz zeta 0.4 +
     115 Hz zeta 0.7, docs/design.md) on the conditioned hand (transit compensated, tremor
-    estimated, the tracker's own sample noise): measured 1.49 mm RMS against the true hand (fsf
-    2.13, position mode 39.8)."""
+    estimated, the tracker's own sample noise): measured 1.49 mm RMS against the true hand
+    (model-based on its robust design 1.56, fsf with model-following 1.87)."""
     _, summary = demo
     assert summary["best"] == "fsf-aggressive"
     assert summary["controllers"][summary["best"]]["rms_endpoint_m"] <= 0.002
