@@ -130,6 +130,11 @@ def test_acceleration_feedforward_auto_is_on_for_fsf_and_model_based_only() -> N
     on = {c: arm_conditioning(c).acceleration_feedforward for c in ARM_DEMO_CONTROLLERS}
     assert on == {c: c in ("fsf", "model-based") for c in ARM_DEMO_CONTROLLERS}
     assert arm_conditioning("model-based").smoothing_hz == 5.0
+    # the PD laws' rate-only targets smoothed at 5 Hz, the position mode's not
+    assert arm_conditioning("pd").smoothing_hz == arm_conditioning("pd-stiffness").smoothing_hz
+    assert arm_conditioning("pd").smoothing_hz == 5.0
+    assert not arm_conditioning("pd").acceleration_feedforward
+    assert arm_conditioning("position-mode").smoothing_hz == 0.0
     assert arm_conditioning("pd", "off", offset=(0, 0, 0.2)).offset == (0, 0, 0.2)
     assert arm_conditioning("pd", "on").acceleration_feedforward
     assert not arm_conditioning("fsf", "off").acceleration_feedforward

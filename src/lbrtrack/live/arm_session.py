@@ -56,6 +56,8 @@ __all__ = [
     "ACCELERATION_FEEDFORWARD_CONTROLLERS",
     "ACCELERATION_FEEDFORWARD_MODES",
     "ARM_START_POSE",
+    "RATE_SMOOTHING_CONTROLLERS",
+    "RATE_SMOOTHING_HZ",
     "ArmTargetSettings",
     "arm_conditioning",
     "flange_errors",
@@ -158,6 +160,17 @@ ACCELERATION_SMOOTHING_HZ = 5.0
 #: The triple pole of the jerk-limited follower between the IK and the loop that goes with
 #: it, Hz (:attr:`lbrtrack.targets.arm.ArmConditioningConfig.follower_hz`).
 ARM_FOLLOWER_HZ = 10.0
+#: The PD laws' rate-only targets: the hand prediction's per-sample corrections smoothed at
+#: this triple pole, Hz. Their joint targets' rate steps at each 4 ms tick reach the command
+#: as ``Cd dv``; smoothed, ``demo --arm --quick`` pd (seed 0 / 1, native): slew-limited
+#: cycles A2 1725 -> 824 / 1671 -> 730, A4 1789 -> 921 / 1200 -> 437, 15-32 Hz command
+#: halved, flange RMS 3.75 -> 3.45 / 4.12 -> 3.88 mm (3 Hz: max 14.7 mm on seed 0, 10 Hz:
+#: worse than none; ``docs/arm.md``). The position mode keeps its targets unsmoothed (its max
+#: 29.0 -> 36.9 mm with it).
+RATE_SMOOTHING_HZ = 5.0
+#: The controllers that get :data:`RATE_SMOOTHING_HZ` when they run without the acceleration
+#: feedforward.
+RATE_SMOOTHING_CONTROLLERS = frozenset({"pd", "pd-stiffness"})
 
 
 def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **fields: Any) -> Any:
@@ -170,7 +183,9 @@ def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **
             acceleration, the hand prediction is smoothed at
             :data:`ACCELERATION_SMOOTHING_HZ` and the joint targets pass the jerk-limited
             follower at :data:`ARM_FOLLOWER_HZ` (bounded acceleration and jerk: the start of
-            commanding on them stays within the controllers' reference bounds).
+            commanding on them stays within the controllers' reference bounds); when off,
+            the PD laws' (:data:`RATE_SMOOTHING_CONTROLLERS`) hand prediction is smoothed
+            at :data:`RATE_SMOOTHING_HZ` (rate-only targets).
         fields: other :class:`~lbrtrack.targets.arm.ArmConditioningConfig` fields (``offset``).
     """
     from lbrtrack.targets.arm import ArmConditioningConfig
@@ -189,6 +204,8 @@ def arm_conditioning(controller: str, acceleration_feedforward: str = "auto", **
             "smoothing_hz": ACCELERATION_SMOOTHING_HZ,
             "follower_hz": ARM_FOLLOWER_HZ,
         } | fields
+    elif controller in RATE_SMOOTHING_CONTROLLERS:
+        fields = {"smoothing_hz": RATE_SMOOTHING_HZ} | fields
     return ArmConditioningConfig(**fields)
 
 
