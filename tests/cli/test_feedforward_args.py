@@ -16,7 +16,7 @@ def test_defaults_by_use():
     assert parser.parse_args(["experiment", "tracking"]).feedforward == "per-law"
     assert parser.parse_args(["run"]).feedforward == "model-following"
     assert parser.parse_args(["track"]).feedforward == "model"
-    assert parser.parse_args(["demo"]).feedforward == "model"
+    assert parser.parse_args(["demo"]).feedforward == "per-law"
 
 
 def test_experiment_reports_the_feedforward_and_it_acts(capsys):

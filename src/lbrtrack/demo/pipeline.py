@@ -251,7 +251,12 @@ def law_designs(config: DemoConfig, params: JointParams) -> dict[str, FSFDesign]
     """The designs of the laws that do not run the shared FSF design: under
     :data:`~lbrtrack.experiments.lawdefaults.PER_LAW` (and no design asked for) the model-based
     law on :func:`~lbrtrack.experiments.lawdefaults.robust_design` placed on ``params`` (the
-    identified joint) with the demo's design model and filter; else none."""
+    identified joint) with the demo's design model and filter; else none.
+
+    ``config`` is the demo's configuration (its feedforward choice, controllers and design
+    model); ``params`` the identified joint (SI: kg m^2, N m s/rad, N m/rad). Returns each law's
+    own design by name.
+    """
     if config.feedforward != PER_LAW or config.design_asked:
         return {}
     if "model-based" not in config.controllers:
