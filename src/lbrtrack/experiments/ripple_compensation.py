@@ -79,17 +79,14 @@ def joint_ramp_levels(
     against 15 N m s/rad) runs at 5-12 rad/s, through and past the torque loop's resonance,
     and sim-A7 trips the ramp's 2 rad/s bound before 200 samples are fitted.
     """
-    from lbrtrack.simulation.config import HARMONIC_DRIVE_PERIOD, LinkFrictionSettings
+    from lbrtrack.simulation.config import LinkFrictionSettings
 
     c, b, kind = _coulomb_viscous(config)
     ref = LinkFrictionSettings()
     c1, b1 = (ref.coulomb, ref.viscous) if kind else (0.0, PAPER_A1.bl)
-    ripple = config.nonideal.ripple
-    speed_scale = ripple.period / HARMONIC_DRIVE_PERIOD if ripple.enabled else 1.0
+    speed_scale = _ripple_speed_scale(config)
     out = []
-    for level in levels:
-        v = (float(level) - c1) / b1 * speed_scale
-        v = min(v, RAMP_MAX_VELOCITY)
+    for level, v in zip(levels, _scaled_speeds(levels, c1, b1, speed_scale), strict=True):
         if c == c1 and b == b1 and speed_scale == 1.0 and v < RAMP_MAX_VELOCITY:
             out.append(float(level))  # A1 itself: its own levels, bit for bit
         else:
@@ -127,14 +124,27 @@ def joint_ramp_speeds(config: JointSimConfig) -> tuple[float, ...]:
     """The link speeds (rad/s) of :func:`joint_ramp_levels` on the joint of ``config``: A1's
     ramp speeds times the joint's ripple period over A1's, capped at
     :data:`RAMP_MAX_VELOCITY`."""
-    from lbrtrack.simulation.config import HARMONIC_DRIVE_PERIOD, LinkFrictionSettings
+    from lbrtrack.simulation.config import LinkFrictionSettings
 
     ref = LinkFrictionSettings()
+    return _scaled_speeds(RAMP_LEVELS, ref.coulomb, ref.viscous, _ripple_speed_scale(config))
+
+
+def _ripple_speed_scale(config: JointSimConfig) -> float:
+    """The joint's ripple period over A1's (1 when the simulator's ripple is off): the factor
+    that puts the joint's ripple at A1's ramp frequencies."""
+    from lbrtrack.simulation.config import HARMONIC_DRIVE_PERIOD
+
     ripple = config.nonideal.ripple
-    scale = ripple.period / HARMONIC_DRIVE_PERIOD if ripple.enabled else 1.0
-    return tuple(
-        min((lv - ref.coulomb) / ref.viscous * scale, RAMP_MAX_VELOCITY) for lv in RAMP_LEVELS
-    )
+    return ripple.period / HARMONIC_DRIVE_PERIOD if ripple.enabled else 1.0
+
+
+def _scaled_speeds(
+    levels: Sequence[float], coulomb: float, viscous: float, scale: float
+) -> tuple[float, ...]:
+    """A1's ramp speeds ``(L - coulomb) / viscous`` (rad/s) of the torque ``levels`` (N m),
+    times ``scale``, capped at :data:`RAMP_MAX_VELOCITY`."""
+    return tuple(min((float(lv) - coulomb) / viscous * scale, RAMP_MAX_VELOCITY) for lv in levels)
 
 
 #: The speed loop of :func:`_speed_ramp`: bandwidth (Hz) and integral corner (Hz), below the
